@@ -1,0 +1,64 @@
+//! The derivative-integral (DI) term of eq. (29)/(42) and its sign sources (spec §2.3;
+//! errata E15-E17, E28).
+//!
+//! | Symbol | Code | Meaning |
+//! |---|---|---|
+//! | Dⱼ = kdⱼ\|ẋ_r − r̈\| + kiⱼ\|x_r − ṙ\| | [`magnitude`] | acceleration error and rate error (E15) |
+//! | Sⱼ | [`Sign`] | sgn(β̃ⱼ) (oracle) or a surrogate |
+//! | τⱼ | `tau` | gradient (tuning) function (23) |
+
+use crate::control::settings::DiForm;
+use crate::math::sgn;
+
+/// Eq. (29) with E15: Dⱼ = kdⱼ·|ẋ_r − r̈| + kiⱼ·|x_r − ṙ| (the "I" part is the rate error;
+/// the name is the paper's).
+#[inline]
+pub fn magnitude(kd: f64, ki: f64, accel_err: f64, rate_err: f64) -> f64 {
+    kd * libm::fabs(accel_err) + ki * libm::fabs(rate_err)
+}
+
+/// Inputs from which a DI sign Sⱼ can be formed (spec §2.3 `SignSource`).
+#[derive(Clone, Copy, Debug)]
+pub struct Sign {
+    /// The true parameter βⱼ when the simulator supplied it.
+    pub truth: Option<f64>,
+    /// The nominal prior β_nom,ⱼ.
+    pub nominal: f64,
+    /// The current estimate β̂ⱼ.
+    pub estimate: f64,
+    /// The mass prediction error ε (spec §6.2); 0 where unused.
+    pub prediction_error: f64,
+}
+
+impl Sign {
+    /// Sⱼ for a sign source; `None` when the source is the oracle and no truth was supplied.
+    pub fn eval(&self, src: crate::control::settings::SignSource) -> Option<f64> {
+        use crate::control::settings::SignSource::*;
+        match src {
+            Oracle => self.truth.map(|b| sgn(b - self.estimate)),
+            Nominal => Some(sgn(self.nominal - self.estimate)),
+            Estimate => Some(sgn(self.estimate)),
+            // ε ≈ −m̃_p φ_f with φ_f ≈ g > 0, so sgn(−ε) is a measurable surrogate for sgn(m̃).
+            PredictionError => Some(sgn(-self.prediction_error)),
+        }
+    }
+}
+
+/// One update law β̂̇ⱼ before projection, for a DI form (spec §2.3 table):
+///
+/// * `Off`: γτ (23);
+/// * `PaperLiteral` (29)/(42): γ(τ + `literal_dir`·z_r·S·D), where the printed bracket
+///   `z_r[Y′ − S D]` gives `literal_dir = −1` for j = 1, 2 and the printed leading minus of
+///   the third law and of (42) gives `+1`;
+/// * `LyapunovConsistent` (E16): γ(τ + S·D), the law that yields (30);
+/// * `EModification{σ}`: γ(τ − σD(β̂ − β_nom)).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn update_law(form: DiForm, gamma: f64, tau: f64, z_r: f64, s: f64, d: f64, literal_dir: f64, beta_hat: f64, beta_nom: f64) -> f64 {
+    match form {
+        DiForm::Off => gamma * tau,
+        DiForm::PaperLiteral => gamma * (tau + literal_dir * z_r * s * d),
+        DiForm::LyapunovConsistent => gamma * (tau + s * d),
+        DiForm::EModification { sigma } => gamma * (tau - sigma * d * (beta_hat - beta_nom)),
+    }
+}

@@ -1,0 +1,243 @@
+//! Projection modification, eq. (32), Lemma 3 / eq. (12) (spec §2.4, §6.4; errata E19-E21).
+//!
+//! | Symbol | Code | Meaning |
+//! |---|---|---|
+//! | f(β̂) = ‖β̂‖² − β_M² | [`ConvexSet::f`] | convex function; ξ = {f ≤ 0} (E19) |
+//! | ∇f = 2β̂ | `grad` | its gradient |
+//! | Γ = diag(γⱼ) | `gamma` | adaptation rates |
+//! | β̂̇ (unprojected) | `raw` | Γ(τ + DI) |
+//!
+//! The standard rule removes the outward normal component of β̂̇ only on (or outside) the
+//! boundary *and* when β̂̇ points outwards, which is the rule the paper states in its own §I.A;
+//! the printed test β̂ᵀ∇f > 0 is almost always true (E20) and is kept as `PaperLiteral`.
+
+use crate::control::settings::ProjectionMode;
+use crate::math::{clamp, dot, norm2};
+
+/// A closed convex set for N estimates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ConvexSet<const N: usize> {
+    /// Ball ‖β̂‖ ≤ radius (the paper's ξ with f = ‖β̂‖² − β_M²).
+    Ball {
+        /// β_M > 0.
+        radius: f64,
+    },
+    /// Box lo ≤ β̂ ≤ hi component-wise.
+    Box {
+        /// Lower bounds.
+        lo: [f64; N],
+        /// Upper bounds.
+        hi: [f64; N],
+    },
+    /// No set (projection off): f ≡ −∞ in effect; reported as −1.
+    Unbounded,
+}
+
+impl<const N: usize> ConvexSet<N> {
+    /// The set's defining function: ‖β̂‖² − β_M² for a ball (E19: ξ = {f ≤ 0}); for a box the
+    /// largest bound violation max(lo − β̂, β̂ − hi) (≤ 0 inside). Spec §5 M8 uses this value.
+    pub fn f(&self, beta: &[f64; N]) -> f64 {
+        match self {
+            ConvexSet::Ball { radius } => norm2(beta) - radius * radius,
+            ConvexSet::Box { lo, hi } => {
+                let mut m = f64::NEG_INFINITY;
+                for i in 0..N {
+                    m = m.max(lo[i] - beta[i]).max(beta[i] - hi[i]);
+                }
+                m
+            }
+            ConvexSet::Unbounded => -1.0,
+        }
+    }
+
+    /// True when β̂ lies in the set.
+    pub fn contains(&self, beta: &[f64; N]) -> bool {
+        self.f(beta) <= 0.0
+    }
+
+    /// Discrete re-projection after an accepted step (spec §2.4): the nearest point of the
+    /// set (radial scaling for a ball, clamping for a box). Returns true when β̂ moved.
+    pub fn reproject(&self, beta: &mut [f64; N]) -> bool {
+        match self {
+            ConvexSet::Ball { radius } => {
+                let n2 = norm2(beta);
+                if n2 > radius * radius && n2.is_finite() {
+                    let s = radius / libm::sqrt(n2);
+                    for b in beta.iter_mut() {
+                        *b *= s;
+                    }
+                    // Rounding may leave ‖β̂‖ one ulp above β_M; shrink until inside so that
+                    // f ≤ 0 holds exactly (spec M8: max f ≤ 1e-12).
+                    while norm2(beta) > radius * radius {
+                        for b in beta.iter_mut() {
+                            *b *= 1.0 - f64::EPSILON;
+                        }
+                    }
+                    true
+                } else {
+                    false
+                }
+            }
+            ConvexSet::Box { lo, hi } => {
+                let mut moved = false;
+                for i in 0..N {
+                    let c = clamp(beta[i], lo[i], hi[i]);
+                    moved |= c != beta[i];
+                    beta[i] = c;
+                }
+                moved
+            }
+            ConvexSet::Unbounded => false,
+        }
+    }
+
+    /// Apply a projection operator to the unprojected update `raw` = Γ(τ + DI) at β̂.
+    /// Returns the projected update and whether the operator changed it.
+    ///
+    /// Eq. (32) with E20 (`Standard`), eq. (12) (the tangent-plane projection), KKK Lemma E.1
+    /// (`weighted`), and the Lavretsky–Gibson smooth operator (spec §6.4).
+    pub fn project(&self, mode: ProjectionMode, beta: &[f64; N], gamma: &[f64; N], raw: [f64; N]) -> ([f64; N], bool) {
+        match (self, mode) {
+            (_, ProjectionMode::Off) | (ConvexSet::Unbounded, _) => (raw, false),
+            (ConvexSet::Ball { radius }, mode) => project_ball(mode, *radius, beta, gamma, raw),
+            (ConvexSet::Box { lo, hi }, mode) => project_box(mode, lo, hi, beta, raw),
+        }
+    }
+}
+
+fn project_ball<const N: usize>(mode: ProjectionMode, radius: f64, beta: &[f64; N], gamma: &[f64; N], raw: [f64; N]) -> ([f64; N], bool) {
+    // ∇f = 2β̂; the factor 2 cancels in every ratio below, so β̂ itself is used.
+    let g2 = norm2(beta);
+    if !(g2 > 0.0) {
+        // At β̂ = 0 the ball's gradient vanishes; the origin is interior (radius > 0).
+        return (raw, false);
+    }
+    let r2 = radius * radius;
+    let outward = dot(beta, &raw);
+    let remove = |raw: [f64; N], scale: f64, weighted: bool| -> [f64; N] {
+        let mut out = raw;
+        if weighted {
+            // Γ∇f(∇fᵀβ̂̇)/(∇fᵀΓ∇f).
+            let mut den = 0.0;
+            for i in 0..N {
+                den += beta[i] * gamma[i] * beta[i];
+            }
+            if den > 0.0 {
+                for i in 0..N {
+                    out[i] -= scale * gamma[i] * beta[i] * outward / den;
+                }
+            }
+        } else {
+            for i in 0..N {
+                out[i] -= scale * beta[i] * outward / g2;
+            }
+        }
+        out
+    };
+    match mode {
+        ProjectionMode::Off => (raw, false),
+        ProjectionMode::PaperLiteral => {
+            // Printed condition β̂ᵀ∇f > 0: true for every β̂ ≠ 0, regardless of the direction
+            // of β̂̇ (E20). The radial component is removed inwards as well as outwards.
+            (remove(raw, 1.0, false), true)
+        }
+        ProjectionMode::Standard { weighted } => {
+            if g2 - r2 >= 0.0 && outward > 0.0 {
+                (remove(raw, 1.0, weighted), true)
+            } else {
+                (raw, false)
+            }
+        }
+        ProjectionMode::Smooth { eps } => {
+            // f_ε = ((1+ε)‖θ‖² − θ_max²)/(ε θ_max²): 0 on the inner sphere θ_max/√(1+ε),
+            // 1 on the outer sphere θ_max (spec §6.4).
+            let f_eps = ((1.0 + eps) * g2 - r2) / (eps * r2);
+            if f_eps > 0.0 && outward > 0.0 {
+                (remove(raw, f_eps, false), true)
+            } else {
+                (raw, false)
+            }
+        }
+    }
+}
+
+fn project_box<const N: usize>(mode: ProjectionMode, lo: &[f64; N], hi: &[f64; N], beta: &[f64; N], raw: [f64; N]) -> ([f64; N], bool) {
+    let mut out = raw;
+    let mut active = false;
+    for i in 0..N {
+        // A box is the intersection of 2N half-spaces, each with a constant gradient ±eᵢ, so
+        // the projection acts component-wise and weighting by Γ changes nothing.
+        let (l, h, b, r) = (lo[i], hi[i], beta[i], raw[i]);
+        let scale = match mode {
+            ProjectionMode::Off => 0.0,
+            // The literal ball test has no box analogue; the standard rule is used.
+            ProjectionMode::PaperLiteral | ProjectionMode::Standard { .. } => {
+                if (b >= h && r > 0.0) || (b <= l && r < 0.0) {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            ProjectionMode::Smooth { eps } => {
+                // Same layer construction as the ball, on the normalised coordinate
+                // s = (β̂ − centre)/half-width ∈ [−1, 1].
+                let c = 0.5 * (l + h);
+                let w = 0.5 * (h - l);
+                let s = (b - c) / w;
+                let f_eps = ((1.0 + eps) * s * s - 1.0) / eps;
+                if f_eps > 0.0 && s * r > 0.0 {
+                    f_eps
+                } else {
+                    0.0
+                }
+            }
+        };
+        if scale > 0.0 {
+            out[i] = r - scale * r;
+            active = true;
+        }
+    }
+    (out, active)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn standard_is_tangent_on_boundary_and_leaves_inward_alone() {
+        let set = ConvexSet::Ball { radius: 1.0 };
+        let beta = [0.6, 0.8, 0.0];
+        let g = [1.0, 2.0, 3.0];
+        let mode = ProjectionMode::Standard { weighted: false };
+        let (p, act) = set.project(mode, &beta, &g, [1.0, 1.0, 0.5]);
+        assert!(act);
+        assert!(dot(&p, &beta).abs() < 1e-15);
+        let inward = [-1.0, -1.0, 0.5];
+        assert_eq!(set.project(mode, &beta, &g, inward), (inward, false));
+        // Interior point: untouched whatever the direction.
+        let inner = [0.1, 0.1, 0.1];
+        assert_eq!(set.project(mode, &inner, &g, [5.0, 5.0, 5.0]).1, false);
+    }
+
+    #[test]
+    fn paper_literal_freezes_the_norm_even_inwards() {
+        let set = ConvexSet::Ball { radius: 1.0 };
+        let beta = [0.1, 0.0, 0.0];
+        let (p, act) = set.project(ProjectionMode::PaperLiteral, &beta, &[1.0; 3], [-1.0, 0.3, 0.0]);
+        assert!(act);
+        assert_eq!(p[0], 0.0);
+    }
+
+    #[test]
+    fn reprojection_lands_inside() {
+        let set = ConvexSet::Ball { radius: 0.0128 };
+        let mut b = [0.3, -0.2, 0.1];
+        assert!(set.reproject(&mut b));
+        assert!(set.f(&b) <= 0.0);
+        let bx = ConvexSet::Box { lo: [0.0, -1.0], hi: [2.0, 1.0] };
+        let mut c = [3.0, -4.0];
+        assert!(bx.reproject(&mut c));
+        assert_eq!(c, [2.0, -1.0]);
+    }
+}

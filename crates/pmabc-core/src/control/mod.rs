@@ -1,0 +1,316 @@
+//! Control laws and the one shape they all share.
+//!
+//! Every law is a struct built from a validated settings struct, with a continuous-time
+//! right-hand side [`ControlLaw::rhs`] `(t, measurement, controller state, reference) →
+//! (inputs, controller-state derivative)` that the simulator integrates together with the
+//! plant (RK4 evaluates it at every stage, spec §4.7), a post-step hook (the discrete
+//! re-projection, spec §2.4), and a discrete wrapper [`Discrete`] with `update(dt, …)`,
+//! `reset()` and `status()` for flight code.
+//!
+//! Truth that only a simulator has (true parameters for oracle signs, the plant's own
+//! accelerations) enters through one explicit argument, the [`Probe`]; flight code passes
+//! [`FlightProbe`], and [`Pmabc::for_flight`] refuses settings that would need more.
+
+pub mod adaptation;
+pub mod altitude;
+pub mod baseline;
+pub mod channel;
+pub mod pmabc;
+pub mod position;
+pub mod presets;
+pub mod settings;
+pub mod state;
+pub mod status;
+
+pub use baseline::{Backstepping, BacksteppingSettings};
+pub use pmabc::Pmabc;
+pub use presets::Preset;
+pub use settings::PmabcSettings;
+pub use state::{CtrlState, NC};
+pub use status::{Health, Status, StatusFlags};
+
+use crate::model::{PlantState, VehicleParams};
+
+/// A reference signal and its first two time derivatives.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Ref3 {
+    /// Value r.
+    pub r: f64,
+    /// First derivative ṙ.
+    pub rd: f64,
+    /// Second derivative r̈.
+    pub rdd: f64,
+}
+
+impl Ref3 {
+    /// A constant reference.
+    pub const fn hold(r: f64) -> Self {
+        Self { r, rd: 0.0, rdd: 0.0 }
+    }
+
+    fn is_finite(&self) -> bool {
+        self.r.is_finite() && self.rd.is_finite() && self.rdd.is_finite()
+    }
+}
+
+/// References for one evaluation.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Reference {
+    /// Altitude z_d [m].
+    pub z: Ref3,
+    /// Roll φ_d [rad]; ignored when `xy` is set (the position loop supplies it).
+    pub phi: Ref3,
+    /// Pitch θ_d [rad]; ignored when `xy` is set.
+    pub theta: Ref3,
+    /// Yaw ψ_d [rad].
+    pub psi: Ref3,
+    /// Position references (x_d, y_d) [m]; when present the position loop (44) computes the
+    /// roll and pitch references.
+    pub xy: Option<[Ref3; 2]>,
+}
+
+impl Reference {
+    /// True when every value is finite.
+    pub fn is_finite(&self) -> bool {
+        self.z.is_finite()
+            && self.phi.is_finite()
+            && self.theta.is_finite()
+            && self.psi.is_finite()
+            && self.xy.map_or(true, |[a, b]| a.is_finite() && b.is_finite())
+    }
+}
+
+/// What the controller measures: the full plant state (the paper's state feedback).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Measurement {
+    /// `[x, ẋ, y, ẏ, z, ż, φ, φ̇, θ, θ̇, ψ, ψ̇]`.
+    pub x: PlantState,
+}
+
+/// The physical truth, available only in simulation (oracle signs, metrics).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Truth {
+    /// β_φ = [I_x, I_y − I_z, I_m] [kg·m²] (spec §2.5).
+    pub beta_phi: [f64; 3],
+    /// β_θ = [I_y, I_z − I_x, I_m] [kg·m²] (spec §2.6, physical sign).
+    pub beta_theta: [f64; 3],
+    /// β_ψ = [I_z, I_x − I_y] [kg·m²] (spec §2.7).
+    pub beta_psi: [f64; 2],
+    /// Payload mass m_p [kg].
+    pub m_p: f64,
+}
+
+impl Truth {
+    /// The true parameters of a vehicle carrying payload `m_p`.
+    pub fn from_vehicle(p: &VehicleParams, m_p: f64) -> Self {
+        Self {
+            beta_phi: [p.ix, p.iy - p.iz, p.i_m],
+            beta_theta: [p.iy, p.iz - p.ix, p.i_m],
+            beta_psi: [p.iz, p.ix - p.iy],
+            m_p,
+        }
+    }
+}
+
+/// Commands for the plant.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Command {
+    /// U₁ [N], U₂, U₃, U₄ [N·m].
+    pub u: [f64; 4],
+    /// Ω_Φ [rad/s] as the controller evaluated it; the plant must use the same value
+    /// (spec §1.5 gap 4).
+    pub omega_phi: f64,
+}
+
+/// The plant's answer to a command inside one right-hand-side evaluation.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PlantResponse {
+    /// Plant accelerations [φ̈, θ̈, ψ̈, z̈] (the oracle acceleration source), if known.
+    pub accel: Option<[f64; 4]>,
+    /// True when the actuators saturated.
+    pub saturated: bool,
+}
+
+/// The explicit channel through which a simulator hands a controller what only it knows.
+///
+/// `respond` is called exactly once per [`ControlLaw::rhs`] call, after all four commands are
+/// known (spec §2.10 step 8), so a simulator can compute the plant derivative there and reuse
+/// it.
+pub trait Probe {
+    /// Apply the command to the plant and report its accelerations and saturation.
+    fn respond(&mut self, cmd: &Command) -> PlantResponse;
+    /// The truth at this instant, if this probe has it.
+    fn truth(&self) -> Option<Truth>;
+}
+
+/// The probe of flight code: no truth, no plant accelerations, and a saturation flag that the
+/// caller may set from its actuator feedback.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FlightProbe {
+    /// Whether the actuators currently saturate.
+    pub saturated: bool,
+}
+
+impl Probe for FlightProbe {
+    fn respond(&mut self, _cmd: &Command) -> PlantResponse {
+        PlantResponse { accel: None, saturated: self.saturated }
+    }
+    fn truth(&self) -> Option<Truth> {
+        None
+    }
+}
+
+/// Result of one right-hand-side evaluation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RhsOut {
+    /// Commands.
+    pub cmd: Command,
+    /// Controller-state derivative.
+    pub dxc: CtrlState,
+    /// Flags raised by this evaluation.
+    pub flags: StatusFlags,
+    /// The attitude references actually tracked (φ, θ, ψ), e.g. from the command filter.
+    pub att_ref: [Ref3; 3],
+}
+
+/// Adaptive estimates in a law's own parameterisation (for logs and metrics). Laws without
+/// a given estimate report their fixed value.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Estimates {
+    /// β̂_φ [kg·m²].
+    pub beta_phi: [f64; 3],
+    /// β̂_θ [kg·m²] (third entry in the law's own sign convention).
+    pub beta_theta: [f64; 3],
+    /// β̂_ψ [kg·m²].
+    pub beta_psi: [f64; 2],
+    /// ϱ̂_φ, ϱ̂_θ, ϱ̂_ψ [rad/s²].
+    pub rho: [f64; 3],
+    /// χ̂_φ, χ̂_θ.
+    pub chi: [f64; 2],
+    /// Lumped d̂_φ, d̂_θ, d̂_ψ [N·m].
+    pub d: [f64; 3],
+    /// β̂_z2 [kg].
+    pub beta_z2: f64,
+    /// m̂_p [kg].
+    pub m_p: f64,
+    /// m̂ = m_o + m̂_p [kg].
+    pub mass: f64,
+    /// Projection functions f(β̂) of roll, pitch, yaw (≤ 0 inside the set; spec §5 M8).
+    pub f: [f64; 3],
+    /// Mass-interval violation (≤ 0 inside).
+    pub f_mass: f64,
+}
+
+/// The shape every control law shares.
+pub trait ControlLaw {
+    /// Controller state at t = 0 (estimates at their initial values, filters at rest).
+    fn initial_state(&self) -> CtrlState;
+
+    /// The continuous-time law: commands and controller-state derivative at time `t` [s].
+    /// Never returns a non-finite command for finite inputs.
+    fn rhs<P: Probe>(&self, t: f64, meas: &Measurement, xc: &CtrlState, reference: &Reference, probe: &mut P) -> RhsOut;
+
+    /// Hook after each accepted integration step: the discrete re-projection of spec §2.4 and
+    /// the replacement of any non-finite state. Returns the flags it raised.
+    fn post_step(&self, xc: &mut CtrlState) -> StatusFlags;
+
+    /// Estimates in the law's own parameterisation.
+    fn estimates(&self, meas: &Measurement, xc: &CtrlState) -> Estimates;
+
+    /// The true values of the estimated parameters in the law's own parameterisation
+    /// (β_z2 = m_p/Δ_z, the pitch gyro sign), for logs and metrics.
+    fn expected(&self, meas: &Measurement, truth: &Truth) -> Estimates;
+}
+
+/// Discrete-time wrapper for flight code: owns the controller state, integrates it with
+/// forward Euler over each `update` period, and keeps the status.
+///
+/// ```
+/// use pmabc_core::control::{Discrete, Pmabc, PmabcSettings, Preset, Measurement, Reference, Ref3};
+/// use pmabc_core::model::VehicleParams;
+/// let p = VehicleParams::table1();
+/// let law = Pmabc::for_flight(PmabcSettings::preset(Preset::Practical, p)).unwrap();
+/// let mut ctl = Discrete::new(law);
+/// let mut meas = Measurement::default();
+/// meas.x[4] = 1.0; // hovering at z = 1 m
+/// let r = Reference { z: Ref3::hold(1.0), ..Default::default() };
+/// let cmd = ctl.update(0.002, &meas, &r);
+/// // Estimates start at 0, so U₁ = U_o = m_o·g exactly at the equilibrium.
+/// assert!((cmd.u[0] - p.m_o * p.g).abs() < 1e-12);
+/// assert_eq!(cmd.u[1..], [0.0; 3]);
+/// ```
+#[derive(Clone, Debug)]
+pub struct Discrete<C: ControlLaw> {
+    law: C,
+    xc: CtrlState,
+    t: f64,
+    status: Status,
+    probe: FlightProbe,
+}
+
+impl<C: ControlLaw> Discrete<C> {
+    /// Wrap a law; the state starts at [`ControlLaw::initial_state`].
+    pub fn new(law: C) -> Self {
+        let xc = law.initial_state();
+        Self { law, xc, t: 0.0, status: Status::default(), probe: FlightProbe::default() }
+    }
+
+    /// Back to the initial state, time 0, no flags.
+    pub fn reset(&mut self) {
+        self.xc = self.law.initial_state();
+        self.t = 0.0;
+        self.status = Status::default();
+    }
+
+    /// Tell the law whether the actuators saturate (for adaptation freeze, spec §6.6).
+    pub fn set_saturated(&mut self, saturated: bool) {
+        self.probe.saturated = saturated;
+    }
+
+    /// One control period of length `dt` [s]: evaluate the law at the current state, apply
+    /// forward Euler to the controller state, re-project. A non-finite new state is rejected
+    /// (the old one is kept, `NONFINITE_OUTPUT` raised); `dt` must be finite and > 0, else the
+    /// state is held.
+    pub fn update(&mut self, dt: f64, meas: &Measurement, reference: &Reference) -> Command {
+        let out = self.law.rhs(self.t, meas, &self.xc, reference, &mut self.probe);
+        let mut flags = out.flags;
+        if dt.is_finite() && dt > 0.0 {
+            let mut next = self.xc;
+            for i in 0..NC {
+                next[i] += dt * out.dxc[i];
+            }
+            if crate::math::all_finite(&next) {
+                flags |= self.law.post_step(&mut next);
+                self.xc = next;
+            } else {
+                flags |= StatusFlags::NONFINITE_OUTPUT;
+            }
+            self.t += dt;
+        } else {
+            flags |= StatusFlags::NONFINITE_INPUT;
+        }
+        self.status.flags = flags;
+        self.status.sticky |= flags;
+        out.cmd
+    }
+
+    /// Status of the last `update`.
+    pub fn status(&self) -> Status {
+        self.status
+    }
+
+    /// The controller state.
+    pub fn state(&self) -> &CtrlState {
+        &self.xc
+    }
+
+    /// The wrapped law.
+    pub fn law(&self) -> &C {
+        &self.law
+    }
+
+    /// Current estimates.
+    pub fn estimates(&self, meas: &Measurement) -> Estimates {
+        self.law.estimates(meas, &self.xc)
+    }
+}
