@@ -1,1 +1,18 @@
+//! # pmabc-sim
+//!
+//! The simulator around `pmabc-core`: integrators (fixed-step RK4 over the whole closed-loop
+//! state, adaptive Dormand–Prince 5(4) to check it), disturbances and events (eq. (45)
+//! sinusoid, payload pick-up/drop, gun recoil, user force/torque injection), scenario files,
+//! the runner, the metrics of spec §5 and the CSV/JSON outputs.
+#![deny(missing_docs)]
 
+pub mod closed_loop;
+pub mod config;
+pub mod disturbance;
+pub mod integrate;
+pub mod log;
+pub mod metrics;
+pub mod output;
+pub mod reference;
+pub mod runner;
+pub mod scenario;

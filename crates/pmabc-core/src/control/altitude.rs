@@ -76,8 +76,10 @@ pub struct Altitude {
     pub alpha_dot: AlphaDotForm,
     /// Projection operator for the mass interval.
     pub projection: ProjectionMode,
-    /// Mass bounds as a one-dimensional box.
+    /// Mass bounds as a one-dimensional box (`Unbounded` when the estimate is not projected).
     pub bounds: ConvexSet<1>,
+    /// The interval reported by spec §5 M8 (the bounds, or [0, m_p,max] when unbounded).
+    pub report: ConvexSet<1>,
 }
 
 impl Altitude {

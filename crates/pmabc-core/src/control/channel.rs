@@ -182,6 +182,7 @@ impl<const N: usize> Channel<N> {
         }
         let mut gamma = [0.0; N];
         gamma.copy_from_slice(&g.gamma[..N]);
+        // With projection off the set is only reported (M8), never enforced.
         let (beta_dot, active) = self.set.project(self.projection, &inp.beta_hat, &gamma, raw);
         flags.set_if(active, StatusFlags::PROJECTION_ACTIVE);
         let s_tilde = truth.map(|t| crate::math::sgn(t[0] - inp.beta_hat[0]));

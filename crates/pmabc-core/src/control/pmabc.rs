@@ -42,9 +42,9 @@ fn model_betas(p: &VehicleParams, pitch_sign: f64) -> ([f64; 3], [f64; 3], [f64;
 }
 
 fn set_for<const N: usize>(set: &ProjectionSet, proj: ProjectionMode, beta: &[f64; N], axis_inertia: f64, i_m: f64, gyro_sign: f64) -> ConvexSet<N> {
-    if matches!(proj, ProjectionMode::Off) {
-        return ConvexSet::Unbounded;
-    }
+    // The set is built even when projection is off: ABC does not project, but spec §5 M8
+    // reports where its estimates go relative to the compared preset's set.
+    let _ = proj;
     match *set {
         ProjectionSet::Ball { radius_factor } => ConvexSet::Ball { radius: radius_factor * norm(beta) },
         ProjectionSet::Box { beta1, beta2, beta3 } => {
@@ -114,9 +114,11 @@ impl Pmabc {
             nominal: [nom_psi[0], nom_psi[1]],
             literal_dir: [-1.0, -1.0],
         };
-        let bounds = match (s.mass_bounds, s.projection) {
-            (_, ProjectionMode::Off) | (MassBounds::None, _) => ConvexSet::Unbounded,
-            (MassBounds::Interval { lo, hi }, _) => ConvexSet::Box { lo: [lo], hi: [hi] },
+        // Mass interval: projected onto when bounds are set; reported (M8) against
+        // [0, m_p,max] when they are not (ABC).
+        let (bounds, report) = match s.mass_bounds {
+            MassBounds::None => (ConvexSet::Unbounded, ConvexSet::Box { lo: [0.0], hi: [settings.m_p_max] }),
+            MassBounds::Interval { lo, hi } => (ConvexSet::Box { lo: [lo], hi: [hi] }, ConvexSet::Box { lo: [lo], hi: [hi] }),
         };
         let alt = Altitude {
             gains: settings.altitude,
@@ -130,6 +132,7 @@ impl Pmabc {
             alpha_dot: s.alpha_dot,
             projection: s.projection,
             bounds,
+            report,
         };
         let pos = Position { gains: settings.position, alpha_dot: s.alpha_dot, mode: s.pos_to_angle };
         let mixer = Mixer::new(m, settings.omega_phi_def);
@@ -421,7 +424,7 @@ impl ControlLaw for Pmabc {
             m_p: self.alt.payload_hat(xc[BETA_Z2], dz),
             mass: self.alt.mass_hat(xc[BETA_Z2], dz),
             f: [self.roll.set.f(&bp), self.pitch.set.f(&bt), self.yaw.set.f(&by)],
-            f_mass: self.alt.bounds.f(&[xc[BETA_Z2]]),
+            f_mass: self.alt.report.f(&[xc[BETA_Z2]]),
         }
     }
 

@@ -137,9 +137,17 @@ fn project_ball<const N: usize>(mode: ProjectionMode, radius: f64, beta: &[f64; 
     match mode {
         ProjectionMode::Off => (raw, false),
         ProjectionMode::PaperLiteral => {
-            // Printed condition β̂ᵀ∇f > 0: true for every β̂ ≠ 0, regardless of the direction
-            // of β̂̇ (E20). The radial component is removed inwards as well as outwards.
-            (remove(raw, 1.0, false), true)
+            // Printed condition β̂ᵀ∇f > 0 (E20), applied at the boundary point Λ_b of Lemma 3
+            // (f ≥ 0), where it is always true: the radial component is removed inwards as well
+            // as outwards, regardless of the direction of β̂̇, so the estimate locks onto the
+            // sphere once it reaches it. This reading reproduces the spec's prototype evidence
+            // (§7: β̂_φ1, β̂_θ1 end at β_M); applied from the origin it would freeze ‖β̂‖ after
+            // the first step and let RK4's stage creep blow up (docs/errata.md, N1).
+            if g2 - r2 >= 0.0 {
+                (remove(raw, 1.0, false), true)
+            } else {
+                (raw, false)
+            }
         }
         ProjectionMode::Standard { weighted } => {
             if g2 - r2 >= 0.0 && outward > 0.0 {
@@ -151,7 +159,11 @@ fn project_ball<const N: usize>(mode: ProjectionMode, radius: f64, beta: &[f64; 
         ProjectionMode::Smooth { eps } => {
             // f_ε = ((1+ε)‖θ‖² − θ_max²)/(ε θ_max²): 0 on the inner sphere θ_max/√(1+ε),
             // 1 on the outer sphere θ_max (spec §6.4).
-            let f_eps = ((1.0 + eps) * g2 - r2) / (eps * r2);
+            // Clamped to 1 outside the outer sphere (docs/errata.md, N2): there the operator
+            // equals the standard one. Unclamped, an RK stage outside the ball makes it a stiff
+            // inward spring (f_ε = 34 at 2·θ_max), which blew up the practical preset at the
+            // recoil with the dirty-derivative DI.
+            let f_eps = (((1.0 + eps) * g2 - r2) / (eps * r2)).min(1.0);
             if f_eps > 0.0 && outward > 0.0 {
                 (remove(raw, f_eps, false), true)
             } else {
@@ -184,7 +196,7 @@ fn project_box<const N: usize>(mode: ProjectionMode, lo: &[f64; N], hi: &[f64; N
                 let c = 0.5 * (l + h);
                 let w = 0.5 * (h - l);
                 let s = (b - c) / w;
-                let f_eps = ((1.0 + eps) * s * s - 1.0) / eps;
+                let f_eps = (((1.0 + eps) * s * s - 1.0) / eps).min(1.0);
                 if f_eps > 0.0 && s * r > 0.0 {
                     f_eps
                 } else {
@@ -223,10 +235,13 @@ mod tests {
     #[test]
     fn paper_literal_freezes_the_norm_even_inwards() {
         let set = ConvexSet::Ball { radius: 1.0 };
-        let beta = [0.1, 0.0, 0.0];
+        let beta = [1.0, 0.0, 0.0];
         let (p, act) = set.project(ProjectionMode::PaperLiteral, &beta, &[1.0; 3], [-1.0, 0.3, 0.0]);
         assert!(act);
         assert_eq!(p[0], 0.0);
+        // Inside the ball the printed rule is inactive.
+        let inner = [0.1, 0.0, 0.0];
+        assert!(!set.project(ProjectionMode::PaperLiteral, &inner, &[1.0; 3], [-1.0, 0.3, 0.0]).1);
     }
 
     #[test]

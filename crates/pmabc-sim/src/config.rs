@@ -1,0 +1,192 @@
+//! The resolved, validated run configuration that the runner consumes.
+//!
+//! Scenario files (TOML, [`crate::scenario`]) are parsed, validated and resolved into a
+//! [`SimConfig`]; the runner never sees presets, overrides or file syntax. Everything here
+//! is plain data with SI units.
+
+use pmabc_core::control::{BacksteppingSettings, PmabcSettings};
+use pmabc_core::model::{ActuatorModel, OmegaPhiDef, PlantOptions, PlantState, VehicleParams};
+
+/// Sinusoidal angular-acceleration disturbance, eq. (45): ϱᵢ(t) = aᵢ·sin(ω t + phase).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sinusoid {
+    /// Amplitudes on roll, pitch, yaw [rad/s²] (paper: 1, 1, 1).
+    pub amplitude: [f64; 3],
+    /// Angular frequency ω [rad/s] (paper: 8π/25).
+    pub omega: f64,
+    /// Phase [rad] (paper: 0).
+    pub phase: f64,
+}
+
+/// How the recoil impulse is split between the roll and pitch axes (spec §4.3).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RecoilAxes {
+    /// w_φ = w_θ = 1: both axes get the full impulse, as printed in (1).
+    Both,
+    /// One barrel at an azimuth [rad]: w_φ = sin(az), w_θ = cos(az).
+    SingleGun {
+        /// Barrel azimuth [rad].
+        azimuth: f64,
+    },
+}
+
+/// One shot: a half-sine angular-deceleration pulse (spec §4.3).
+///
+/// `d_axis(t) = s_r·w_axis·(π·Δω_axis/(2T_r))·sin(π(t − t_r)/T_r)` on `[t_r, t_r + T_r]`,
+/// with `Δω_axis = h_g·m_g·v_g/I_axis` from the true vehicle, so `∫d dt = s_r·w_axis·Δω`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Recoil {
+    /// Firing time t_r [s] (paper: 0.4).
+    pub t0: f64,
+    /// Pulse width T_r [s] (spec [A]: 0.01).
+    pub width: f64,
+    /// Severity s_r [1] (spec [C]: 1).
+    pub severity: f64,
+    /// Axis weights.
+    pub axes: RecoilAxes,
+    /// Add the translational kick −(J/m)·pulse along the barrel (J = m_g·v_g); off in the paper.
+    pub translational: bool,
+}
+
+/// A payload event: from step index round(t/dt) on, the payload mass is `mass` (spec §4.4).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PayloadEvent {
+    /// Event time [s]; applied at the step boundary k = round(t/dt).
+    pub t: f64,
+    /// Payload mass from then on [kg] (0 = dropped).
+    pub mass: f64,
+}
+
+/// A constant or windowed user force/torque (the general injection API, for users' own
+/// disturbances).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Injection {
+    /// Start time [s].
+    pub t_start: f64,
+    /// End time [s] (exclusive; `f64::INFINITY` for "until the end").
+    pub t_end: f64,
+    /// Force in the inertial frame [N].
+    pub force: [f64; 3],
+    /// Torque about the body axes [N·m].
+    pub torque: [f64; 3],
+}
+
+/// All disturbances and events of a run.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Disturbances {
+    /// Eq. (45) sinusoid, if any.
+    pub sinusoid: Option<Sinusoid>,
+    /// Shots.
+    pub recoil: Vec<Recoil>,
+    /// Payload schedule, sorted by time.
+    pub payload: Vec<PayloadEvent>,
+    /// Initial payload mass [kg].
+    pub payload_initial: f64,
+    /// User force/torque injections.
+    pub injections: Vec<Injection>,
+}
+
+/// A smooth C² step: `from + (to − from)·s((t − t0)/T)` with the quintic
+/// s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ (spec §4.6), held before t0 and after t0 + T.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QuinticStep {
+    /// Value before the move.
+    pub from: f64,
+    /// Value after the move.
+    pub to: f64,
+    /// Start time [s].
+    pub t0: f64,
+    /// Duration T [s] (> 0).
+    pub duration: f64,
+}
+
+/// One scalar reference signal with analytic first and second derivatives.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Signal {
+    /// Constant.
+    Constant(f64),
+    /// `offset + amplitude·sin(ω t + phase)`.
+    Sine {
+        /// Amplitude.
+        amplitude: f64,
+        /// ω [rad/s].
+        omega: f64,
+        /// Phase [rad].
+        phase: f64,
+        /// Offset.
+        offset: f64,
+    },
+    /// A sequence of quintic moves (each starts where the previous ended).
+    Quintic(Vec<QuinticStep>),
+}
+
+/// References of a run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct References {
+    /// z_d [m].
+    pub z: Signal,
+    /// φ_d [rad] (ignored when `position` is set).
+    pub phi: Signal,
+    /// θ_d [rad] (ignored when `position` is set).
+    pub theta: Signal,
+    /// ψ_d [rad].
+    pub psi: Signal,
+    /// (x_d, y_d) [m]: when set, the position loop (44) supplies φ_d, θ_d (scenario S2).
+    pub position: Option<[Signal; 2]>,
+}
+
+/// Which control law flies.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ControllerConfig {
+    /// PMABC under resolved settings (any preset, including ABC).
+    Pmabc(PmabcSettings),
+    /// Non-adaptive backstepping with a nominal model.
+    Backstepping(BacksteppingSettings),
+}
+
+/// Integration scheme (spec §4.7).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum IntegratorConfig {
+    /// Fixed-step classical RK4 with step `dt`. Default.
+    Rk4,
+    /// Adaptive Dormand–Prince 5(4), for checking RK4; output still sampled every `dt`.
+    Dopri5 {
+        /// Relative tolerance.
+        rtol: f64,
+        /// Absolute tolerance.
+        atol: f64,
+    },
+}
+
+/// A complete, validated run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimConfig {
+    /// Scenario name (for logs and summaries).
+    pub name: String,
+    /// True vehicle.
+    pub vehicle: VehicleParams,
+    /// Plant options (ÿ sign).
+    pub plant: PlantOptions,
+    /// Actuator model.
+    pub actuator: ActuatorModel,
+    /// Ω_Φ sign convention of the plant (must match the controller's, spec §1.5 gap 3).
+    pub omega_phi_def: OmegaPhiDef,
+    /// Disturbances and events.
+    pub disturbances: Disturbances,
+    /// References.
+    pub references: References,
+    /// Controller.
+    pub controller: ControllerConfig,
+    /// Integrator.
+    pub integrator: IntegratorConfig,
+    /// Step [s] (spec: 1e-4).
+    pub dt: f64,
+    /// Duration [s] (spec: 10).
+    pub duration: f64,
+    /// Log every N steps (spec: 10).
+    pub log_every: u64,
+    /// Master seed for any randomness.
+    pub seed: u64,
+    /// Initial plant state.
+    pub initial_state: PlantState,
+}

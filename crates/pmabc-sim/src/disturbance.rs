@@ -1,0 +1,162 @@
+//! Disturbances and events (spec §4.2-4.4): the sinusoid (45), the recoil pulse, the payload
+//! schedule on integer step indices, and user force/torque injections.
+
+use crate::config::{Disturbances, Injection, PayloadEvent, Recoil, RecoilAxes, Sinusoid};
+use pmabc_core::model::{ExternalInputs, VehicleParams};
+use std::f64::consts::PI;
+
+impl Sinusoid {
+    /// Eq. (45): ϱᵢ(t) = aᵢ·sin(ωt + phase) [rad/s²].
+    pub fn eval(&self, t: f64) -> [f64; 3] {
+        let s = (self.omega * t + self.phase).sin();
+        [self.amplitude[0] * s, self.amplitude[1] * s, self.amplitude[2] * s]
+    }
+}
+
+impl Recoil {
+    /// Unit-integral half-sine shape p(t) = (π/(2T_r))·sin(π(t − t_r)/T_r) on [t_r, t_r + T_r]
+    /// [1/s]; ∫p dt = 1, and p starts and ends at 0 (spec §4.3).
+    pub fn shape(&self, t: f64) -> f64 {
+        let tau = t - self.t0;
+        if tau < 0.0 || tau > self.width {
+            0.0
+        } else {
+            PI / (2.0 * self.width) * (PI * tau / self.width).sin()
+        }
+    }
+
+    /// Axis weights (w_φ, w_θ).
+    pub fn weights(&self) -> [f64; 2] {
+        match self.axes {
+            RecoilAxes::Both => [1.0, 1.0],
+            RecoilAxes::SingleGun { azimuth } => [azimuth.sin(), azimuth.cos()],
+        }
+    }
+
+    /// Recoil decelerations d = Qχ on roll and pitch [rad/s²] (spec §4.3):
+    /// d_axis = s_r·w_axis·Δω_axis·p(t), Δω_axis = h_g·m_g·v_g/I_axis.
+    pub fn angular(&self, v: &VehicleParams, t: f64) -> [f64; 2] {
+        let p = self.shape(t);
+        if p == 0.0 {
+            return [0.0; 2];
+        }
+        let w = self.weights();
+        [
+            self.severity * w[0] * v.recoil_delta_omega(v.ix) * p,
+            self.severity * w[1] * v.recoil_delta_omega(v.iy) * p,
+        ]
+    }
+
+    /// Translational kick −s_r·J·p(t) along the barrel (J = m_g·v_g) in the inertial frame,
+    /// with the barrel along body x rotated by the azimuth and the current yaw ψ [N].
+    pub fn force(&self, v: &VehicleParams, psi: f64, t: f64) -> [f64; 3] {
+        if !self.translational {
+            return [0.0; 3];
+        }
+        let p = self.shape(t);
+        let az = match self.axes {
+            RecoilAxes::Both => 0.0,
+            RecoilAxes::SingleGun { azimuth } => azimuth,
+        };
+        let j = self.severity * v.m_g * v.v_g * p;
+        [-j * (psi + az).cos(), -j * (psi + az).sin(), 0.0]
+    }
+}
+
+impl Injection {
+    /// Whether the injection acts at time t: t_start ≤ t < t_end.
+    pub fn active(&self, t: f64) -> bool {
+        t >= self.t_start && t < self.t_end
+    }
+}
+
+/// The payload mass as a function of the integer step index (spec §4.4): an event at time
+/// t_e takes effect from step k_e = round(t_e/dt) on, so a jump falls exactly on a step
+/// boundary and never on an accumulated floating-point time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PayloadSchedule {
+    initial: f64,
+    steps: Vec<(u64, f64)>,
+}
+
+impl PayloadSchedule {
+    /// Build from the events (any order) and the step dt [s].
+    pub fn new(initial: f64, events: &[PayloadEvent], dt: f64) -> Self {
+        let mut steps: Vec<(u64, f64)> = events.iter().map(|e| ((e.t / dt).round() as u64, e.mass)).collect();
+        steps.sort_by_key(|s| s.0);
+        Self { initial, steps }
+    }
+
+    /// Payload mass m_p during step k (from t_k to t_{k+1}) [kg].
+    pub fn mass_at_step(&self, k: u64) -> f64 {
+        self.steps.iter().rev().find(|(ks, _)| *ks <= k).map_or(self.initial, |s| s.1)
+    }
+
+    /// Step indices at which the mass changes.
+    pub fn event_steps(&self) -> impl Iterator<Item = u64> + '_ {
+        self.steps.iter().map(|s| s.0)
+    }
+}
+
+impl Disturbances {
+    /// Everything acting on the plant at stage time `t` [s] with yaw `psi` [rad] (for the
+    /// recoil kick's direction).
+    pub fn external(&self, v: &VehicleParams, psi: f64, t: f64) -> ExternalInputs {
+        let mut ext = ExternalInputs::default();
+        if let Some(s) = &self.sinusoid {
+            ext.rho = s.eval(t);
+        }
+        for r in &self.recoil {
+            let d = r.angular(v, t);
+            ext.recoil[0] += d[0];
+            ext.recoil[1] += d[1];
+            let f = r.force(v, psi, t);
+            for i in 0..3 {
+                ext.force[i] += f[i];
+            }
+        }
+        for inj in &self.injections {
+            if inj.active(t) {
+                for i in 0..3 {
+                    ext.force[i] += inj.force[i];
+                    ext.torque[i] += inj.torque[i];
+                }
+            }
+        }
+        ext
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn recoil_impulse_is_severity_times_delta_omega() {
+        let v = VehicleParams::table1();
+        let r = Recoil { t0: 0.4, width: 0.01, severity: 1.0, axes: RecoilAxes::Both, translational: false };
+        // Simpson's rule over the pulse: exact to ~1e-10 for a half sine with 1000 panels.
+        let n = 1000;
+        let h = r.width / n as f64;
+        let mut s = 0.0;
+        for i in 0..=n {
+            let w = if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+            s += w * r.angular(&v, r.t0 + i as f64 * h)[0];
+        }
+        let impulse = s * h / 3.0;
+        assert!((impulse - 24.55).abs() < 0.01, "{impulse}");
+        // Peak 32.8 rad/s²·I ... the spec quotes the peak torque: I·π·Δω/(2T) = 32.8 N·m.
+        let peak = v.ix * r.angular(&v, 0.405)[0];
+        assert!((peak - 32.8).abs() < 0.1, "{peak}");
+    }
+
+    #[test]
+    fn payload_applies_at_rounded_step_index() {
+        // dt = 0.3 ms is not a binary fraction: 2.0/3e-4 = 6666.67 → step 6667.
+        let s = PayloadSchedule::new(0.0, &[PayloadEvent { t: 2.0, mass: 1.0 }, PayloadEvent { t: 5.0, mass: 0.0 }], 3e-4);
+        assert_eq!(s.mass_at_step(6666), 0.0);
+        assert_eq!(s.mass_at_step(6667), 1.0);
+        assert_eq!(s.mass_at_step(16666), 1.0);
+        assert_eq!(s.mass_at_step(16667), 0.0);
+    }
+}

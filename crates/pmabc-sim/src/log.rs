@@ -1,0 +1,127 @@
+//! The timeseries log: one CSV row every `log_every` steps (spec §4.7 "output").
+//!
+//! Columns (SI units, angles in rad): the plant state, references, commands, Ω_Φ, masses,
+//! the true disturbances, every adaptive estimate beside its true value, the projection
+//! functions, errors and flags. `x_ref`/`y_ref` are NaN when the scenario has no position
+//! reference. Numbers are written in Rust's shortest round-trip form, so a CSV re-read gives
+//! the same `f64` bit for bit.
+
+use crate::runner::{Observer, RunResult, StepView};
+use pmabc_core::model::idx;
+use std::io::Write;
+
+/// The CSV header, in column order.
+pub const COLUMNS: &[&str] = &[
+    "t", "x", "vx", "y", "vy", "z", "vz", "phi", "dphi", "theta", "dtheta", "psi", "dpsi",
+    "x_ref", "y_ref", "z_ref", "phi_ref", "theta_ref", "psi_ref",
+    "u1", "u2", "u3", "u4", "omega_phi", "mass", "mass_hat",
+    "rho_phi", "rho_theta", "rho_psi", "recoil_phi", "recoil_theta",
+    "beta_phi1_hat", "beta_phi1", "beta_phi2_hat", "beta_phi2", "beta_phi3_hat", "beta_phi3",
+    "beta_theta1_hat", "beta_theta1", "beta_theta2_hat", "beta_theta2", "beta_theta3_hat", "beta_theta3",
+    "beta_psi1_hat", "beta_psi1", "beta_psi2_hat", "beta_psi2",
+    "beta_z2_hat", "beta_z2", "m_p_hat", "m_p",
+    "rho_phi_hat", "rho_theta_hat", "rho_psi_hat",
+    "chi_phi_hat", "chi_phi", "chi_theta_hat", "chi_theta",
+    "d_phi_hat", "d_theta_hat", "d_psi_hat",
+    "f_phi", "f_theta", "f_psi", "f_mass",
+    "e_phi", "e_theta", "e_psi", "e_z",
+    "u1_applied", "u2_applied", "u3_applied", "u4_applied", "saturated", "flags",
+];
+
+/// CSV writer observer.
+pub struct CsvLog<W: Write> {
+    out: W,
+    every: u64,
+    q: f64,
+    row: Vec<f64>,
+    /// First I/O error, if any (observers cannot fail; the caller checks this at the end).
+    pub error: Option<std::io::Error>,
+}
+
+impl<W: Write> CsvLog<W> {
+    /// A log writing every `every` steps; `q` is the controller's recoil constant Q [m], used
+    /// to report the true χ = d/Q beside χ̂.
+    pub fn new(mut out: W, every: u64, q: f64) -> Self {
+        let error = writeln!(out, "{}", COLUMNS.join(",")).err();
+        Self { out, every: every.max(1), q, row: Vec::with_capacity(COLUMNS.len()), error }
+    }
+
+    /// Flush and return the writer.
+    pub fn into_inner(mut self) -> std::io::Result<W> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        self.out.flush()?;
+        Ok(self.out)
+    }
+
+    fn write_row(&mut self, v: &StepView<'_>) -> std::io::Result<()> {
+        let x = v.x;
+        let c = v.cap;
+        let (e, tr) = (v.est, v.truth);
+        let r = &mut self.row;
+        r.clear();
+        r.push(v.t);
+        r.extend_from_slice(x);
+        let (xr, yr) = c.reference.xy.map_or((f64::NAN, f64::NAN), |[a, b]| (a.r, b.r));
+        r.extend_from_slice(&[xr, yr, c.reference.z.r, c.att_ref[0].r, c.att_ref[1].r, c.att_ref[2].r]);
+        r.extend_from_slice(&c.cmd.u);
+        r.push(c.cmd.omega_phi);
+        r.push(v.cfg.vehicle.m_o + v.m_p);
+        r.push(e.mass);
+        r.extend_from_slice(&c.ext.rho);
+        r.extend_from_slice(&c.ext.recoil);
+        for j in 0..3 {
+            r.extend_from_slice(&[e.beta_phi[j], tr.beta_phi[j]]);
+        }
+        for j in 0..3 {
+            r.extend_from_slice(&[e.beta_theta[j], tr.beta_theta[j]]);
+        }
+        for j in 0..2 {
+            r.extend_from_slice(&[e.beta_psi[j], tr.beta_psi[j]]);
+        }
+        r.extend_from_slice(&[e.beta_z2, tr.beta_z2, e.m_p, tr.m_p]);
+        r.extend_from_slice(&e.rho);
+        let chi = |d: f64| if self.q != 0.0 { d / self.q } else { 0.0 };
+        r.extend_from_slice(&[e.chi[0], chi(c.ext.recoil[0]), e.chi[1], chi(c.ext.recoil[1])]);
+        r.extend_from_slice(&e.d);
+        r.extend_from_slice(&e.f);
+        r.push(e.f_mass);
+        r.extend_from_slice(&[
+            x[idx::PHI] - c.att_ref[0].r,
+            x[idx::THETA] - c.att_ref[1].r,
+            x[idx::PSI] - c.att_ref[2].r,
+            x[idx::Z] - c.reference.z.r,
+        ]);
+        r.extend_from_slice(&c.u_applied);
+        r.push(c.saturated as u8 as f64);
+        r.push(c.flags.0 as f64);
+        debug_assert_eq!(r.len(), COLUMNS.len());
+        let mut first = true;
+        for val in r.iter() {
+            if !first {
+                self.out.write_all(b",")?;
+            }
+            first = false;
+            write!(self.out, "{val}")?;
+        }
+        self.out.write_all(b"\n")
+    }
+}
+
+impl<W: Write> Observer for CsvLog<W> {
+    fn observe(&mut self, v: &StepView<'_>) {
+        if self.error.is_some() || v.k % self.every != 0 {
+            return;
+        }
+        if let Err(e) = self.write_row(v) {
+            self.error = Some(e);
+        }
+    }
+
+    fn finish(&mut self, _r: &RunResult) {
+        if self.error.is_none() {
+            self.error = self.out.flush().err();
+        }
+    }
+}

@@ -1,0 +1,138 @@
+//! Writing a run to a directory: `timeseries.csv` and `summary.json`, each written under a
+//! temporary name and renamed when complete, so an interrupted run never leaves a half file
+//! under the final name.
+
+use crate::config::{ControllerConfig, SimConfig};
+use crate::log::CsvLog;
+use crate::metrics::{Metrics, RunMetrics};
+use crate::runner::{run, ExitStatus, Observer, RunResult};
+use serde_json::json;
+use std::fs;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// What went wrong while writing a run.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    /// The controller settings were rejected.
+    #[error("invalid controller settings: {0}")]
+    Settings(String),
+    /// A file could not be written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+}
+
+/// The summary of a run (what `summary.json` holds).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunSummary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Controller description (`pmabc/corrected`-like).
+    pub controller: String,
+    /// Why the run ended.
+    pub status: ExitStatus,
+    /// The runner's result.
+    pub result: RunResult,
+    /// Metrics of spec §5.
+    pub metrics: RunMetrics,
+    /// Step [s].
+    pub dt: f64,
+    /// Requested duration [s].
+    pub duration: f64,
+}
+
+impl RunSummary {
+    /// The summary as JSON.
+    pub fn to_json(&self) -> serde_json::Value {
+        let flags: Vec<&str> = self.result.flags.names().collect();
+        json!({
+            "scenario": self.scenario,
+            "controller": self.controller,
+            "status": {
+                "kind": self.status.kind(),
+                "ok": self.status.is_ok(),
+                "message": self.status.to_string(),
+                "t": self.status.time(),
+            },
+            "duration": self.duration,
+            "dt": self.dt,
+            "steps": self.result.steps,
+            "t_end": self.result.t_end,
+            "wall_time_s": self.result.wall_s,
+            "steps_per_s": if self.result.wall_s > 0.0 { self.result.steps as f64 / self.result.wall_s } else { 0.0 },
+            "flags": flags,
+            "metrics": self.metrics,
+        })
+    }
+}
+
+/// A short description of the controller of a configuration.
+pub fn controller_label(cfg: &SimConfig) -> String {
+    match &cfg.controller {
+        ControllerConfig::Pmabc(_) => "pmabc".to_string(),
+        ControllerConfig::Backstepping(_) => "backstepping".to_string(),
+    }
+}
+
+/// Write `bytes` to `path` atomically: a sibling temporary file, fsync, rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    let tmp = tmp_name(path);
+    let io = |source| OutputError::Io { path: path.to_path_buf(), source };
+    let mut f = fs::File::create(&tmp).map_err(io)?;
+    f.write_all(bytes).map_err(io)?;
+    f.sync_all().map_err(io)?;
+    fs::rename(&tmp, path).map_err(io)
+}
+
+fn tmp_name(path: &Path) -> PathBuf {
+    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+    name.push(".partial");
+    path.with_file_name(name)
+}
+
+/// Q of the configuration's controller (for the χ column).
+fn recoil_q(cfg: &SimConfig) -> f64 {
+    match &cfg.controller {
+        ControllerConfig::Pmabc(s) => s.model.q(s.q_def),
+        ControllerConfig::Backstepping(s) => s.model.q(pmabc_core::model::QDef::Eq3),
+    }
+}
+
+/// Run a configuration and write `dir/timeseries.csv` and `dir/summary.json`.
+pub fn run_to_dir(cfg: &SimConfig, dir: &Path) -> Result<RunSummary, OutputError> {
+    fs::create_dir_all(dir).map_err(|source| OutputError::Io { path: dir.to_path_buf(), source })?;
+    let csv_path = dir.join("timeseries.csv");
+    let tmp = tmp_name(&csv_path);
+    let io = |p: &Path| {
+        let p = p.to_path_buf();
+        move |source| OutputError::Io { path: p, source }
+    };
+    let file = fs::File::create(&tmp).map_err(io(&csv_path))?;
+    let mut log = CsvLog::new(BufWriter::with_capacity(1 << 20, file), cfg.log_every, recoil_q(cfg));
+    let mut metrics = Metrics::new(cfg);
+    let result = {
+        let mut obs: [&mut dyn Observer; 2] = [&mut log, &mut metrics];
+        run(cfg, &mut obs).map_err(|e| OutputError::Settings(e.to_string()))?
+    };
+    let w = log.into_inner().map_err(io(&csv_path))?;
+    let file = w.into_inner().map_err(|e| OutputError::Io { path: csv_path.clone(), source: e.into_error() })?;
+    file.sync_all().map_err(io(&csv_path))?;
+    fs::rename(&tmp, &csv_path).map_err(io(&csv_path))?;
+    let summary = RunSummary {
+        scenario: cfg.name.clone(),
+        controller: controller_label(cfg),
+        status: result.status.clone(),
+        result,
+        metrics: metrics.into_result(),
+        dt: cfg.dt,
+        duration: cfg.duration,
+    };
+    let json = serde_json::to_vec_pretty(&summary.to_json()).expect("summary serialises");
+    write_atomic(&dir.join("summary.json"), &json)?;
+    Ok(summary)
+}
