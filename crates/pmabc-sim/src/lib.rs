@@ -6,11 +6,13 @@
 //! the runner, the metrics of spec §5 and the CSV/JSON outputs.
 #![deny(missing_docs)]
 
+pub mod claims;
 pub mod closed_loop;
 pub mod config;
 pub mod disturbance;
 pub mod integrate;
 pub mod log;
+pub mod lyapunov;
 pub mod metrics;
 pub mod output;
 pub mod reference;

@@ -1,0 +1,50 @@
+//! Shared helpers of the scenario integration tests: built-in scenarios by name, preset
+//! switching exactly as `pmabc run NAME --preset P` does, and runs with metrics.
+#![allow(dead_code)]
+
+use pmabc_core::control::{ControlLaw, PmabcSettings, Preset};
+use pmabc_sim::claims::Outcome;
+use pmabc_sim::config::{ControllerConfig, SimConfig};
+use pmabc_sim::metrics::Metrics;
+use pmabc_sim::runner::{run, run_law, Observer};
+
+/// A built-in scenario, resolved.
+pub fn config(name: &str) -> SimConfig {
+    pmabc_sim::scenario::builtin_config(name).unwrap_or_else(|e| panic!("built-in {name}: {e}"))
+}
+
+/// The same scenario under another preset (and the preset's plant ÿ sign).
+pub fn with_preset(mut cfg: SimConfig, p: Preset) -> SimConfig {
+    let model = match &cfg.controller {
+        ControllerConfig::Pmabc(s) => s.model,
+        ControllerConfig::Backstepping(s) => s.model,
+    };
+    cfg.controller = ControllerConfig::Pmabc(PmabcSettings::preset(p, model));
+    cfg.plant.y_accel = p.plant_y_accel();
+    cfg
+}
+
+/// Run with metrics.
+pub fn outcome(cfg: &SimConfig) -> Outcome {
+    let mut m = Metrics::new(cfg);
+    let r = {
+        let mut o: [&mut dyn Observer; 1] = [&mut m];
+        run(cfg, &mut o).expect("valid settings")
+    };
+    Outcome { status: r.status, metrics: m.into_result() }
+}
+
+/// Run a given law with extra observers and metrics.
+pub fn outcome_law<C: ControlLaw>(cfg: &SimConfig, law: &C, extra: &mut dyn Observer) -> Outcome {
+    let mut m = Metrics::new(cfg);
+    let r = {
+        let mut o: [&mut dyn Observer; 2] = [&mut m, extra];
+        run_law(cfg, law, &mut o)
+    };
+    Outcome { status: r.status, metrics: m.into_result() }
+}
+
+/// Relative agreement |a − b| ≤ tol·|b|.
+pub fn close(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol * b.abs()
+}

@@ -1,0 +1,89 @@
+//! Integrator invariants on the paper's plant: RK4's fourth-order convergence on a smooth
+//! open-loop case, and event timing on integer step indices (spec §4.4).
+
+mod common;
+use common::*;
+use pmabc_core::model::{plant, ExternalInputs, PlantOptions, PlantState, VehicleParams};
+use pmabc_sim::integrate::{rk4_step, Dopri5, System};
+use pmabc_sim::runner::{run, Observer, StepView};
+
+/// Open-loop plant with constant commands slightly off hover, a gyroscopic Ω_Φ and a smooth
+/// external torque: every coupling of eq. (3) is active and the solution is smooth.
+struct OpenLoop {
+    v: VehicleParams,
+}
+
+impl System<12> for OpenLoop {
+    fn rhs(&mut self, t: f64, x: &PlantState) -> PlantState {
+        let mut v = self.v;
+        v.iz = 1.5 * v.ix; // asymmetric so that a₁, a₃, a₅ ≠ 0
+        let c = v.coeffs();
+        let u = [1.02 * v.m_o * v.g, 0.002, -0.001, 0.0005];
+        let ext = ExternalInputs { rho: [0.5 * t.sin(), 0.3 * (2.0 * t).cos(), 0.1], ..Default::default() };
+        plant::derivative(&c, &v, &PlantOptions::default(), v.m_o, x, &u, 300.0, &ext)
+    }
+}
+
+fn rk4_error(h: f64, reference: &PlantState, t_end: f64) -> f64 {
+    let mut sys = OpenLoop { v: VehicleParams::table1() };
+    let n = (t_end / h).round() as usize;
+    let mut x = [0.0; 12];
+    x[7] = 0.3;
+    x[9] = -0.2;
+    x[11] = 0.1;
+    for k in 0..n {
+        x = rk4_step(&mut sys, k as f64 * h, &x, h);
+    }
+    x.iter().zip(reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+}
+
+#[test]
+fn rk4_error_falls_sixteenfold_when_dt_halves() {
+    let t_end = 1.0;
+    let mut x0 = [0.0; 12];
+    x0[7] = 0.3;
+    x0[9] = -0.2;
+    x0[11] = 0.1;
+    let mut d = Dopri5::new(1e-13, 1e-15, 1e-4);
+    let reference = d.integrate(&mut OpenLoop { v: VehicleParams::table1() }, 0.0, &x0, t_end).unwrap();
+    let e1 = rk4_error(0.02, &reference, t_end);
+    let e2 = rk4_error(0.01, &reference, t_end);
+    let e3 = rk4_error(0.005, &reference, t_end);
+    // Fourth order: ratio 2⁴ = 16 in the asymptotic range; allow ±15 % for the higher-order
+    // terms at these step sizes (the reference error is < 1e-11, far below e3).
+    for (a, b) in [(e1, e2), (e2, e3)] {
+        let r = a / b;
+        assert!((r - 16.0).abs() < 2.4, "ratio {r} ({a:e} / {b:e})");
+    }
+}
+
+struct MassAt {
+    changes: Vec<(u64, f64)>,
+    last: f64,
+}
+
+impl Observer for MassAt {
+    fn observe(&mut self, v: &StepView<'_>) {
+        if v.m_p != self.last {
+            self.changes.push((v.k, v.m_p));
+            self.last = v.m_p;
+        }
+    }
+}
+
+#[test]
+fn payload_changes_at_the_rounded_step_index_for_non_binary_dt() {
+    for dt in [3e-4, 1e-4, 7e-5] {
+        let mut cfg = config("S1");
+        cfg.dt = dt;
+        cfg.duration = 5.5;
+        let mut m = MassAt { changes: vec![], last: 0.0 };
+        {
+            let mut o: [&mut dyn Observer; 1] = [&mut m];
+            run(&cfg, &mut o).unwrap();
+        }
+        let k2 = (2.0f64 / dt).round() as u64;
+        let k5 = (5.0f64 / dt).round() as u64;
+        assert_eq!(m.changes, vec![(k2, 1.0), (k5, 0.0)], "dt = {dt}");
+    }
+}
