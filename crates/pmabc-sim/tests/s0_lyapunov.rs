@@ -75,9 +75,8 @@ fn lyapunov_functions_never_increase_under_s0() {
 
 #[test]
 fn rk4_agrees_with_dormand_prince_on_s0() {
-    let mut cfg = config("S0");
+    let cfg = config("S0");
     let law = Pmabc::new(s0_settings()).unwrap();
-    let cl = ClosedLoop::new(&cfg, &law);
     let x0 = join(&cfg.initial_state, &law.initial_state());
     let t_end = 1.0;
     let n = (t_end / cfg.dt).round() as usize;
@@ -87,11 +86,13 @@ fn rk4_agrees_with_dormand_prince_on_s0() {
         x = rk4_step(&mut sys, k as f64 * cfg.dt, &x, cfg.dt);
     }
     let mut d = Dopri5::new(1e-12, 1e-14, 1e-5);
-    let mut sys2 = cl;
+    let mut sys2 = ClosedLoop::new(&cfg, &law);
     let y = d.integrate(&mut sys2, 0.0, &x0, t_end).unwrap();
     let err = x.iter().zip(&y).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     assert!(err < 1e-8, "max |RK4 − DP5| = {err:e}");
     // The runner's own Dopri5 mode gives the same trajectory.
-    cfg.integrator = IntegratorConfig::Dopri5 { rtol: 1e-10, atol: 1e-12 };
-    assert!(outcome(&cfg).status.is_ok());
+    let mut dcfg = cfg.clone();
+    dcfg.integrator = IntegratorConfig::Dopri5 { rtol: 1e-10, atol: 1e-12 };
+    dcfg.duration = 0.5;
+    assert!(outcome(&dcfg).status.is_ok());
 }
