@@ -10,7 +10,8 @@ use pmabc_sim::runner::{run, run_law, Observer};
 
 /// A built-in scenario, resolved.
 pub fn config(name: &str) -> SimConfig {
-    pmabc_sim::scenario::builtin_config(name).unwrap_or_else(|e| panic!("built-in {name}: {e}"))
+    let b = pmabc_sim::scenario::builtin(name).unwrap_or_else(|| panic!("no built-in {name}"));
+    b.scenario().resolve().unwrap_or_else(|e| panic!("built-in {name}: {e}"))
 }
 
 /// The same scenario under another preset (and the preset's plant ÿ sign).
