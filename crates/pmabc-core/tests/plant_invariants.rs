@@ -460,8 +460,8 @@ proptest! {
         let feasible = mine.iter().all(|v| *v >= lo && *v <= hi);
         prop_assert_eq!(out.saturated, !feasible);
         if feasible {
-            for i in 0..4 {
-                prop_assert!((out.u[i] - u[i]).abs() <= 1e-12 * (1.0 + u[i].abs() + u1), "U{}", i + 1);
+            for (i, (got, want)) in out.u.iter().zip(u.iter()).enumerate() {
+                prop_assert!((got - want).abs() <= 1e-12 * (1.0 + want.abs() + u1), "U{}", i + 1);
             }
         }
         // Ideal is always the identity.
