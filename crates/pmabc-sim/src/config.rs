@@ -190,3 +190,25 @@ pub struct SimConfig {
     /// Initial plant state.
     pub initial_state: PlantState,
 }
+
+impl SimConfig {
+    /// The recoil constant Q [m] of the configuration's controller (for reporting χ = d/Q).
+    pub fn controller_q(&self) -> f64 {
+        match &self.controller {
+            ControllerConfig::Pmabc(s) => s.model.q(s.q_def),
+            ControllerConfig::Backstepping(s) => s.model.q(pmabc_core::model::QDef::Eq3),
+        }
+    }
+
+    /// The same run under another PMABC preset, with the preset's plant ÿ sign (what
+    /// `pmabc run NAME --preset P` does). The controller's model is kept.
+    pub fn with_preset(mut self, preset: pmabc_core::control::Preset) -> Self {
+        let model = match &self.controller {
+            ControllerConfig::Pmabc(s) => s.model,
+            ControllerConfig::Backstepping(s) => s.model,
+        };
+        self.controller = ControllerConfig::Pmabc(PmabcSettings::preset(preset, model));
+        self.plant.y_accel = preset.plant_y_accel();
+        self
+    }
+}

@@ -18,3 +18,4 @@ pub mod output;
 pub mod reference;
 pub mod runner;
 pub mod scenario;
+pub mod study;

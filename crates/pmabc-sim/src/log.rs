@@ -12,21 +12,142 @@ use std::io::Write;
 
 /// The CSV header, in column order.
 pub const COLUMNS: &[&str] = &[
-    "t", "x", "vx", "y", "vy", "z", "vz", "phi", "dphi", "theta", "dtheta", "psi", "dpsi",
-    "x_ref", "y_ref", "z_ref", "phi_ref", "theta_ref", "psi_ref",
-    "u1", "u2", "u3", "u4", "omega_phi", "mass", "mass_hat",
-    "rho_phi", "rho_theta", "rho_psi", "recoil_phi", "recoil_theta",
-    "beta_phi1_hat", "beta_phi1", "beta_phi2_hat", "beta_phi2", "beta_phi3_hat", "beta_phi3",
-    "beta_theta1_hat", "beta_theta1", "beta_theta2_hat", "beta_theta2", "beta_theta3_hat", "beta_theta3",
-    "beta_psi1_hat", "beta_psi1", "beta_psi2_hat", "beta_psi2",
-    "beta_z2_hat", "beta_z2", "m_p_hat", "m_p",
-    "rho_phi_hat", "rho_theta_hat", "rho_psi_hat",
-    "chi_phi_hat", "chi_phi", "chi_theta_hat", "chi_theta",
-    "d_phi_hat", "d_theta_hat", "d_psi_hat",
-    "f_phi", "f_theta", "f_psi", "f_mass",
-    "e_phi", "e_theta", "e_psi", "e_z",
-    "u1_applied", "u2_applied", "u3_applied", "u4_applied", "saturated", "flags",
+    "t",
+    "x",
+    "vx",
+    "y",
+    "vy",
+    "z",
+    "vz",
+    "phi",
+    "dphi",
+    "theta",
+    "dtheta",
+    "psi",
+    "dpsi",
+    "x_ref",
+    "y_ref",
+    "z_ref",
+    "phi_ref",
+    "theta_ref",
+    "psi_ref",
+    "u1",
+    "u2",
+    "u3",
+    "u4",
+    "omega_phi",
+    "mass",
+    "mass_hat",
+    "rho_phi",
+    "rho_theta",
+    "rho_psi",
+    "recoil_phi",
+    "recoil_theta",
+    "beta_phi1_hat",
+    "beta_phi1",
+    "beta_phi2_hat",
+    "beta_phi2",
+    "beta_phi3_hat",
+    "beta_phi3",
+    "beta_theta1_hat",
+    "beta_theta1",
+    "beta_theta2_hat",
+    "beta_theta2",
+    "beta_theta3_hat",
+    "beta_theta3",
+    "beta_psi1_hat",
+    "beta_psi1",
+    "beta_psi2_hat",
+    "beta_psi2",
+    "beta_z2_hat",
+    "beta_z2",
+    "m_p_hat",
+    "m_p",
+    "rho_phi_hat",
+    "rho_theta_hat",
+    "rho_psi_hat",
+    "chi_phi_hat",
+    "chi_phi",
+    "chi_theta_hat",
+    "chi_theta",
+    "d_phi_hat",
+    "d_theta_hat",
+    "d_psi_hat",
+    "f_phi",
+    "f_theta",
+    "f_psi",
+    "f_mass",
+    "e_phi",
+    "e_theta",
+    "e_psi",
+    "e_z",
+    "u1_applied",
+    "u2_applied",
+    "u3_applied",
+    "u4_applied",
+    "saturated",
+    "flags",
 ];
+
+/// One log row (the values of [`COLUMNS`], in order) for an observed step; `q` is the
+/// controller's recoil constant Q [m], used to report the true χ = d/Q beside χ̂.
+pub fn fill_row(r: &mut Vec<f64>, v: &StepView<'_>, q: f64) {
+    let x = v.x;
+    let c = v.cap;
+    let (e, tr) = (v.est, v.truth);
+    r.clear();
+    r.push(v.t);
+    r.extend_from_slice(x);
+    let (xr, yr) = c
+        .reference
+        .xy
+        .map_or((f64::NAN, f64::NAN), |[a, b]| (a.r, b.r));
+    r.extend_from_slice(&[
+        xr,
+        yr,
+        c.reference.z.r,
+        c.att_ref[0].r,
+        c.att_ref[1].r,
+        c.att_ref[2].r,
+    ]);
+    r.extend_from_slice(&c.cmd.u);
+    r.push(c.cmd.omega_phi);
+    r.push(v.cfg.vehicle.m_o + v.m_p);
+    r.push(e.mass);
+    r.extend_from_slice(&c.ext.rho);
+    r.extend_from_slice(&c.ext.recoil);
+    for j in 0..3 {
+        r.extend_from_slice(&[e.beta_phi[j], tr.beta_phi[j]]);
+    }
+    for j in 0..3 {
+        r.extend_from_slice(&[e.beta_theta[j], tr.beta_theta[j]]);
+    }
+    for j in 0..2 {
+        r.extend_from_slice(&[e.beta_psi[j], tr.beta_psi[j]]);
+    }
+    r.extend_from_slice(&[e.beta_z2, tr.beta_z2, e.m_p, tr.m_p]);
+    r.extend_from_slice(&e.rho);
+    let chi = |d: f64| if q != 0.0 { d / q } else { 0.0 };
+    r.extend_from_slice(&[
+        e.chi[0],
+        chi(c.ext.recoil[0]),
+        e.chi[1],
+        chi(c.ext.recoil[1]),
+    ]);
+    r.extend_from_slice(&e.d);
+    r.extend_from_slice(&e.f);
+    r.push(e.f_mass);
+    r.extend_from_slice(&[
+        x[idx::PHI] - c.att_ref[0].r,
+        x[idx::THETA] - c.att_ref[1].r,
+        x[idx::PSI] - c.att_ref[2].r,
+        x[idx::Z] - c.reference.z.r,
+    ]);
+    r.extend_from_slice(&c.u_applied);
+    r.push(c.saturated as u8 as f64);
+    r.push(c.flags.0 as f64);
+    debug_assert_eq!(r.len(), COLUMNS.len());
+}
 
 /// CSV writer observer.
 pub struct CsvLog<W: Write> {
@@ -43,7 +164,13 @@ impl<W: Write> CsvLog<W> {
     /// to report the true χ = d/Q beside χ̂.
     pub fn new(mut out: W, every: u64, q: f64) -> Self {
         let error = writeln!(out, "{}", COLUMNS.join(",")).err();
-        Self { out, every: every.max(1), q, row: Vec::with_capacity(COLUMNS.len()), error }
+        Self {
+            out,
+            every: every.max(1),
+            q,
+            row: Vec::with_capacity(COLUMNS.len()),
+            error,
+        }
     }
 
     /// Flush and return the writer.
@@ -56,47 +183,8 @@ impl<W: Write> CsvLog<W> {
     }
 
     fn write_row(&mut self, v: &StepView<'_>) -> std::io::Result<()> {
-        let x = v.x;
-        let c = v.cap;
-        let (e, tr) = (v.est, v.truth);
-        let r = &mut self.row;
-        r.clear();
-        r.push(v.t);
-        r.extend_from_slice(x);
-        let (xr, yr) = c.reference.xy.map_or((f64::NAN, f64::NAN), |[a, b]| (a.r, b.r));
-        r.extend_from_slice(&[xr, yr, c.reference.z.r, c.att_ref[0].r, c.att_ref[1].r, c.att_ref[2].r]);
-        r.extend_from_slice(&c.cmd.u);
-        r.push(c.cmd.omega_phi);
-        r.push(v.cfg.vehicle.m_o + v.m_p);
-        r.push(e.mass);
-        r.extend_from_slice(&c.ext.rho);
-        r.extend_from_slice(&c.ext.recoil);
-        for j in 0..3 {
-            r.extend_from_slice(&[e.beta_phi[j], tr.beta_phi[j]]);
-        }
-        for j in 0..3 {
-            r.extend_from_slice(&[e.beta_theta[j], tr.beta_theta[j]]);
-        }
-        for j in 0..2 {
-            r.extend_from_slice(&[e.beta_psi[j], tr.beta_psi[j]]);
-        }
-        r.extend_from_slice(&[e.beta_z2, tr.beta_z2, e.m_p, tr.m_p]);
-        r.extend_from_slice(&e.rho);
-        let chi = |d: f64| if self.q != 0.0 { d / self.q } else { 0.0 };
-        r.extend_from_slice(&[e.chi[0], chi(c.ext.recoil[0]), e.chi[1], chi(c.ext.recoil[1])]);
-        r.extend_from_slice(&e.d);
-        r.extend_from_slice(&e.f);
-        r.push(e.f_mass);
-        r.extend_from_slice(&[
-            x[idx::PHI] - c.att_ref[0].r,
-            x[idx::THETA] - c.att_ref[1].r,
-            x[idx::PSI] - c.att_ref[2].r,
-            x[idx::Z] - c.reference.z.r,
-        ]);
-        r.extend_from_slice(&c.u_applied);
-        r.push(c.saturated as u8 as f64);
-        r.push(c.flags.0 as f64);
-        debug_assert_eq!(r.len(), COLUMNS.len());
+        fill_row(&mut self.row, v, self.q);
+        let r = &self.row;
         let mut first = true;
         for val in r.iter() {
             if !first {
@@ -122,6 +210,57 @@ impl<W: Write> Observer for CsvLog<W> {
     fn finish(&mut self, _r: &RunResult) {
         if self.error.is_none() {
             self.error = self.out.flush().err();
+        }
+    }
+}
+
+/// An in-memory log with the same columns as the CSV (for figures and the Python bindings).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Trace {
+    /// One row per logged step, values in [`COLUMNS`] order.
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl Trace {
+    /// Index of a column.
+    pub fn column_index(name: &str) -> Option<usize> {
+        COLUMNS.iter().position(|c| *c == name)
+    }
+
+    /// One column as a vector (empty when the name is unknown).
+    pub fn column(&self, name: &str) -> Vec<f64> {
+        match Self::column_index(name) {
+            Some(i) => self.rows.iter().map(|r| r[i]).collect(),
+            None => Vec::new(),
+        }
+    }
+}
+
+/// Observer filling a [`Trace`] every `every` steps.
+pub struct TraceRecorder {
+    every: u64,
+    q: f64,
+    /// The trace so far.
+    pub trace: Trace,
+}
+
+impl TraceRecorder {
+    /// A recorder logging every `every` steps with recoil constant `q` (see [`fill_row`]).
+    pub fn new(every: u64, q: f64) -> Self {
+        Self {
+            every: every.max(1),
+            q,
+            trace: Trace::default(),
+        }
+    }
+}
+
+impl Observer for TraceRecorder {
+    fn observe(&mut self, v: &StepView<'_>) {
+        if v.k % self.every == 0 {
+            let mut row = Vec::with_capacity(COLUMNS.len());
+            fill_row(&mut row, v, self.q);
+            self.trace.rows.push(row);
         }
     }
 }

@@ -4,10 +4,15 @@
 //! Under S0 (no disturbance, no recoil, no payload, DI and projection off) the analytic
 //! derivative is V̇ = −c₁z_a² − c₂z_r² ≤ 0, so V must never increase beyond integration error.
 
-use crate::runner::{Observer, StepView};
+use crate::config::{ControllerConfig, SimConfig};
+use crate::runner::{run_law, run_law_with, ExitStatus, Limits, Observer, StepView};
 use pmabc_core::control::channel::errors;
-use pmabc_core::control::settings::AltitudeStructure;
-use pmabc_core::control::Pmabc;
+use pmabc_core::control::settings::{AltitudeStructure, SettingsError};
+use pmabc_core::control::state::BETA_Z2;
+use pmabc_core::control::{
+    ControlLaw, CtrlState, Estimates, Measurement, Pmabc, Probe, Reference, RhsOut, StatusFlags,
+    Truth,
+};
 use pmabc_core::model::idx;
 use serde::Serialize;
 
@@ -33,7 +38,15 @@ impl LyapunovMonitor {
     /// Monitor a PMABC law.
     pub fn new(law: Pmabc) -> Self {
         let unified = law.settings().switches.alt_structure == AltitudeStructure::Unified;
-        Self { law, last: None, report: LyapunovReport { max_rel_increase: [f64::NEG_INFINITY; 4], altitude_monitored: unified, ..Default::default() } }
+        Self {
+            law,
+            last: None,
+            report: LyapunovReport {
+                max_rel_increase: [f64::NEG_INFINITY; 4],
+                altitude_monitored: unified,
+                ..Default::default()
+            },
+        }
     }
 
     /// The report.
@@ -50,10 +63,22 @@ impl LyapunovMonitor {
         let r = v.cap.att_ref;
         let roll = self.law.roll();
         let er = errors(roll.gains.c1, x[idx::PHI], x[idx::DPHI], &r[0]);
-        let vr = roll.lyapunov(&er, &tr.beta_phi, &e.beta_phi, rho[0] - e.rho[0], chi(v.cap.ext.recoil[0]) - e.chi[0]);
+        let vr = roll.lyapunov(
+            &er,
+            &tr.beta_phi,
+            &e.beta_phi,
+            rho[0] - e.rho[0],
+            chi(v.cap.ext.recoil[0]) - e.chi[0],
+        );
         let pitch = self.law.pitch();
         let ep = errors(pitch.gains.c1, x[idx::THETA], x[idx::DTHETA], &r[1]);
-        let vp = pitch.lyapunov(&ep, &tr.beta_theta, &e.beta_theta, rho[1] - e.rho[1], chi(v.cap.ext.recoil[1]) - e.chi[1]);
+        let vp = pitch.lyapunov(
+            &ep,
+            &tr.beta_theta,
+            &e.beta_theta,
+            rho[1] - e.rho[1],
+            chi(v.cap.ext.recoil[1]) - e.chi[1],
+        );
         let yaw = self.law.yaw();
         let ey = errors(yaw.gains.c1, x[idx::PSI], x[idx::DPSI], &r[2]);
         let vy = yaw.lyapunov(&ey, &tr.beta_psi, &e.beta_psi, rho[2] - e.rho[2], 0.0);
@@ -63,7 +88,9 @@ impl LyapunovMonitor {
             let m = v.cfg.vehicle.m_o + v.m_p;
             let mt = v.m_p - e.beta_z2;
             let g = a.gains.gamma_z1;
-            0.5 * ez.z_a * ez.z_a + 0.5 * m * ez.z_r * ez.z_r + if g > 0.0 { mt * mt / (2.0 * g) } else { 0.0 }
+            0.5 * ez.z_a * ez.z_a
+                + 0.5 * m * ez.z_r * ez.z_r
+                + if g > 0.0 { mt * mt / (2.0 * g) } else { 0.0 }
         } else {
             0.0
         };
@@ -87,4 +114,76 @@ impl Observer for LyapunovMonitor {
         }
         self.last = Some(now);
     }
+}
+
+/// A law with a chosen initial mass estimate (the M10 altitude set-up: m̂_p(0) = 0.3 kg).
+pub struct WithInitialMass(pub Pmabc, pub f64);
+
+impl ControlLaw for WithInitialMass {
+    fn initial_state(&self) -> CtrlState {
+        let mut x = self.0.initial_state();
+        x[BETA_Z2] = self.1;
+        x
+    }
+    fn rhs<P: Probe>(
+        &self,
+        t: f64,
+        m: &Measurement,
+        xc: &CtrlState,
+        r: &Reference,
+        p: &mut P,
+    ) -> RhsOut {
+        self.0.rhs(t, m, xc, r, p)
+    }
+    fn post_step(&self, xc: &mut CtrlState) -> StatusFlags {
+        self.0.post_step(xc)
+    }
+    fn estimates(&self, m: &Measurement, xc: &CtrlState) -> Estimates {
+        self.0.estimates(m, xc)
+    }
+    fn expected(&self, m: &Measurement, t: &Truth) -> Estimates {
+        self.0.expected(m, t)
+    }
+}
+
+fn pmabc_settings(cfg: &SimConfig) -> Result<pmabc_core::control::PmabcSettings, SettingsError> {
+    match cfg.controller {
+        ControllerConfig::Pmabc(s) => Ok(s),
+        ControllerConfig::Backstepping(_) => Err(SettingsError {
+            field: "controller",
+            value: f64::NAN,
+            allowed: "the Lyapunov checks need a PMABC controller",
+        }),
+    }
+}
+
+/// M10, attitude: run a (S0) configuration and monitor the three attitude channels' V.
+pub fn attitude_check(cfg: &SimConfig) -> Result<(ExitStatus, LyapunovReport), SettingsError> {
+    let law = Pmabc::new(pmabc_settings(cfg)?)?;
+    let mut mon = LyapunovMonitor::new(law.clone());
+    let r = run_law(cfg, &law, &mut [&mut mon]);
+    Ok((r.status, mon.report))
+}
+
+/// M10, altitude (spec §5): the same configuration (no stop on U₁ ≤ 0) with the `Unified` altitude structure,
+/// z(0) = 0.5 m and m̂_p(0) = 0.3 kg, monitoring V = ½z₇² + (m/2)z₈² + m̃_p²/(2γ_z1).
+pub fn altitude_check(cfg: &SimConfig) -> Result<(ExitStatus, LyapunovReport), SettingsError> {
+    let mut s = pmabc_settings(cfg)?;
+    s.switches.alt_structure = AltitudeStructure::Unified;
+    let mut acfg = cfg.clone();
+    acfg.initial_state[pmabc_core::model::idx::Z] = 0.5;
+    acfg.controller = ControllerConfig::Pmabc(s);
+    let law = WithInitialMass(Pmabc::new(s)?, 0.3);
+    let mut mon = LyapunovMonitor::new(law.0.clone());
+    // Starting 0.5 m above a reference that starts at 0, the law commands U₁ < 0 for a few
+    // milliseconds; the check is of the mathematics (ideal actuators), so that is allowed.
+    let r = run_law_with(
+        &acfg,
+        &law,
+        &mut [&mut mon],
+        &Limits {
+            positive_thrust: false,
+        },
+    );
+    Ok((r.status, mon.report))
 }

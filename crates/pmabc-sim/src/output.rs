@@ -82,7 +82,10 @@ pub fn controller_label(cfg: &SimConfig) -> String {
 /// Write `bytes` to `path` atomically: a sibling temporary file, fsync, rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     let tmp = tmp_name(path);
-    let io = |source| OutputError::Io { path: path.to_path_buf(), source };
+    let io = |source| OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
     let mut f = fs::File::create(&tmp).map_err(io)?;
     f.write_all(bytes).map_err(io)?;
     f.sync_all().map_err(io)?;
@@ -90,22 +93,20 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
 }
 
 fn tmp_name(path: &Path) -> PathBuf {
-    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+    let mut name = path
+        .file_name()
+        .map(|n| n.to_os_string())
+        .unwrap_or_default();
     name.push(".partial");
     path.with_file_name(name)
 }
 
-/// Q of the configuration's controller (for the χ column).
-fn recoil_q(cfg: &SimConfig) -> f64 {
-    match &cfg.controller {
-        ControllerConfig::Pmabc(s) => s.model.q(s.q_def),
-        ControllerConfig::Backstepping(s) => s.model.q(pmabc_core::model::QDef::Eq3),
-    }
-}
-
 /// Run a configuration and write `dir/timeseries.csv` and `dir/summary.json`.
 pub fn run_to_dir(cfg: &SimConfig, dir: &Path) -> Result<RunSummary, OutputError> {
-    fs::create_dir_all(dir).map_err(|source| OutputError::Io { path: dir.to_path_buf(), source })?;
+    fs::create_dir_all(dir).map_err(|source| OutputError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
     let csv_path = dir.join("timeseries.csv");
     let tmp = tmp_name(&csv_path);
     let io = |p: &Path| {
@@ -113,14 +114,21 @@ pub fn run_to_dir(cfg: &SimConfig, dir: &Path) -> Result<RunSummary, OutputError
         move |source| OutputError::Io { path: p, source }
     };
     let file = fs::File::create(&tmp).map_err(io(&csv_path))?;
-    let mut log = CsvLog::new(BufWriter::with_capacity(1 << 20, file), cfg.log_every, recoil_q(cfg));
+    let mut log = CsvLog::new(
+        BufWriter::with_capacity(1 << 20, file),
+        cfg.log_every,
+        cfg.controller_q(),
+    );
     let mut metrics = Metrics::new(cfg);
     let result = {
         let mut obs: [&mut dyn Observer; 2] = [&mut log, &mut metrics];
         run(cfg, &mut obs).map_err(|e| OutputError::Settings(e.to_string()))?
     };
     let w = log.into_inner().map_err(io(&csv_path))?;
-    let file = w.into_inner().map_err(|e| OutputError::Io { path: csv_path.clone(), source: e.into_error() })?;
+    let file = w.into_inner().map_err(|e| OutputError::Io {
+        path: csv_path.clone(),
+        source: e.into_error(),
+    })?;
     file.sync_all().map_err(io(&csv_path))?;
     fs::rename(&tmp, &csv_path).map_err(io(&csv_path))?;
     let summary = RunSummary {

@@ -11,7 +11,10 @@ use crate::config::{ControllerConfig, IntegratorConfig, SimConfig};
 use crate::disturbance::PayloadSchedule;
 use crate::integrate::{rk4_step_with_k1, Dopri5};
 use pmabc_core::control::settings::SettingsError;
-use pmabc_core::control::{Backstepping, ControlLaw, CtrlState, Estimates, Measurement, Pmabc, Probe, Reference, RhsOut, StatusFlags, Truth};
+use pmabc_core::control::{
+    Backstepping, ControlLaw, CtrlState, Estimates, Measurement, Pmabc, Probe, Reference, RhsOut,
+    StatusFlags, Truth,
+};
 use pmabc_core::model::{idx, PlantState, NX};
 
 /// Attitude beyond which the run stops [rad]: Remark 2 requires |φ|, |θ| < π/2; the Euler-rate
@@ -23,7 +26,9 @@ pub const RATE_LIMIT: f64 = 100.0;
 pub const FLY_AWAY: f64 = 100.0;
 
 /// Names of the plant states, for messages and CSV headers.
-pub const STATE_NAMES: [&str; NX] = ["x", "vx", "y", "vy", "z", "vz", "phi", "dphi", "theta", "dtheta", "psi", "dpsi"];
+pub const STATE_NAMES: [&str; NX] = [
+    "x", "vx", "y", "vy", "z", "vz", "phi", "dphi", "theta", "dtheta", "psi", "dpsi",
+];
 
 /// Why a run ended.
 #[derive(Clone, Debug, PartialEq)]
@@ -114,14 +119,32 @@ impl std::fmt::Display for ExitStatus {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             ExitStatus::Ok => write!(f, "ok"),
-            ExitStatus::NonFinite { var, t } => write!(f, "diverged: non-finite {var} at t={t:.4} s"),
-            ExitStatus::AttitudeLimit { var, value, t } => {
-                write!(f, "attitude_limit: |{var}| = {:.4} rad >= {ATTITUDE_LIMIT} rad at t={t:.4} s", value.abs())
+            ExitStatus::NonFinite { var, t } => {
+                write!(f, "diverged: non-finite {var} at t={t:.4} s")
             }
-            ExitStatus::ThrustNonPositive { u1, t } => write!(f, "thrust_nonpositive: U1 = {u1:.4} N <= 0 at t={t:.4} s (Remark 1)"),
-            ExitStatus::OverSpin { var, value, t } => write!(f, "over_spin: |{var}| = {:.3} rad/s > {RATE_LIMIT} rad/s at t={t:.4} s", value.abs()),
-            ExitStatus::FlyAway { distance, t } => write!(f, "fly_away: tracking error {distance:.2} m > {FLY_AWAY} m at t={t:.4} s"),
-            ExitStatus::IntegratorFailure { t } => write!(f, "integrator_failure: step size underflow at t={t:.4} s"),
+            ExitStatus::AttitudeLimit { var, value, t } => {
+                write!(
+                    f,
+                    "attitude_limit: |{var}| = {:.4} rad >= {ATTITUDE_LIMIT} rad at t={t:.4} s",
+                    value.abs()
+                )
+            }
+            ExitStatus::ThrustNonPositive { u1, t } => write!(
+                f,
+                "thrust_nonpositive: U1 = {u1:.4} N <= 0 at t={t:.4} s (Remark 1)"
+            ),
+            ExitStatus::OverSpin { var, value, t } => write!(
+                f,
+                "over_spin: |{var}| = {:.3} rad/s > {RATE_LIMIT} rad/s at t={t:.4} s",
+                value.abs()
+            ),
+            ExitStatus::FlyAway { distance, t } => write!(
+                f,
+                "fly_away: tracking error {distance:.2} m > {FLY_AWAY} m at t={t:.4} s"
+            ),
+            ExitStatus::IntegratorFailure { t } => {
+                write!(f, "integrator_failure: step size underflow at t={t:.4} s")
+            }
         }
     }
 }
@@ -197,7 +220,14 @@ impl ControlLaw for AnyLaw {
             AnyLaw::Backstepping(l) => l.initial_state(),
         }
     }
-    fn rhs<P: Probe>(&self, t: f64, meas: &Measurement, xc: &CtrlState, r: &Reference, probe: &mut P) -> RhsOut {
+    fn rhs<P: Probe>(
+        &self,
+        t: f64,
+        meas: &Measurement,
+        xc: &CtrlState,
+        r: &Reference,
+        probe: &mut P,
+    ) -> RhsOut {
         match self {
             AnyLaw::Pmabc(l) => l.rhs(t, meas, xc, r, probe),
             AnyLaw::Backstepping(l) => l.rhs(t, meas, xc, r, probe),
@@ -224,7 +254,10 @@ impl ControlLaw for AnyLaw {
 }
 
 /// Run a configuration with its own law.
-pub fn run(cfg: &SimConfig, observers: &mut [&mut dyn Observer]) -> Result<RunResult, SettingsError> {
+pub fn run(
+    cfg: &SimConfig,
+    observers: &mut [&mut dyn Observer],
+) -> Result<RunResult, SettingsError> {
     Ok(match AnyLaw::build(cfg)? {
         AnyLaw::Pmabc(l) => run_law(cfg, &l, observers),
         AnyLaw::Backstepping(l) => run_law(cfg, &l, observers),
@@ -238,17 +271,33 @@ pub fn step_count(cfg: &SimConfig) -> u64 {
 
 fn check_state(x: &ClState, t: f64, reference: &Reference, x0: &PlantState) -> Option<ExitStatus> {
     if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-        let var = if i < NX { STATE_NAMES[i].to_string() } else { format!("controller state {}", i - NX) };
+        let var = if i < NX {
+            STATE_NAMES[i].to_string()
+        } else {
+            format!("controller state {}", i - NX)
+        };
         return Some(ExitStatus::NonFinite { var, t });
     }
     for (var, i) in [("phi", idx::PHI), ("theta", idx::THETA)] {
         if x[i].abs() >= ATTITUDE_LIMIT {
-            return Some(ExitStatus::AttitudeLimit { var, value: x[i], t });
+            return Some(ExitStatus::AttitudeLimit {
+                var,
+                value: x[i],
+                t,
+            });
         }
     }
-    for (var, i) in [("dphi", idx::DPHI), ("dtheta", idx::DTHETA), ("dpsi", idx::DPSI)] {
+    for (var, i) in [
+        ("dphi", idx::DPHI),
+        ("dtheta", idx::DTHETA),
+        ("dpsi", idx::DPSI),
+    ] {
         if x[i].abs() > RATE_LIMIT {
-            return Some(ExitStatus::OverSpin { var, value: x[i], t });
+            return Some(ExitStatus::OverSpin {
+                var,
+                value: x[i],
+                t,
+            });
         }
     }
     // Horizontal error against the position reference, or against the start when the
@@ -265,12 +314,46 @@ fn check_state(x: &ClState, t: f64, reference: &Reference, x0: &PlantState) -> O
     None
 }
 
+/// Which health checks stop a run (spec §2.10 step 11; issue 7 makes them scenario fields).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Limits {
+    /// Stop when the commanded U₁ ≤ 0 (Remark 1). Off only for pure mathematical checks with
+    /// ideal actuators (the M10 altitude set-up commands U₁ < 0 for a few ms).
+    pub positive_thrust: bool,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self {
+            positive_thrust: true,
+        }
+    }
+}
+
 /// Run a configuration with a given law (generic, so benchmarks and tests avoid dispatch).
-pub fn run_law<C: ControlLaw>(cfg: &SimConfig, law: &C, observers: &mut [&mut dyn Observer]) -> RunResult {
+pub fn run_law<C: ControlLaw>(
+    cfg: &SimConfig,
+    law: &C,
+    observers: &mut [&mut dyn Observer],
+) -> RunResult {
+    run_law_with(cfg, law, observers, &Limits::default())
+}
+
+/// [`run_law`] with explicit health-check limits.
+pub fn run_law_with<C: ControlLaw>(
+    cfg: &SimConfig,
+    law: &C,
+    observers: &mut [&mut dyn Observer],
+    limits: &Limits,
+) -> RunResult {
     let start = std::time::Instant::now();
     let n = step_count(cfg);
     let dt = cfg.dt;
-    let schedule = PayloadSchedule::new(cfg.disturbances.payload_initial, &cfg.disturbances.payload, dt);
+    let schedule = PayloadSchedule::new(
+        cfg.disturbances.payload_initial,
+        &cfg.disturbances.payload,
+        dt,
+    );
     let mut cl = ClosedLoop::new(cfg, law);
     let mut x = join(&cfg.initial_state, &law.initial_state());
     let mut dopri = match cfg.integrator {
@@ -280,7 +363,12 @@ pub fn run_law<C: ControlLaw>(cfg: &SimConfig, law: &C, observers: &mut [&mut dy
     let mut flags = StatusFlags::NONE;
     let mut status = ExitStatus::Ok;
     let mut k = 0u64;
-    let observe = |observers: &mut [&mut dyn Observer], k: u64, t: f64, x: &ClState, cap: &Capture, m_p: f64| {
+    let observe = |observers: &mut [&mut dyn Observer],
+                   k: u64,
+                   t: f64,
+                   x: &ClState,
+                   cap: &Capture,
+                   m_p: f64| {
         if observers.is_empty() {
             return;
         }
@@ -288,7 +376,17 @@ pub fn run_law<C: ControlLaw>(cfg: &SimConfig, law: &C, observers: &mut [&mut dy
         let meas = Measurement { x: p };
         let est = law.estimates(&meas, &c);
         let truth = law.expected(&meas, &Truth::from_vehicle(&cfg.vehicle, m_p));
-        let v = StepView { k, t, x: &p, xc: &c, cap, est: &est, truth: &truth, m_p, cfg };
+        let v = StepView {
+            k,
+            t,
+            x: &p,
+            xc: &c,
+            cap,
+            est: &est,
+            truth: &truth,
+            m_p,
+            cfg,
+        };
         for o in observers.iter_mut() {
             o.observe(&v);
         }
@@ -299,8 +397,11 @@ pub fn run_law<C: ControlLaw>(cfg: &SimConfig, law: &C, observers: &mut [&mut dy
         let (k1, cap) = cl.eval(t, &x);
         flags |= cap.flags;
         observe(observers, k, t, &x, &cap, cl.m_p);
-        if !(cap.cmd.u[0] > 0.0) && cap.cmd.u[0].is_finite() {
-            status = ExitStatus::ThrustNonPositive { u1: cap.cmd.u[0], t };
+        if limits.positive_thrust && !(cap.cmd.u[0] > 0.0) && cap.cmd.u[0].is_finite() {
+            status = ExitStatus::ThrustNonPositive {
+                u1: cap.cmd.u[0],
+                t,
+            };
             break;
         }
         if k == n {
@@ -333,7 +434,13 @@ pub fn run_law<C: ControlLaw>(cfg: &SimConfig, law: &C, observers: &mut [&mut dy
         }
         x = next;
     }
-    let result = RunResult { status, steps: k, t_end: k as f64 * dt, wall_s: start.elapsed().as_secs_f64(), flags };
+    let result = RunResult {
+        status,
+        steps: k,
+        t_end: k as f64 * dt,
+        wall_s: start.elapsed().as_secs_f64(),
+        flags,
+    };
     for o in observers.iter_mut() {
         o.finish(&result);
     }

@@ -2,27 +2,23 @@
 //! switching exactly as `pmabc run NAME --preset P` does, and runs with metrics.
 #![allow(dead_code)]
 
-use pmabc_core::control::{ControlLaw, PmabcSettings, Preset};
+use pmabc_core::control::{ControlLaw, Preset};
 use pmabc_sim::claims::Outcome;
-use pmabc_sim::config::{ControllerConfig, SimConfig};
+use pmabc_sim::config::SimConfig;
 use pmabc_sim::metrics::Metrics;
 use pmabc_sim::runner::{run, run_law, Observer};
 
 /// A built-in scenario, resolved.
 pub fn config(name: &str) -> SimConfig {
     let b = pmabc_sim::scenario::builtin(name).unwrap_or_else(|| panic!("no built-in {name}"));
-    b.scenario().resolve().unwrap_or_else(|e| panic!("built-in {name}: {e}"))
+    b.scenario()
+        .resolve()
+        .unwrap_or_else(|e| panic!("built-in {name}: {e}"))
 }
 
 /// The same scenario under another preset (and the preset's plant ÿ sign).
-pub fn with_preset(mut cfg: SimConfig, p: Preset) -> SimConfig {
-    let model = match &cfg.controller {
-        ControllerConfig::Pmabc(s) => s.model,
-        ControllerConfig::Backstepping(s) => s.model,
-    };
-    cfg.controller = ControllerConfig::Pmabc(PmabcSettings::preset(p, model));
-    cfg.plant.y_accel = p.plant_y_accel();
-    cfg
+pub fn with_preset(cfg: SimConfig, p: Preset) -> SimConfig {
+    cfg.with_preset(p)
 }
 
 /// Run with metrics.
@@ -32,7 +28,10 @@ pub fn outcome(cfg: &SimConfig) -> Outcome {
         let mut o: [&mut dyn Observer; 1] = [&mut m];
         run(cfg, &mut o).expect("valid settings")
     };
-    Outcome { status: r.status, metrics: m.into_result() }
+    Outcome {
+        status: r.status,
+        metrics: m.into_result(),
+    }
 }
 
 /// Run a given law with extra observers and metrics.
@@ -42,7 +41,10 @@ pub fn outcome_law<C: ControlLaw>(cfg: &SimConfig, law: &C, extra: &mut dyn Obse
         let mut o: [&mut dyn Observer; 2] = [&mut m, extra];
         run_law(cfg, law, &mut o)
     };
-    Outcome { status: r.status, metrics: m.into_result() }
+    Outcome {
+        status: r.status,
+        metrics: m.into_result(),
+    }
 }
 
 /// Relative agreement |a − b| ≤ tol·|b|.

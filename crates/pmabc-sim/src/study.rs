@@ -1,0 +1,320 @@
+//! The paper's simulation study as one job list (spec §4-§5): every run the claims M1-M13
+//! need, executed in parallel on every core, with in-memory traces for the figures.
+//!
+//! Used by `pmabc reproduce`; the integration tests call the same claim functions on the same
+//! scenarios, so the numbers agree by construction.
+
+use crate::claims::{m10, m11, m12, m13, s1_claims, Claim, Outcome};
+use crate::config::SimConfig;
+use crate::log::{Trace, TraceRecorder};
+use crate::lyapunov::{altitude_check, attitude_check, LyapunovReport};
+use crate::metrics::Metrics;
+use crate::runner::{run, Observer};
+use crate::scenario;
+use pmabc_core::control::Preset;
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+
+/// What to run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StudyOptions {
+    /// PMABC presets shown beside ABC (ABC is always run). The first one is the one whose
+    /// claims are gated (spec: `corrected`).
+    pub presets: Vec<Preset>,
+    /// Integration step [s] (spec: 1e-4).
+    pub dt: f64,
+    /// Log decimation of the traces kept for figures (steps).
+    pub log_every: u64,
+    /// Skip the dt/2 convergence run (M11) and the informational runs (S3 at s_r = 1, S4).
+    pub quick: bool,
+}
+
+impl Default for StudyOptions {
+    fn default() -> Self {
+        Self {
+            presets: vec![Preset::Corrected, Preset::Faithful, Preset::Practical],
+            dt: 1e-4,
+            log_every: 10,
+            quick: false,
+        }
+    }
+}
+
+/// One run of the study.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StudyRun {
+    /// Scenario name (S0…S4, with a suffix for variants).
+    pub scenario: String,
+    /// Preset name.
+    pub preset: String,
+    /// Status and metrics.
+    pub outcome: Outcome,
+    /// The logged trace (S1 and S2 runs only).
+    pub trace: Option<Trace>,
+    /// Wall time [s].
+    pub wall_s: f64,
+    /// Steps.
+    pub steps: u64,
+}
+
+/// The study's results.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Study {
+    /// Runs by key `scenario/preset`.
+    pub runs: BTreeMap<String, StudyRun>,
+    /// The measured claims: first the gated preset's, then the others' (reported only).
+    pub claims: Vec<Claim>,
+    /// M10 reports (attitude, altitude).
+    pub lyapunov: (LyapunovReport, LyapunovReport),
+}
+
+enum Job {
+    Run {
+        key: String,
+        scenario: String,
+        preset: Preset,
+        cfg: Box<SimConfig>,
+        trace: bool,
+    },
+    Lyapunov {
+        cfg: Box<SimConfig>,
+        altitude: bool,
+    },
+}
+
+enum JobResult {
+    Run(String, StudyRun),
+    Lyapunov(bool, LyapunovReport),
+}
+
+fn builtin(name: &str) -> Result<SimConfig, String> {
+    let b = scenario::builtin(name).ok_or_else(|| format!("no built-in scenario {name}"))?;
+    b.scenario().resolve().map_err(|e| e.to_string())
+}
+
+impl Study {
+    /// The outcome of a run.
+    pub fn outcome(&self, scenario: &str, preset: &str) -> Option<&Outcome> {
+        self.runs
+            .get(&format!("{scenario}/{preset}"))
+            .map(|r| &r.outcome)
+    }
+
+    /// True when every gated claim passes.
+    pub fn gated_pass(&self) -> bool {
+        self.claims.iter().all(|c| !c.gate || c.pass)
+    }
+}
+
+/// Run the study. `progress(done, total, label)` is called after each job (from worker
+/// threads).
+pub fn run_study(
+    opts: &StudyOptions,
+    progress: &(dyn Fn(usize, usize, &str) + Sync),
+) -> Result<Study, String> {
+    let mut presets = opts.presets.clone();
+    if presets.is_empty() {
+        presets.push(Preset::Corrected);
+    }
+    if !presets.contains(&Preset::Abc) {
+        presets.push(Preset::Abc);
+    }
+    let gated = presets[0];
+    let set = |mut c: SimConfig, p: Preset| {
+        c.dt = opts.dt;
+        c.log_every = opts.log_every;
+        c.with_preset(p)
+    };
+    let s1 = builtin("S1")?;
+    let mut jobs = Vec::new();
+    for &p in &presets {
+        jobs.push(Job::Run {
+            key: format!("S1/{}", p.name()),
+            scenario: "S1".into(),
+            preset: p,
+            cfg: Box::new(set(s1.clone(), p)),
+            trace: true,
+        });
+    }
+    for p in [gated, Preset::Abc] {
+        jobs.push(Job::Run {
+            key: format!("S2/{}", p.name()),
+            scenario: "S2".into(),
+            preset: p,
+            cfg: Box::new(set(builtin("S2")?, p)),
+            trace: true,
+        });
+        let severities: &[f64] = if opts.quick {
+            &[0.0, 0.1]
+        } else {
+            &[0.0, 0.1, 1.0]
+        };
+        for &sev in severities {
+            let mut c = set(builtin("S3")?, p);
+            for r in &mut c.disturbances.recoil {
+                r.severity = sev;
+            }
+            let scen = format!("S3-sr{sev}");
+            jobs.push(Job::Run {
+                key: format!("{scen}/{}", p.name()),
+                scenario: scen,
+                preset: p,
+                cfg: Box::new(c),
+                trace: false,
+            });
+        }
+        if !opts.quick {
+            jobs.push(Job::Run {
+                key: format!("S4/{}", p.name()),
+                scenario: "S4".into(),
+                preset: p,
+                cfg: Box::new(set(builtin("S4")?, p)),
+                trace: false,
+            });
+        }
+    }
+    if !opts.quick {
+        let mut fine = set(s1.clone(), gated);
+        fine.dt = opts.dt / 2.0;
+        fine.log_every = opts.log_every * 2;
+        jobs.push(Job::Run {
+            key: format!("S1-half-dt/{}", gated.name()),
+            scenario: "S1-half-dt".into(),
+            preset: gated,
+            cfg: Box::new(fine),
+            trace: false,
+        });
+    }
+    let mut s0 = builtin("S0")?;
+    s0.dt = opts.dt;
+    jobs.push(Job::Lyapunov {
+        cfg: Box::new(s0.clone()),
+        altitude: false,
+    });
+    jobs.push(Job::Lyapunov {
+        cfg: Box::new(s0),
+        altitude: true,
+    });
+
+    let total = jobs.len();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let results: Vec<Result<JobResult, String>> = jobs
+        .into_par_iter()
+        .map(|job| {
+            let (label, r) = match job {
+                Job::Run {
+                    key,
+                    scenario,
+                    preset,
+                    cfg,
+                    trace,
+                } => {
+                    let mut m = Metrics::new(&cfg);
+                    let mut rec = TraceRecorder::new(cfg.log_every, cfg.controller_q());
+                    let res = {
+                        let mut obs: Vec<&mut dyn Observer> = vec![&mut m];
+                        if trace {
+                            obs.push(&mut rec);
+                        }
+                        run(&cfg, &mut obs).map_err(|e| e.to_string())
+                    };
+                    let r = res.map(|res| {
+                        JobResult::Run(
+                            key.clone(),
+                            StudyRun {
+                                scenario,
+                                preset: preset.name().into(),
+                                outcome: Outcome {
+                                    status: res.status,
+                                    metrics: m.into_result(),
+                                },
+                                trace: trace.then_some(rec.trace),
+                                wall_s: res.wall_s,
+                                steps: res.steps,
+                            },
+                        )
+                    });
+                    (key, r)
+                }
+                Job::Lyapunov { cfg, altitude } => {
+                    let f = if altitude {
+                        altitude_check
+                    } else {
+                        attitude_check
+                    };
+                    let r = f(&cfg)
+                        .map(|(_, rep)| JobResult::Lyapunov(altitude, rep))
+                        .map_err(|e| e.to_string());
+                    (
+                        if altitude {
+                            "S0/lyapunov-altitude"
+                        } else {
+                            "S0/lyapunov-attitude"
+                        }
+                        .to_string(),
+                        r,
+                    )
+                }
+            };
+            let n = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+            progress(n, total, &label);
+            r
+        })
+        .collect();
+
+    let mut runs = BTreeMap::new();
+    let mut lyap = (LyapunovReport::default(), LyapunovReport::default());
+    for r in results {
+        match r? {
+            JobResult::Run(k, run) => {
+                runs.insert(k, run);
+            }
+            JobResult::Lyapunov(false, rep) => lyap.0 = rep,
+            JobResult::Lyapunov(true, rep) => lyap.1 = rep,
+        }
+    }
+    let get = |k: &str| {
+        runs.get(k)
+            .map(|r: &StudyRun| r.outcome.clone())
+            .ok_or_else(|| format!("missing run {k}"))
+    };
+    let g = gated.name();
+    let abc = get("S1/abc")?;
+    let mut claims = s1_claims(g, &get(&format!("S1/{g}"))?, &abc, true);
+    claims.push(m10(&lyap.0, &lyap.1));
+    if !opts.quick {
+        claims.push(m11(
+            g,
+            &get(&format!("S1/{g}"))?,
+            &get(&format!("S1-half-dt/{g}"))?,
+        ));
+    }
+    let m12_runs = [0.0, 0.1]
+        .iter()
+        .map(|&s| {
+            Ok((
+                s,
+                get(&format!("S3-sr{s}/{g}"))?,
+                get(&format!("S3-sr{s}/abc"))?,
+            ))
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    claims.push(m12(g, &m12_runs));
+    claims.push(m13(g, &get(&format!("S2/{g}"))?));
+    for &p in presets.iter().skip(1) {
+        if p == Preset::Abc {
+            continue;
+        }
+        claims.extend(s1_claims(
+            p.name(),
+            &get(&format!("S1/{}", p.name()))?,
+            &abc,
+            false,
+        ));
+    }
+    Ok(Study {
+        runs,
+        claims,
+        lyapunov: lyap,
+    })
+}
