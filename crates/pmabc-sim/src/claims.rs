@@ -78,7 +78,11 @@ pub struct Outcome {
 /// M1 on one run: completed, bounded angles and altitude error, U₁ > 0.
 pub fn bounded(o: &Outcome) -> bool {
     let b = &o.metrics.bounded;
-    o.status.is_ok() && b.max_abs_phi < M1_ANGLE && b.max_abs_theta < M1_ANGLE && b.max_abs_ez < M1_EZ && b.min_u1 > 0.0
+    o.status.is_ok()
+        && b.max_abs_phi < M1_ANGLE
+        && b.max_abs_theta < M1_ANGLE
+        && b.max_abs_ez < M1_EZ
+        && b.min_u1 > 0.0
 }
 
 fn m1_value(o: &Outcome) -> Value {
@@ -113,7 +117,10 @@ pub fn s1_claims(preset: &str, pm: &Outcome, abc: &Outcome, gate: bool) -> Vec<C
         preset: both.clone(),
         value: json!({ preset: p.rms_att, "abc": a.rms_att }),
         threshold: format!("{preset} < {M2_PMABC:e}; abc < {M2_ABC:e}"),
-        pass: pm.status.is_ok() && abc.status.is_ok() && max3(p.rms_att) < M2_PMABC && max3(a.rms_att) < M2_ABC,
+        pass: pm.status.is_ok()
+            && abc.status.is_ok()
+            && max3(p.rms_att) < M2_PMABC
+            && max3(a.rms_att) < M2_ABC,
         gate,
     });
     v.push(Claim {
@@ -137,13 +144,22 @@ pub fn s1_claims(preset: &str, pm: &Outcome, abc: &Outcome, gate: bool) -> Vec<C
         gate,
     });
     let t90 = |m: &RunMetrics| m.mass_events.iter().map(|e| e.t90).collect::<Vec<_>>();
-    let ov = |m: &RunMetrics| m.mass_events.iter().filter(|e| e.to > e.from).map(|e| e.overshoot).fold(0.0, f64::max);
+    let ov = |m: &RunMetrics| {
+        m.mass_events
+            .iter()
+            .filter(|e| e.to > e.from)
+            .map(|e| e.overshoot)
+            .fold(0.0, f64::max)
+    };
     let m5_pass = !p.mass_events.is_empty()
-        && p.mass_events.iter().zip(&a.mass_events).all(|(pe, ae)| match (pe.t90, ae.t90) {
-            (Some(tp), Some(ta)) => tp <= M5_T90 && tp <= M5_RATIO * ta,
-            (Some(tp), None) => tp <= M5_T90,
-            _ => false,
-        })
+        && p.mass_events
+            .iter()
+            .zip(&a.mass_events)
+            .all(|(pe, ae)| match (pe.t90, ae.t90) {
+                (Some(tp), Some(ta)) => tp <= M5_T90 && tp <= M5_RATIO * ta,
+                (Some(tp), None) => tp <= M5_T90,
+                _ => false,
+            })
         && ov(p) <= M5_OVERSHOOT;
     v.push(Claim {
         id: "M5",
@@ -155,9 +171,17 @@ pub fn s1_claims(preset: &str, pm: &Outcome, abc: &Outcome, gate: bool) -> Vec<C
         pass: pm.status.is_ok() && m5_pass,
         gate,
     });
-    let dev = |m: &RunMetrics| m.mass_events.iter().map(|e| e.max_abs_ez).collect::<Vec<_>>();
+    let dev = |m: &RunMetrics| {
+        m.mass_events
+            .iter()
+            .map(|e| e.max_abs_ez)
+            .collect::<Vec<_>>()
+    };
     let m6_pass = !p.mass_events.is_empty()
-        && p.mass_events.iter().zip(&a.mass_events).all(|(pe, ae)| pe.max_abs_ez <= M6_MAX && pe.max_abs_ez <= M6_RATIO * ae.max_abs_ez);
+        && p.mass_events
+            .iter()
+            .zip(&a.mass_events)
+            .all(|(pe, ae)| pe.max_abs_ez <= M6_MAX && pe.max_abs_ez <= M6_RATIO * ae.max_abs_ez);
     v.push(Claim {
         id: "M6",
         claim: "Smaller altitude deviation under PMABC at the payload change (Fig. 3)",
@@ -168,9 +192,13 @@ pub fn s1_claims(preset: &str, pm: &Outcome, abc: &Outcome, gate: bool) -> Vec<C
         pass: pm.status.is_ok() && m6_pass,
         gate,
     });
-    let rec = |m: &RunMetrics| m.recoil_events.iter().map(|e| json!({"t": e.t, "peak": e.peak_phi.max(e.peak_theta), "settle": e.settle, "residual": e.residual})).collect::<Vec<_>>();
+    let rec = |m: &RunMetrics| {
+        m.recoil_events.iter().map(|e| json!({"t": e.t, "peak": e.peak_phi.max(e.peak_theta), "settle": e.settle, "residual": e.residual})).collect::<Vec<_>>()
+    };
     let m7_pass = !p.recoil_events.is_empty()
-        && p.recoil_events.iter().all(|e| e.peak_phi.max(e.peak_theta) <= M7_PEAK && e.settle.is_some_and(|s| s <= M7_SETTLE));
+        && p.recoil_events.iter().all(|e| {
+            e.peak_phi.max(e.peak_theta) <= M7_PEAK && e.settle.is_some_and(|s| s <= M7_SETTLE)
+        });
     v.push(Claim {
         id: "M7",
         claim: "Recoil at 0.4 s successfully damped",
@@ -197,7 +225,9 @@ pub fn s1_claims(preset: &str, pm: &Outcome, abc: &Outcome, gate: bool) -> Vec<C
         metric: "RMS(rho_hat_phi - rho_phi) on [T/2, T] (rad/s^2); rho_hat = 0 scores 0.707",
         preset: both,
         value: json!({ preset: p.rho_rms, "abc": a.rho_rms }),
-        threshold: format!("< {M9_MAX} (report only: expected to fail with Table 2 gains, spec §5)"),
+        threshold: format!(
+            "< {M9_MAX} (report only: expected to fail with Table 2 gains, spec §5)"
+        ),
         pass: p.rho_rms < M9_MAX,
         gate: false,
     });
@@ -206,7 +236,9 @@ pub fn s1_claims(preset: &str, pm: &Outcome, abc: &Outcome, gate: bool) -> Vec<C
 
 /// M10 from Lyapunov monitors (attitude from S0, altitude from the unified-structure check).
 pub fn m10(attitude: &LyapunovReport, altitude: &LyapunovReport) -> Claim {
-    let att = attitude.max_rel_increase[0].max(attitude.max_rel_increase[1]).max(attitude.max_rel_increase[2]);
+    let att = attitude.max_rel_increase[0]
+        .max(attitude.max_rel_increase[1])
+        .max(attitude.max_rel_increase[2]);
     let alt = altitude.max_rel_increase[3];
     Claim {
         id: "M10",
@@ -252,7 +284,11 @@ pub fn m11(preset: &str, coarse: &Outcome, fine: &Outcome) -> Claim {
     for ((name, x), (_, y)) in a.iter().zip(&b) {
         // Overshoots near 0 are compared absolutely (a relative change of 0 vs 1e-6 means
         // nothing); everything else relatively.
-        let rel = if y.abs() < 1e-3 && name.contains("overshoot") { (x - y).abs() } else { (x - y).abs() / y.abs().max(1e-300) };
+        let rel = if y.abs() < 1e-3 && name.contains("overshoot") {
+            (x - y).abs()
+        } else {
+            (x - y).abs() / y.abs().max(1e-300)
+        };
         let rel = if rel.is_nan() { f64::INFINITY } else { rel };
         changes.insert(format!("{name}#{}", changes.len()), json!(rel));
         if rel > worst {

@@ -9,8 +9,14 @@
 
 use crate::config::SimConfig;
 use crate::integrate::System;
-use pmabc_core::control::{Command, ControlLaw, CtrlState, Measurement, PlantResponse, Probe, Ref3, Reference, StatusFlags, Truth, NC};
-use pmabc_core::model::{idx, plant, ActuatorModel, Coeffs, ExternalInputs, Mixer, PlantOptions, PlantState, VehicleParams, NX};
+use pmabc_core::control::{
+    Command, ControlLaw, CtrlState, Measurement, PlantResponse, Probe, Ref3, Reference,
+    StatusFlags, Truth, NC,
+};
+use pmabc_core::model::{
+    idx, plant, ActuatorModel, Coeffs, ExternalInputs, Mixer, PlantOptions, PlantState,
+    VehicleParams, NX,
+};
 
 /// Length of the closed-loop state: 12 plant states, then [`NC`] controller states.
 pub const N_CL: usize = NX + NC;
@@ -74,9 +80,21 @@ struct SimProbe<'a> {
 impl Probe for SimProbe<'_> {
     fn respond(&mut self, cmd: &Command) -> PlantResponse {
         let a = self.actuator.apply(self.mixer, &cmd.u);
-        let d = plant::derivative(self.coeffs, self.vehicle, self.opts, self.mass, self.x, &a.u, cmd.omega_phi, self.ext);
+        let d = plant::derivative(
+            self.coeffs,
+            self.vehicle,
+            self.opts,
+            self.mass,
+            self.x,
+            &a.u,
+            cmd.omega_phi,
+            self.ext,
+        );
         self.out = Some((d, a.u, a.saturated));
-        PlantResponse { accel: Some([d[idx::DPHI], d[idx::DTHETA], d[idx::DPSI], d[idx::VZ]]), saturated: a.saturated }
+        PlantResponse {
+            accel: Some([d[idx::DPHI], d[idx::DTHETA], d[idx::DPSI], d[idx::VZ]]),
+            saturated: a.saturated,
+        }
     }
     fn truth(&self) -> Option<Truth> {
         Some(Truth::from_vehicle(self.vehicle, self.m_p))
@@ -111,7 +129,10 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
     pub fn eval(&self, t: f64, x: &ClState) -> (ClState, Capture) {
         let (p, c) = split(x);
         let reference = self.cfg.references.eval(t);
-        let ext = self.cfg.disturbances.external(&self.cfg.vehicle, p[idx::PSI], t);
+        let ext = self
+            .cfg
+            .disturbances
+            .external(&self.cfg.vehicle, p[idx::PSI], t);
         let mut probe = SimProbe {
             coeffs: &self.coeffs,
             vehicle: &self.cfg.vehicle,
@@ -124,7 +145,9 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             ext: &ext,
             out: None,
         };
-        let out = self.law.rhs(t, &Measurement { x: p }, &c, &reference, &mut probe);
+        let out = self
+            .law
+            .rhs(t, &Measurement { x: p }, &c, &reference, &mut probe);
         // Every law calls `respond` exactly once; if one did not, the plant still sees the
         // command (applied here) so the loop stays closed.
         let (pd, u_applied, saturated) = match probe.out {
@@ -134,7 +157,16 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
                 probe.out.unwrap_or(([0.0; NX], out.cmd.u, false))
             }
         };
-        let cap = Capture { cmd: out.cmd, u_applied, saturated, ext, reference, att_ref: out.att_ref, plant_dot: pd, flags: out.flags };
+        let cap = Capture {
+            cmd: out.cmd,
+            u_applied,
+            saturated,
+            ext,
+            reference,
+            att_ref: out.att_ref,
+            plant_dot: pd,
+            flags: out.flags,
+        };
         (join(&pd, &out.dxc), cap)
     }
 }

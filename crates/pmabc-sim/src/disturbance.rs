@@ -9,7 +9,11 @@ impl Sinusoid {
     /// Eq. (45): ϱᵢ(t) = aᵢ·sin(ωt + phase) [rad/s²].
     pub fn eval(&self, t: f64) -> [f64; 3] {
         let s = (self.omega * t + self.phase).sin();
-        [self.amplitude[0] * s, self.amplitude[1] * s, self.amplitude[2] * s]
+        [
+            self.amplitude[0] * s,
+            self.amplitude[1] * s,
+            self.amplitude[2] * s,
+        ]
     }
 }
 
@@ -82,14 +86,21 @@ pub struct PayloadSchedule {
 impl PayloadSchedule {
     /// Build from the events (any order) and the step dt [s].
     pub fn new(initial: f64, events: &[PayloadEvent], dt: f64) -> Self {
-        let mut steps: Vec<(u64, f64)> = events.iter().map(|e| ((e.t / dt).round() as u64, e.mass)).collect();
+        let mut steps: Vec<(u64, f64)> = events
+            .iter()
+            .map(|e| ((e.t / dt).round() as u64, e.mass))
+            .collect();
         steps.sort_by_key(|s| s.0);
         Self { initial, steps }
     }
 
     /// Payload mass m_p during step k (from t_k to t_{k+1}) [kg].
     pub fn mass_at_step(&self, k: u64) -> f64 {
-        self.steps.iter().rev().find(|(ks, _)| *ks <= k).map_or(self.initial, |s| s.1)
+        self.steps
+            .iter()
+            .rev()
+            .find(|(ks, _)| *ks <= k)
+            .map_or(self.initial, |s| s.1)
     }
 
     /// Step indices at which the mass changes.
@@ -134,13 +145,25 @@ mod tests {
     #[test]
     fn recoil_impulse_is_severity_times_delta_omega() {
         let v = VehicleParams::table1();
-        let r = Recoil { t0: 0.4, width: 0.01, severity: 1.0, axes: RecoilAxes::Both, translational: false };
+        let r = Recoil {
+            t0: 0.4,
+            width: 0.01,
+            severity: 1.0,
+            axes: RecoilAxes::Both,
+            translational: false,
+        };
         // Simpson's rule over the pulse: exact to ~1e-10 for a half sine with 1000 panels.
         let n = 1000;
         let h = r.width / n as f64;
         let mut s = 0.0;
         for i in 0..=n {
-            let w = if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+            let w = if i == 0 || i == n {
+                1.0
+            } else if i % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
             s += w * r.angular(&v, r.t0 + i as f64 * h)[0];
         }
         let impulse = s * h / 3.0;
@@ -153,7 +176,14 @@ mod tests {
     #[test]
     fn payload_applies_at_rounded_step_index() {
         // dt = 0.3 ms is not a binary fraction: 2.0/3e-4 = 6666.67 → step 6667.
-        let s = PayloadSchedule::new(0.0, &[PayloadEvent { t: 2.0, mass: 1.0 }, PayloadEvent { t: 5.0, mass: 0.0 }], 3e-4);
+        let s = PayloadSchedule::new(
+            0.0,
+            &[
+                PayloadEvent { t: 2.0, mass: 1.0 },
+                PayloadEvent { t: 5.0, mass: 0.0 },
+            ],
+            3e-4,
+        );
         assert_eq!(s.mass_at_step(6666), 0.0);
         assert_eq!(s.mass_at_step(6667), 1.0);
         assert_eq!(s.mass_at_step(16666), 1.0);

@@ -20,7 +20,13 @@ fn axpy<const N: usize>(x: &[f64; N], a: f64, k: &[f64; N]) -> [f64; N] {
 /// (so that a caller that already evaluated f at the step's start, e.g. for logging, does not
 /// pay for it twice).
 #[inline]
-pub fn rk4_step_with_k1<S: System<N>, const N: usize>(sys: &mut S, t: f64, x: &[f64; N], h: f64, k1: &[f64; N]) -> [f64; N] {
+pub fn rk4_step_with_k1<S: System<N>, const N: usize>(
+    sys: &mut S,
+    t: f64,
+    x: &[f64; N],
+    h: f64,
+    k1: &[f64; N],
+) -> [f64; N] {
     let k2 = sys.rhs(t + 0.5 * h, &axpy(x, 0.5 * h, k1));
     let k3 = sys.rhs(t + 0.5 * h, &axpy(x, 0.5 * h, &k2));
     let k4 = sys.rhs(t + h, &axpy(x, h, &k3));
@@ -34,7 +40,12 @@ pub fn rk4_step_with_k1<S: System<N>, const N: usize>(sys: &mut S, t: f64, x: &[
 
 /// One classical RK4 step from (t, x) with step h.
 #[inline]
-pub fn rk4_step<S: System<N>, const N: usize>(sys: &mut S, t: f64, x: &[f64; N], h: f64) -> [f64; N] {
+pub fn rk4_step<S: System<N>, const N: usize>(
+    sys: &mut S,
+    t: f64,
+    x: &[f64; N],
+    h: f64,
+) -> [f64; N] {
     let k1 = sys.rhs(t, x);
     rk4_step_with_k1(sys, t, x, h, &k1)
 }
@@ -69,11 +80,24 @@ pub struct DopriError {
 impl Dopri5 {
     /// New integrator with tolerances and an initial step guess.
     pub fn new(rtol: f64, atol: f64, h0: f64) -> Self {
-        Self { rtol, atol, h: h0, h_min: 1e-14, accepted: 0, rejected: 0 }
+        Self {
+            rtol,
+            atol,
+            h: h0,
+            h_min: 1e-14,
+            accepted: 0,
+            rejected: 0,
+        }
     }
 
     /// Integrate from (t0, x0) to t1 exactly (the last step is shortened to land on t1).
-    pub fn integrate<S: System<N>, const N: usize>(&mut self, sys: &mut S, t0: f64, x0: &[f64; N], t1: f64) -> Result<[f64; N], DopriError> {
+    pub fn integrate<S: System<N>, const N: usize>(
+        &mut self,
+        sys: &mut S,
+        t0: f64,
+        x0: &[f64; N],
+        t1: f64,
+    ) -> Result<[f64; N], DopriError> {
         const C2: f64 = 1.0 / 5.0;
         const C3: f64 = 3.0 / 10.0;
         const C4: f64 = 4.0 / 5.0;
@@ -133,7 +157,8 @@ impl Dopri5 {
             }
             let k5 = sys.rhs(t + C5 * h, &y);
             for i in 0..N {
-                y[i] = x[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+                y[i] = x[i]
+                    + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
             }
             let k6 = sys.rhs(t + h, &y);
             let mut x5 = x;
@@ -144,7 +169,8 @@ impl Dopri5 {
             let k7 = sys.rhs(t_new, &x5);
             let mut err = 0.0;
             for i in 0..N {
-                let e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+                let e = h
+                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
                 let sc = self.atol + self.rtol * x[i].abs().max(x5[i].abs());
                 err += (e / sc) * (e / sc);
             }
@@ -153,7 +179,11 @@ impl Dopri5 {
                 err = 1e10;
             }
             // Standard controller: safety 0.9, growth clamped to [0.2, 5].
-            let fac = if err == 0.0 { 5.0 } else { (0.9 * err.powf(-0.2)).clamp(0.2, 5.0) };
+            let fac = if err == 0.0 {
+                5.0
+            } else {
+                (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+            };
             if err <= 1.0 {
                 t = t_new;
                 x = x5;

@@ -128,16 +128,32 @@ impl Metrics {
         let mut mass_events = Vec::new();
         let mut mass_windows = Vec::new();
         for (i, e) in evs.iter().enumerate() {
-            mass_events.push(MassEvent { t: e.t, from: prev, to: e.mass, ..Default::default() });
+            mass_events.push(MassEvent {
+                t: e.t,
+                from: prev,
+                to: e.mass,
+                ..Default::default()
+            });
             let end = evs.get(i + 1).map_or(f64::INFINITY, |n| n.t);
             mass_windows.push((e.t, end));
             prev = e.mass;
         }
-        let recoil_events = d.recoil.iter().map(|r| RecoilEvent { t: r.t0, ..Default::default() }).collect();
+        let recoil_events = d
+            .recoil
+            .iter()
+            .map(|r| RecoilEvent {
+                t: r.t0,
+                ..Default::default()
+            })
+            .collect();
         let n_mass = mass_events.len();
         Self {
             m: RunMetrics {
-                bounded: Bounded { min_u1: f64::INFINITY, max_u1: f64::NEG_INFINITY, ..Default::default() },
+                bounded: Bounded {
+                    min_u1: f64::INFINITY,
+                    max_u1: f64::NEG_INFINITY,
+                    ..Default::default()
+                },
                 rms_window: [(cfg.duration - 2.0).max(0.0), cfg.duration],
                 mass_events,
                 recoil_events,
@@ -176,7 +192,16 @@ pub fn param_within_tolerance(hat: f64, truth: f64, norm: f64) -> bool {
 }
 
 fn flat8(e: &pmabc_core::control::Estimates) -> [f64; 8] {
-    [e.beta_phi[0], e.beta_phi[1], e.beta_phi[2], e.beta_theta[0], e.beta_theta[1], e.beta_theta[2], e.beta_psi[0], e.beta_psi[1]]
+    [
+        e.beta_phi[0],
+        e.beta_phi[1],
+        e.beta_phi[2],
+        e.beta_theta[0],
+        e.beta_theta[1],
+        e.beta_theta[2],
+        e.beta_psi[0],
+        e.beta_psi[1],
+    ]
 }
 
 fn norms8(e: &pmabc_core::control::Estimates) -> [f64; 8] {
@@ -190,7 +215,11 @@ impl Observer for Metrics {
         let x = v.x;
         let t = v.t;
         let cap = v.cap;
-        let e_att = [x[idx::PHI] - cap.att_ref[0].r, x[idx::THETA] - cap.att_ref[1].r, x[idx::PSI] - cap.att_ref[2].r];
+        let e_att = [
+            x[idx::PHI] - cap.att_ref[0].r,
+            x[idx::THETA] - cap.att_ref[1].r,
+            x[idx::PSI] - cap.att_ref[2].r,
+        ];
         let ez = x[idx::Z] - cap.reference.z.r;
         let m = &mut self.m;
         let b = &mut m.bounded;
@@ -245,12 +274,22 @@ impl Observer for Metrics {
             let step = ev.to - ev.from;
             if t < t_next {
                 let m_hat = v.est.beta_z2;
-                let frac = if step != 0.0 { (m_hat - ev.from) / step } else { 1.0 };
+                let frac = if step != 0.0 {
+                    (m_hat - ev.from) / step
+                } else {
+                    1.0
+                };
                 if ev.t90.is_none() && frac >= 0.9 {
                     ev.t90 = Some(t - t0);
                 }
                 let ext = &mut self.mass_ext[i];
-                *ext = if ext.is_nan() { m_hat } else if step >= 0.0 { ext.max(m_hat) } else { ext.min(m_hat) };
+                *ext = if ext.is_nan() {
+                    m_hat
+                } else if step >= 0.0 {
+                    ext.max(m_hat)
+                } else {
+                    ext.min(m_hat)
+                };
                 if step != 0.0 {
                     ev.overshoot = ((*ext - ev.to) / step).max(0.0);
                 }

@@ -21,7 +21,11 @@ pub fn quintic(tau: f64) -> (f64, f64, f64) {
 fn quintic_step(q: &QuinticStep, t: f64) -> Ref3 {
     let (s, sd, sdd) = quintic((t - q.t0) / q.duration);
     let d = q.to - q.from;
-    Ref3 { r: q.from + d * s, rd: d * sd / q.duration, rdd: d * sdd / (q.duration * q.duration) }
+    Ref3 {
+        r: q.from + d * s,
+        rd: d * sd / q.duration,
+        rdd: d * sdd / (q.duration * q.duration),
+    }
 }
 
 impl Signal {
@@ -29,9 +33,18 @@ impl Signal {
     pub fn eval(&self, t: f64) -> Ref3 {
         match self {
             Signal::Constant(c) => Ref3::hold(*c),
-            Signal::Sine { amplitude, omega, phase, offset } => {
+            Signal::Sine {
+                amplitude,
+                omega,
+                phase,
+                offset,
+            } => {
                 let (s, c) = (omega * t + phase).sin_cos();
-                Ref3 { r: offset + amplitude * s, rd: amplitude * omega * c, rdd: -amplitude * omega * omega * s }
+                Ref3 {
+                    r: offset + amplitude * s,
+                    rd: amplitude * omega * c,
+                    rdd: -amplitude * omega * omega * s,
+                }
             }
             Signal::Quintic(steps) => match steps.iter().rev().find(|q| q.t0 <= t) {
                 Some(q) => quintic_step(q, t),

@@ -19,13 +19,18 @@ impl System<12> for OpenLoop {
         v.iz = 1.5 * v.ix; // asymmetric so that a₁, a₃, a₅ ≠ 0
         let c = v.coeffs();
         let u = [1.02 * v.m_o * v.g, 0.002, -0.001, 0.0005];
-        let ext = ExternalInputs { rho: [0.5 * t.sin(), 0.3 * (2.0 * t).cos(), 0.1], ..Default::default() };
+        let ext = ExternalInputs {
+            rho: [0.5 * t.sin(), 0.3 * (2.0 * t).cos(), 0.1],
+            ..Default::default()
+        };
         plant::derivative(&c, &v, &PlantOptions::default(), v.m_o, x, &u, 300.0, &ext)
     }
 }
 
 fn rk4_error(h: f64, reference: &PlantState, t_end: f64) -> f64 {
-    let mut sys = OpenLoop { v: VehicleParams::table1() };
+    let mut sys = OpenLoop {
+        v: VehicleParams::table1(),
+    };
     let n = (t_end / h).round() as usize;
     let mut x = [0.0; 12];
     x[7] = 0.3;
@@ -34,7 +39,10 @@ fn rk4_error(h: f64, reference: &PlantState, t_end: f64) -> f64 {
     for k in 0..n {
         x = rk4_step(&mut sys, k as f64 * h, &x, h);
     }
-    x.iter().zip(reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+    x.iter()
+        .zip(reference)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max)
 }
 
 #[test]
@@ -45,7 +53,16 @@ fn rk4_error_falls_sixteenfold_when_dt_halves() {
     x0[9] = -0.2;
     x0[11] = 0.1;
     let mut d = Dopri5::new(1e-13, 1e-15, 1e-4);
-    let reference = d.integrate(&mut OpenLoop { v: VehicleParams::table1() }, 0.0, &x0, t_end).unwrap();
+    let reference = d
+        .integrate(
+            &mut OpenLoop {
+                v: VehicleParams::table1(),
+            },
+            0.0,
+            &x0,
+            t_end,
+        )
+        .unwrap();
     let e1 = rk4_error(0.02, &reference, t_end);
     let e2 = rk4_error(0.01, &reference, t_end);
     let e3 = rk4_error(0.005, &reference, t_end);
@@ -77,7 +94,10 @@ fn payload_changes_at_the_rounded_step_index_for_non_binary_dt() {
         let mut cfg = config("S1");
         cfg.dt = dt;
         cfg.duration = 5.5;
-        let mut m = MassAt { changes: vec![], last: 0.0 };
+        let mut m = MassAt {
+            changes: vec![],
+            last: 0.0,
+        };
         {
             let mut o: [&mut dyn Observer; 1] = [&mut m];
             run(&cfg, &mut o).unwrap();

@@ -42,11 +42,31 @@ fn corrected_and_abc_agree_with_the_reference_implementation() {
     // spec §7, Corrected column.
     assert_eq!(p.params_converged, 8);
     assert!(close(p.param_error, 0.11, 0.10), "M4 {}", p.param_error);
-    assert!(close(p.mass_events[0].t90.unwrap(), 0.13, 0.09), "t90 pick {:?}", p.mass_events[0].t90);
-    assert!(close(p.mass_events[1].t90.unwrap(), 0.10, 0.10), "t90 drop {:?}", p.mass_events[1].t90);
-    assert!(close(p.mass_events[0].overshoot, 0.07, 0.12), "overshoot {}", p.mass_events[0].overshoot);
-    assert!(close(p.mass_events[0].max_abs_ez, 0.025, 0.07), "M6 {}", p.mass_events[0].max_abs_ez);
-    assert!(close(p.mass_events[1].max_abs_ez, 0.027, 0.07), "M6 {}", p.mass_events[1].max_abs_ez);
+    assert!(
+        close(p.mass_events[0].t90.unwrap(), 0.13, 0.09),
+        "t90 pick {:?}",
+        p.mass_events[0].t90
+    );
+    assert!(
+        close(p.mass_events[1].t90.unwrap(), 0.10, 0.10),
+        "t90 drop {:?}",
+        p.mass_events[1].t90
+    );
+    assert!(
+        close(p.mass_events[0].overshoot, 0.07, 0.12),
+        "overshoot {}",
+        p.mass_events[0].overshoot
+    );
+    assert!(
+        close(p.mass_events[0].max_abs_ez, 0.025, 0.07),
+        "M6 {}",
+        p.mass_events[0].max_abs_ez
+    );
+    assert!(
+        close(p.mass_events[1].max_abs_ez, 0.027, 0.07),
+        "M6 {}",
+        p.mass_events[1].max_abs_ez
+    );
     assert!(close(p.recoil_events[0].peak_phi, 0.037, 0.07));
     assert!(close(p.recoil_events[0].settle.unwrap(), 0.19, 0.08));
     assert!(close(p.rms_att[0], 6.6e-5, 0.06), "M2 {}", p.rms_att[0]);
@@ -72,9 +92,18 @@ fn faithful_misses_m5_and_m6_as_the_spec_says() {
     assert!(f.status.is_ok());
     let claims = s1_claims("faithful", &f, &abc, false);
     let get = |id: &str| claims.iter().find(|c| c.id == id).unwrap().pass;
-    assert!(!get("M5"), "Faithful's mass estimate should be slower than ABC's");
-    assert!(!get("M6"), "Faithful's altitude deviation should exceed the threshold");
-    assert!(!get("M3"), "Faithful converges only 2/8 parameters at 0.1 s");
+    assert!(
+        !get("M5"),
+        "Faithful's mass estimate should be slower than ABC's"
+    );
+    assert!(
+        !get("M6"),
+        "Faithful's altitude deviation should exceed the threshold"
+    );
+    assert!(
+        !get("M3"),
+        "Faithful converges only 2/8 parameters at 0.1 s"
+    );
     let m = &f.metrics;
     // spec §7 Faithful column: 2/8, M4 0.31, t90 0.40/0.69 s, overshoot 58 %, M6 0.149/0.251 m.
     assert_eq!(m.params_converged, 2);
@@ -97,13 +126,21 @@ fn practical_preset_meets_the_claims_without_any_oracle() {
     }
     // spec §7 "Practical (prior 0.95)": 8/8 and M4 0.038.
     assert_eq!(pm.metrics.params_converged, 8);
-    assert!(close(pm.metrics.param_error, 0.038, 0.10), "M4 {}", pm.metrics.param_error);
+    assert!(
+        close(pm.metrics.param_error, 0.038, 0.10),
+        "M4 {}",
+        pm.metrics.param_error
+    );
 }
 
 #[test]
 fn literal_diverges() {
     let l = s1(Preset::Literal);
-    assert!(!l.status.is_ok(), "Literal should diverge, got {}", l.status);
+    assert!(
+        !l.status.is_ok(),
+        "Literal should diverge, got {}",
+        l.status
+    );
 }
 
 #[test]

@@ -29,5 +29,9 @@ fn paper_inversion_with_standard_plant_is_positive_feedback_in_y() {
     }
     let o = outcome(&cfg);
     let bad = !o.status.is_ok() || o.metrics.max_abs_exy.unwrap()[1] > 0.05;
-    assert!(bad, "mismatched inversion should not track y: {:?}", o.metrics.max_abs_exy);
+    assert!(
+        bad,
+        "mismatched inversion should not track y: {:?}",
+        o.metrics.max_abs_exy
+    );
 }

@@ -16,13 +16,23 @@ fn s3(p: Preset, severity: f64) -> pmabc_sim::claims::Outcome {
 
 #[test]
 fn pmabc_stays_bounded_under_saturation_and_abc_does_not() {
-    let runs: Vec<_> = [0.0, 0.1].iter().map(|&s| (s, s3(Preset::Corrected, s), s3(Preset::Abc, s))).collect();
+    let runs: Vec<_> = [0.0, 0.1]
+        .iter()
+        .map(|&s| (s, s3(Preset::Corrected, s), s3(Preset::Abc, s)))
+        .collect();
     let c = m12("corrected", &runs);
     assert!(c.pass, "{}", c.value);
     for (s, pm, abc) in &runs {
         // spec §7: at s_r = 0 and 0.1 Corrected passes M1, M2, M5, M6; ABC diverges.
-        assert!(pm.metrics.mass_events.iter().all(|e| e.max_abs_ez <= 0.05), "s_r={s}");
-        assert!(!bounded(abc), "ABC should diverge under rotor limits at s_r={s}: {}", abc.status);
+        assert!(
+            pm.metrics.mass_events.iter().all(|e| e.max_abs_ez <= 0.05),
+            "s_r={s}"
+        );
+        assert!(
+            !bounded(abc),
+            "ABC should diverge under rotor limits at s_r={s}: {}",
+            abc.status
+        );
     }
     // s_r = 0.1: peak attitude error 0.004 rad in the reference implementation.
     let peak = runs[1].1.metrics.recoil_events[0].peak_phi;

@@ -17,7 +17,15 @@ fn same_conclusions_with_plausible_k() {
     }
     // spec §7: Corrected M3 7/8, M4 0.07; ABC bounded but bursting (M4 7.8).
     assert!(pm.metrics.params_converged >= 7);
-    assert!(close(pm.metrics.param_error, 0.07, 0.10), "{}", pm.metrics.param_error);
+    assert!(
+        close(pm.metrics.param_error, 0.07, 0.10),
+        "{}",
+        pm.metrics.param_error
+    );
     assert!(bounded(&abc), "{}", abc.status);
-    assert!(close(abc.metrics.param_error, 7.8, 0.06), "{}", abc.metrics.param_error);
+    assert!(
+        close(abc.metrics.param_error, 7.8, 0.06),
+        "{}",
+        abc.metrics.param_error
+    );
 }

@@ -14,7 +14,10 @@
 use super::adaptation::di::{magnitude, update_law, Sign};
 use super::adaptation::projection::ConvexSet;
 use super::channel::{alpha_dot, errors, Errors};
-use super::settings::{AlphaDotForm, AltUpdateSign, AltitudeGains, AltitudeStructure, DiForm, MassLaw, ProjectionMode, SignSource};
+use super::settings::{
+    AlphaDotForm, AltUpdateSign, AltitudeGains, AltitudeStructure, DiForm, MassLaw, ProjectionMode,
+    SignSource,
+};
 use super::status::StatusFlags;
 use super::Ref3;
 
@@ -114,7 +117,11 @@ impl Altitude {
             }
             AltitudeStructure::Unified => (-z7 - gn.c_z2 * z8 + (self.m_o + b) * g_c) / inp.delta_z,
         };
-        AltitudeLaw { u1, e, g_u: self.g + alpha_dot(self.form(), gn.c_z1, inp.vz, &inp.r, true) }
+        AltitudeLaw {
+            u1,
+            e,
+            g_u: self.g + alpha_dot(self.form(), gn.c_z1, inp.vz, &inp.r, true),
+        }
     }
 
     /// Estimated payload mass m̂_p [kg]: β̂_z2Δ_z for the split structures, m̂_p for `Unified`.
@@ -146,7 +153,13 @@ impl Altitude {
     /// φ_f = (ż − w)/τ_m + g and ε = (m_o + m̂_p)φ_f − y_f ≈ −m̃_pφ_f.
     ///
     /// Returns (β̂̇_z2, ẇ, ẏ_f, flags).
-    pub fn adapt(&self, inp: &AltitudeInput, law: &AltitudeLaw, accel_z: f64, truth: Option<f64>) -> (f64, f64, f64, StatusFlags) {
+    pub fn adapt(
+        &self,
+        inp: &AltitudeInput,
+        law: &AltitudeLaw,
+        accel_z: f64,
+        truth: Option<f64>,
+    ) -> (f64, f64, f64, StatusFlags) {
         let gn = &self.gains;
         let mut flags = StatusFlags::NONE;
         let z8 = law.e.z_r;
@@ -161,7 +174,12 @@ impl Altitude {
         let s = if matches!(self.di, DiForm::Off) {
             0.0
         } else {
-            let sign = Sign { truth, nominal: 0.0, estimate: inp.beta_hat, prediction_error: eps };
+            let sign = Sign {
+                truth,
+                nominal: 0.0,
+                estimate: inp.beta_hat,
+                prediction_error: eps,
+            };
             sign.eval(self.sign).unwrap_or_else(|| {
                 flags |= StatusFlags::ORACLE_MISSING;
                 0.0
@@ -173,7 +191,9 @@ impl Altitude {
         if let MassLaw::Composite { kappa } = self.law {
             raw += gn.gamma_z1 * (-kappa * phi_f * eps);
         }
-        let (p, active) = self.bounds.project(self.projection, &[inp.beta_hat], &[gn.gamma_z1], [raw]);
+        let (p, active) =
+            self.bounds
+                .project(self.projection, &[inp.beta_hat], &[gn.gamma_z1], [raw]);
         flags.set_if(active, StatusFlags::PROJECTION_ACTIVE);
         let w_dot = (inp.vz - inp.w) / gn.tau_m;
         let yf_dot = (law.u1 * inp.delta_z - inp.y_f) / gn.tau_m;

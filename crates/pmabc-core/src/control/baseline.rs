@@ -8,7 +8,10 @@
 use super::presets::Preset;
 use super::settings::{AltitudeGains, AttitudeGains, PmabcSettings, PositionGains, SettingsError};
 use super::state::*;
-use super::{ControlLaw, CtrlState, Estimates, Measurement, Pmabc, Probe, Reference, RhsOut, StatusFlags, Truth};
+use super::{
+    ControlLaw, CtrlState, Estimates, Measurement, Pmabc, Probe, Reference, RhsOut, StatusFlags,
+    Truth,
+};
 use crate::model::VehicleParams;
 
 /// Settings of the non-adaptive backstepping baseline.
@@ -34,7 +37,14 @@ impl BacksteppingSettings {
     /// Table 2 gains with a nominal model.
     pub fn with_model(model: VehicleParams) -> Self {
         let s = PmabcSettings::preset(Preset::Abc, model);
-        Self { roll: s.roll, pitch: s.pitch, yaw: s.yaw, altitude: s.altitude, position: s.position, model }
+        Self {
+            roll: s.roll,
+            pitch: s.pitch,
+            yaw: s.yaw,
+            altitude: s.altitude,
+            position: s.position,
+            model,
+        }
     }
 }
 
@@ -55,11 +65,19 @@ impl Backstepping {
     /// Build from validated settings.
     pub fn new(settings: BacksteppingSettings) -> Result<Self, SettingsError> {
         let mut s = PmabcSettings::preset(Preset::Abc, settings.model);
-        let freeze = |g: AttitudeGains| AttitudeGains { gamma: [0.0; 3], gamma_rho: 0.0, gamma_chi: 0.0, ..g };
+        let freeze = |g: AttitudeGains| AttitudeGains {
+            gamma: [0.0; 3],
+            gamma_rho: 0.0,
+            gamma_chi: 0.0,
+            ..g
+        };
         s.roll = freeze(settings.roll);
         s.pitch = freeze(settings.pitch);
         s.yaw = freeze(settings.yaw);
-        s.altitude = AltitudeGains { gamma_z1: 0.0, ..settings.altitude };
+        s.altitude = AltitudeGains {
+            gamma_z1: 0.0,
+            ..settings.altitude
+        };
         s.position = settings.position;
         let inner = Pmabc::new(s)?;
         let mut x0 = inner.initial_state();
@@ -75,7 +93,14 @@ impl ControlLaw for Backstepping {
     fn initial_state(&self) -> CtrlState {
         self.x0
     }
-    fn rhs<P: Probe>(&self, t: f64, meas: &Measurement, xc: &CtrlState, reference: &Reference, probe: &mut P) -> RhsOut {
+    fn rhs<P: Probe>(
+        &self,
+        t: f64,
+        meas: &Measurement,
+        xc: &CtrlState,
+        reference: &Reference,
+        probe: &mut P,
+    ) -> RhsOut {
         self.inner.rhs(t, meas, xc, reference, probe)
     }
     fn post_step(&self, xc: &mut CtrlState) -> StatusFlags {

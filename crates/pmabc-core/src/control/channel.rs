@@ -19,7 +19,9 @@
 use super::adaptation::di::{magnitude, update_law, Sign};
 use super::adaptation::disturbance::{rates, DistRates};
 use super::adaptation::projection::ConvexSet;
-use super::settings::{AlphaDotForm, AttitudeGains, DiForm, DistEstLaw, ProjectionMode, SignSource};
+use super::settings::{
+    AlphaDotForm, AttitudeGains, DiForm, DistEstLaw, ProjectionMode, SignSource,
+};
 use super::status::StatusFlags;
 use super::Ref3;
 
@@ -42,7 +44,11 @@ pub struct Errors {
 pub fn errors(c1: f64, x_a: f64, x_r: f64, r: &Ref3) -> Errors {
     let z_a = x_a - r.r;
     let alpha = -c1 * z_a + r.rd;
-    Errors { z_a, alpha, z_r: x_r - alpha }
+    Errors {
+        z_a,
+        alpha,
+        z_r: x_r - alpha,
+    }
 }
 
 /// α̇ under a form (spec §2.1, E9). `in_update` selects the printed update-law form for
@@ -157,7 +163,13 @@ impl<const N: usize> Channel<N> {
     ///
     /// `accel` is the measured (or oracle) ẋ_r used by the DI term; `truth` the true β when
     /// the simulator supplies it. Returns β̂̇, the disturbance rates and raised flags.
-    pub fn adapt(&self, inp: &ChannelInput<N>, law: &ChannelLaw<N>, accel: f64, truth: Option<&[f64; N]>) -> ([f64; N], DistRates, StatusFlags) {
+    pub fn adapt(
+        &self,
+        inp: &ChannelInput<N>,
+        law: &ChannelLaw<N>,
+        accel: f64,
+        truth: Option<&[f64; N]>,
+    ) -> ([f64; N], DistRates, StatusFlags) {
         let g = &self.gains;
         let mut flags = StatusFlags::NONE;
         let accel_err = accel - inp.r.rdd;
@@ -167,7 +179,12 @@ impl<const N: usize> Channel<N> {
             let d = magnitude(g.kd[j], g.ki[j], accel_err, rate_err);
             let needs_sign = matches!(self.di, DiForm::PaperLiteral | DiForm::LyapunovConsistent);
             let s = if needs_sign {
-                let sign = Sign { truth: truth.map(|t| t[j]), nominal: self.nominal[j], estimate: inp.beta_hat[j], prediction_error: 0.0 };
+                let sign = Sign {
+                    truth: truth.map(|t| t[j]),
+                    nominal: self.nominal[j],
+                    estimate: inp.beta_hat[j],
+                    prediction_error: 0.0,
+                };
                 match sign.eval(self.sign) {
                     Some(s) => s,
                     None => {
@@ -178,20 +195,43 @@ impl<const N: usize> Channel<N> {
             } else {
                 0.0
             };
-            raw[j] = update_law(self.di, g.gamma[j], law.tau[j], law.e.z_r, s, d, self.literal_dir[j], inp.beta_hat[j], self.nominal[j]);
+            raw[j] = update_law(
+                self.di,
+                g.gamma[j],
+                law.tau[j],
+                law.e.z_r,
+                s,
+                d,
+                self.literal_dir[j],
+                inp.beta_hat[j],
+                self.nominal[j],
+            );
         }
         let mut gamma = [0.0; N];
         gamma.copy_from_slice(&g.gamma[..N]);
         // With projection off the set is only reported (M8), never enforced.
-        let (beta_dot, active) = self.set.project(self.projection, &inp.beta_hat, &gamma, raw);
+        let (beta_dot, active) = self
+            .set
+            .project(self.projection, &inp.beta_hat, &gamma, raw);
         flags.set_if(active, StatusFlags::PROJECTION_ACTIVE);
         let s_tilde = truth.map(|t| crate::math::sgn(t[0] - inp.beta_hat[0]));
         let needs_oracle = matches!(
             self.dist,
-            DistEstLaw::PaperPitchYaw { oracle_sign: true } | DistEstLaw::Paper26 { oracle_sign: true }
+            DistEstLaw::PaperPitchYaw { oracle_sign: true }
+                | DistEstLaw::Paper26 { oracle_sign: true }
         );
-        flags.set_if(needs_oracle && s_tilde.is_none(), StatusFlags::ORACLE_MISSING);
-        let mut dr = rates(self.dist, g.gamma_rho, g.gamma_chi, self.q, S1 * law.e.z_r, s_tilde);
+        flags.set_if(
+            needs_oracle && s_tilde.is_none(),
+            StatusFlags::ORACLE_MISSING,
+        );
+        let mut dr = rates(
+            self.dist,
+            g.gamma_rho,
+            g.gamma_chi,
+            self.q,
+            S1 * law.e.z_r,
+            s_tilde,
+        );
         if !self.has_chi {
             dr.chi = 0.0;
         }
@@ -202,7 +242,14 @@ impl<const N: usize> Channel<N> {
     /// `V = ½z_a² + (β₁/2)z_r² + Σⱼ β̃ⱼ²/(2γⱼ) + β₁(ϱ̃²/γ_ϱ + χ̃²/γ_χ)`.
     ///
     /// Terms with a zero rate γ are left out (their estimate is constant).
-    pub fn lyapunov(&self, e: &Errors, beta: &[f64; N], beta_hat: &[f64; N], rho_tilde: f64, chi_tilde: f64) -> f64 {
+    pub fn lyapunov(
+        &self,
+        e: &Errors,
+        beta: &[f64; N],
+        beta_hat: &[f64; N],
+        rho_tilde: f64,
+        chi_tilde: f64,
+    ) -> f64 {
         let g = &self.gains;
         let mut v = 0.5 * e.z_a * e.z_a + 0.5 * beta[0] * e.z_r * e.z_r;
         for j in 0..N {

@@ -45,7 +45,11 @@ pub struct Ref3 {
 impl Ref3 {
     /// A constant reference.
     pub const fn hold(r: f64) -> Self {
-        Self { r, rd: 0.0, rdd: 0.0 }
+        Self {
+            r,
+            rd: 0.0,
+            rdd: 0.0,
+        }
     }
 
     fn is_finite(&self) -> bool {
@@ -76,7 +80,9 @@ impl Reference {
             && self.phi.is_finite()
             && self.theta.is_finite()
             && self.psi.is_finite()
-            && self.xy.map_or(true, |[a, b]| a.is_finite() && b.is_finite())
+            && self
+                .xy
+                .map_or(true, |[a, b]| a.is_finite() && b.is_finite())
     }
 }
 
@@ -153,7 +159,10 @@ pub struct FlightProbe {
 
 impl Probe for FlightProbe {
     fn respond(&mut self, _cmd: &Command) -> PlantResponse {
-        PlantResponse { accel: None, saturated: self.saturated }
+        PlantResponse {
+            accel: None,
+            saturated: self.saturated,
+        }
     }
     fn truth(&self) -> Option<Truth> {
         None
@@ -208,7 +217,14 @@ pub trait ControlLaw {
 
     /// The continuous-time law: commands and controller-state derivative at time `t` [s].
     /// Never returns a non-finite command for finite inputs.
-    fn rhs<P: Probe>(&self, t: f64, meas: &Measurement, xc: &CtrlState, reference: &Reference, probe: &mut P) -> RhsOut;
+    fn rhs<P: Probe>(
+        &self,
+        t: f64,
+        meas: &Measurement,
+        xc: &CtrlState,
+        reference: &Reference,
+        probe: &mut P,
+    ) -> RhsOut;
 
     /// Hook after each accepted integration step: the discrete re-projection of spec §2.4 and
     /// the replacement of any non-finite state. Returns the flags it raised.
@@ -252,7 +268,13 @@ impl<C: ControlLaw> Discrete<C> {
     /// Wrap a law; the state starts at [`ControlLaw::initial_state`].
     pub fn new(law: C) -> Self {
         let xc = law.initial_state();
-        Self { law, xc, t: 0.0, status: Status::default(), probe: FlightProbe::default() }
+        Self {
+            law,
+            xc,
+            t: 0.0,
+            status: Status::default(),
+            probe: FlightProbe::default(),
+        }
     }
 
     /// Back to the initial state, time 0, no flags.
@@ -272,7 +294,9 @@ impl<C: ControlLaw> Discrete<C> {
     /// (the old one is kept, `NONFINITE_OUTPUT` raised); `dt` must be finite and > 0, else the
     /// state is held.
     pub fn update(&mut self, dt: f64, meas: &Measurement, reference: &Reference) -> Command {
-        let out = self.law.rhs(self.t, meas, &self.xc, reference, &mut self.probe);
+        let out = self
+            .law
+            .rhs(self.t, meas, &self.xc, reference, &mut self.probe);
         let mut flags = out.flags;
         if dt.is_finite() && dt > 0.0 {
             let mut next = self.xc;

@@ -17,7 +17,7 @@ use super::position::Position;
 use super::settings::*;
 use super::state::*;
 use super::status::StatusFlags;
-use super::{Command, ControlLaw, Estimates, Measurement, Probe, Reference, Ref3, RhsOut, Truth};
+use super::{Command, ControlLaw, Estimates, Measurement, Probe, Ref3, Reference, RhsOut, Truth};
 use crate::math::{all_finite, norm};
 use crate::model::{idx, Mixer, OmegaPhiEval, VehicleParams};
 
@@ -41,13 +41,26 @@ fn model_betas(p: &VehicleParams, pitch_sign: f64) -> ([f64; 3], [f64; 3], [f64;
     (t.beta_phi, th, t.beta_psi)
 }
 
-fn set_for<const N: usize>(set: &ProjectionSet, proj: ProjectionMode, beta: &[f64; N], axis_inertia: f64, i_m: f64, gyro_sign: f64) -> ConvexSet<N> {
+fn set_for<const N: usize>(
+    set: &ProjectionSet,
+    proj: ProjectionMode,
+    beta: &[f64; N],
+    axis_inertia: f64,
+    i_m: f64,
+    gyro_sign: f64,
+) -> ConvexSet<N> {
     // The set is built even when projection is off: ABC does not project, but spec §5 M8
     // reports where its estimates go relative to the compared preset's set.
     let _ = proj;
     match *set {
-        ProjectionSet::Ball { radius_factor } => ConvexSet::Ball { radius: radius_factor * norm(beta) },
-        ProjectionSet::Box { beta1, beta2, beta3 } => {
+        ProjectionSet::Ball { radius_factor } => ConvexSet::Ball {
+            radius: radius_factor * norm(beta),
+        },
+        ProjectionSet::Box {
+            beta1,
+            beta2,
+            beta3,
+        } => {
             let mut lo = [0.0; N];
             let mut hi = [0.0; N];
             let b = [beta1, beta2, beta3];
@@ -117,8 +130,17 @@ impl Pmabc {
         // Mass interval: projected onto when bounds are set; reported (M8) against
         // [0, m_p,max] when they are not (ABC).
         let (bounds, report) = match s.mass_bounds {
-            MassBounds::None => (ConvexSet::Unbounded, ConvexSet::Box { lo: [0.0], hi: [settings.m_p_max] }),
-            MassBounds::Interval { lo, hi } => (ConvexSet::Box { lo: [lo], hi: [hi] }, ConvexSet::Box { lo: [lo], hi: [hi] }),
+            MassBounds::None => (
+                ConvexSet::Unbounded,
+                ConvexSet::Box {
+                    lo: [0.0],
+                    hi: [settings.m_p_max],
+                },
+            ),
+            MassBounds::Interval { lo, hi } => (
+                ConvexSet::Box { lo: [lo], hi: [hi] },
+                ConvexSet::Box { lo: [lo], hi: [hi] },
+            ),
         };
         let alt = Altitude {
             gains: settings.altitude,
@@ -134,9 +156,22 @@ impl Pmabc {
             bounds,
             report,
         };
-        let pos = Position { gains: settings.position, alpha_dot: s.alpha_dot, mode: s.pos_to_angle };
+        let pos = Position {
+            gains: settings.position,
+            alpha_dot: s.alpha_dot,
+            mode: s.pos_to_angle,
+        };
         let mixer = Mixer::new(m, settings.omega_phi_def);
-        Ok(Self { settings, roll, pitch, yaw, alt, pos, mixer, pitch_sign })
+        Ok(Self {
+            settings,
+            roll,
+            pitch,
+            yaw,
+            alt,
+            pos,
+            mixer,
+            pitch_sign,
+        })
     }
 
     /// Build for flight: refuses settings that read the simulator's truth (oracle signs or
@@ -147,7 +182,8 @@ impl Pmabc {
             return Err(SettingsError {
                 field: "switches",
                 value: f64::NAN,
-                allowed: "no oracle sign or oracle acceleration in flight (use the practical preset)",
+                allowed:
+                    "no oracle sign or oracle acceleration in flight (use the practical preset)",
             });
         }
         Self::new(settings)
@@ -201,9 +237,17 @@ impl Pmabc {
 
     fn safe_out<P: Probe>(&self, probe: &mut P, flags: StatusFlags) -> RhsOut {
         let m = &self.settings.model;
-        let cmd = Command { u: [m.m_o * m.g, 0.0, 0.0, 0.0], omega_phi: 0.0 };
+        let cmd = Command {
+            u: [m.m_o * m.g, 0.0, 0.0, 0.0],
+            omega_phi: 0.0,
+        };
         let _ = probe.respond(&cmd);
-        RhsOut { cmd, dxc: [0.0; NC], flags, att_ref: [Ref3::default(); 3] }
+        RhsOut {
+            cmd,
+            dxc: [0.0; NC],
+            flags,
+            att_ref: [Ref3::default(); 3],
+        }
     }
 }
 
@@ -220,7 +264,14 @@ impl ControlLaw for Pmabc {
         xc
     }
 
-    fn rhs<P: Probe>(&self, _t: f64, meas: &Measurement, xc: &CtrlState, r: &Reference, probe: &mut P) -> RhsOut {
+    fn rhs<P: Probe>(
+        &self,
+        _t: f64,
+        meas: &Measurement,
+        xc: &CtrlState,
+        r: &Reference,
+        probe: &mut P,
+    ) -> RhsOut {
         use idx::*;
         let x = &meas.x;
         if !(all_finite(x) && all_finite(xc) && r.is_finite()) {
@@ -232,7 +283,15 @@ impl ControlLaw for Pmabc {
         // 2. Altitude: U₁ does not depend on Ω_Φ.
         let (delta_z, singular) = Self::delta_z(x);
         flags.set_if(singular, StatusFlags::SINGULAR);
-        let a_in = AltitudeInput { z: x[Z], vz: x[VZ], r: r.z, delta_z, beta_hat: xc[BETA_Z2], w: xc[MASS_W], y_f: xc[MASS_YF] };
+        let a_in = AltitudeInput {
+            z: x[Z],
+            vz: x[VZ],
+            r: r.z,
+            delta_z,
+            beta_hat: xc[BETA_Z2],
+            w: xc[MASS_W],
+            y_f: xc[MASS_YF],
+        };
         let a_law = self.alt.law(&a_in);
         let u1 = a_law.u1;
 
@@ -245,10 +304,22 @@ impl ControlLaw for Pmabc {
                 // floor that is never reached in controlled flight.
                 let u1_floor = 0.1 * self.settings.model.m_o * self.settings.model.g;
                 flags.set_if(u1 < u1_floor, StatusFlags::SINGULAR);
-                let po = self.pos.commands(x[X], x[VX], x[Y], x[VY], x[PSI], &rx, &ry, m_hat, u1.max(u1_floor));
+                let po = self.pos.commands(
+                    x[X],
+                    x[VX],
+                    x[Y],
+                    x[VY],
+                    x[PSI],
+                    &rx,
+                    &ry,
+                    m_hat,
+                    u1.max(u1_floor),
+                );
                 flags.set_if(po.clipped, StatusFlags::REFERENCE_CLIPPED);
                 let fp = self.pos.filter(po.phi_c, xc[CMD_PHI], xc[CMD_PHI + 1]);
-                let ft = self.pos.filter(po.theta_c, xc[CMD_THETA], xc[CMD_THETA + 1]);
+                let ft = self
+                    .pos
+                    .filter(po.theta_c, xc[CMD_THETA], xc[CMD_THETA + 1]);
                 dxc[CMD_PHI] = fp.rd;
                 dxc[CMD_PHI + 1] = fp.rdd;
                 dxc[CMD_THETA] = ft.rd;
@@ -311,7 +382,10 @@ impl ControlLaw for Pmabc {
                 p_law = self.pitch.law(&p_in);
             }
         }
-        let cmd = Command { u: [u1, r_law.u, p_law.u, u4], omega_phi };
+        let cmd = Command {
+            u: [u1, r_law.u, p_law.u, u4],
+            omega_phi,
+        };
         if !(all_finite(&cmd.u) && omega_phi.is_finite()) {
             return self.safe_out(probe, flags | StatusFlags::NONFINITE_OUTPUT);
         }
@@ -347,9 +421,15 @@ impl ControlLaw for Pmabc {
         // 10. Adaptive derivatives.
         let truth = probe.truth();
         let own = truth.as_ref().map(|t| self.own_truth(t));
-        let (bd_r, dr_r, f_r) = self.roll.adapt(&r_in, &r_law, accel[0], own.as_ref().map(|o| &o.0));
-        let (bd_p, dr_p, f_p) = self.pitch.adapt(&p_in, &p_law, accel[1], own.as_ref().map(|o| &o.1));
-        let (bd_y, dr_y, f_y) = self.yaw.adapt(&y_in, &y_law, accel[2], own.as_ref().map(|o| &o.2));
+        let (bd_r, dr_r, f_r) =
+            self.roll
+                .adapt(&r_in, &r_law, accel[0], own.as_ref().map(|o| &o.0));
+        let (bd_p, dr_p, f_p) =
+            self.pitch
+                .adapt(&p_in, &p_law, accel[1], own.as_ref().map(|o| &o.1));
+        let (bd_y, dr_y, f_y) = self
+            .yaw
+            .adapt(&y_in, &y_law, accel[2], own.as_ref().map(|o| &o.2));
         let m_truth = truth.map(|t| self.alt.truth(t.m_p, delta_z));
         let (bd_z, w_dot, yf_dot, f_z) = self.alt.adapt(&a_in, &a_law, accel[3], m_truth);
         flags |= f_r | f_p | f_y | f_z;
@@ -377,7 +457,12 @@ impl ControlLaw for Pmabc {
             dxc = [0.0; NC];
             flags |= StatusFlags::NONFINITE_OUTPUT;
         }
-        RhsOut { cmd, dxc, flags, att_ref: [phi_ref, theta_ref, r.psi] }
+        RhsOut {
+            cmd,
+            dxc,
+            flags,
+            att_ref: [phi_ref, theta_ref, r.psi],
+        }
     }
 
     fn post_step(&self, xc: &mut CtrlState) -> StatusFlags {
@@ -423,7 +508,11 @@ impl ControlLaw for Pmabc {
             beta_z2: xc[BETA_Z2],
             m_p: self.alt.payload_hat(xc[BETA_Z2], dz),
             mass: self.alt.mass_hat(xc[BETA_Z2], dz),
-            f: [self.roll.set.f(&bp), self.pitch.set.f(&bt), self.yaw.set.f(&by)],
+            f: [
+                self.roll.set.f(&bp),
+                self.pitch.set.f(&bt),
+                self.yaw.set.f(&by),
+            ],
             f_mass: self.alt.report.f(&[xc[BETA_Z2]]),
         }
     }

@@ -46,7 +46,18 @@ impl Position {
     /// `φ_c = asin(u_xS_ψ − u_yC_ψ)`, `θ_c = asin((u_xC_ψ + u_yS_ψ)/C_φc)` (the y channel
     /// drives roll). `mass_hat` is m̂ and `u1` the current thrust command (guarded > 0).
     #[allow(clippy::too_many_arguments)]
-    pub fn commands(&self, x: f64, vx: f64, y: f64, vy: f64, psi: f64, rx: &Ref3, ry: &Ref3, mass_hat: f64, u1: f64) -> PositionOut {
+    pub fn commands(
+        &self,
+        x: f64,
+        vx: f64,
+        y: f64,
+        vy: f64,
+        psi: f64,
+        rx: &Ref3,
+        ry: &Ref3,
+        mass_hat: f64,
+        u1: f64,
+    ) -> PositionOut {
         let g = &self.gains;
         let form = match self.alpha_dot {
             AlphaDotForm::PaperMixed => AlphaDotForm::PaperPlus,
@@ -79,7 +90,13 @@ impl Position {
                 (phi_c, theta_c)
             }
         };
-        PositionOut { phi_c, theta_c, clipped, ex, ey }
+        PositionOut {
+            phi_c,
+            theta_c,
+            clipped,
+            ex,
+            ey,
+        }
     }
 
     /// Second-order command filter (spec §2.9): states (r, ṙ), r̈ = ω_n²(cmd − r) − 2ζω_nṙ.

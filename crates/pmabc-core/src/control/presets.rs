@@ -42,7 +42,13 @@ pub enum Preset {
 
 impl Preset {
     /// Every preset, in the order of the spec §8 table.
-    pub const ALL: [Preset; 5] = [Preset::Literal, Preset::Faithful, Preset::Corrected, Preset::Practical, Preset::Abc];
+    pub const ALL: [Preset; 5] = [
+        Preset::Literal,
+        Preset::Faithful,
+        Preset::Corrected,
+        Preset::Practical,
+        Preset::Abc,
+    ];
 
     /// Lower-case name as used in scenario files and on the command line.
     pub const fn name(self) -> &'static str {
@@ -149,7 +155,11 @@ impl PmabcSettings {
             model,
             q_def: QDef::Eq3,
             omega_phi_def: OmegaPhiDef::NetSpinPlusZ,
-            prior_scale: if preset == Preset::Practical { 0.95 } else { 1.0 },
+            prior_scale: if preset == Preset::Practical {
+                0.95
+            } else {
+                1.0
+            },
             m_p_max: 2.0,
         }
     }
@@ -176,24 +186,38 @@ mod tests {
         assert_eq!(l.pos_to_angle, PositionToAngle::Paper);
         let f = Preset::Faithful.switches();
         assert_eq!(f.di, DiForm::PaperLiteral);
-        assert_eq!((f.sign, f.mass_sign), (SignSource::Oracle, SignSource::Estimate));
+        assert_eq!(
+            (f.sign, f.mass_sign),
+            (SignSource::Oracle, SignSource::Estimate)
+        );
         assert_eq!(f.pitch_gyro, PitchGyroSign::Paper);
         assert_eq!(f.projection, ProjectionMode::Standard { weighted: false });
         let c = Preset::Corrected.switches();
         assert_eq!(c.di, DiForm::LyapunovConsistent);
-        assert_eq!((c.sign, c.mass_sign), (SignSource::Oracle, SignSource::Oracle));
+        assert_eq!(
+            (c.sign, c.mass_sign),
+            (SignSource::Oracle, SignSource::Oracle)
+        );
         assert_eq!(c.dist, DistEstLaw::Corrected);
         let p = Preset::Practical.switches();
         assert_eq!(p.accel, AccelSource::DirtyDerivative { tau: 0.005 });
         assert_eq!(p.projection, ProjectionMode::Smooth { eps: 0.1 });
         assert_eq!(p.mass_law, MassLaw::Composite { kappa: 1.0 });
         let a = Preset::Abc.switches();
-        assert_eq!((a.di, a.mass_di, a.projection), (DiForm::Off, DiForm::Off, ProjectionMode::Off));
+        assert_eq!(
+            (a.di, a.mass_di, a.projection),
+            (DiForm::Off, DiForm::Off, ProjectionMode::Off)
+        );
         assert_eq!(a.mass_bounds, MassBounds::None);
         assert!(!a.reproject);
         for pr in Preset::ALL {
             assert_eq!(Preset::from_name(pr.name()), Some(pr));
-            assert!(PmabcSettings::preset(pr, VehicleParams::table1()).validate().is_ok(), "{pr:?}");
+            assert!(
+                PmabcSettings::preset(pr, VehicleParams::table1())
+                    .validate()
+                    .is_ok(),
+                "{pr:?}"
+            );
         }
     }
 

@@ -283,7 +283,14 @@ pub struct AltitudeGains {
 
 impl Default for AltitudeGains {
     fn default() -> Self {
-        Self { c_z1: 4.9, c_z2: 2.0, gamma_z1: 1.1, kd_z1: 4.8, ki_z1: 1.1, tau_m: 0.05 }
+        Self {
+            c_z1: 4.9,
+            c_z2: 2.0,
+            gamma_z1: 1.1,
+            kd_z1: 4.8,
+            ki_z1: 1.1,
+            tau_m: 0.05,
+        }
     }
 }
 
@@ -310,7 +317,15 @@ pub struct PositionGains {
 
 impl Default for PositionGains {
     fn default() -> Self {
-        Self { c_x1: 0.48, c_x2: 5.0, c_y1: 0.48, c_y2: 5.0, tilt_max: 0.5, filter_wn: 50.0, filter_zeta: 1.0 }
+        Self {
+            c_x1: 0.48,
+            c_x2: 5.0,
+            c_y1: 0.48,
+            c_y2: 5.0,
+            tilt_max: 0.5,
+            filter_wn: 50.0,
+            filter_zeta: 1.0,
+        }
     }
 }
 
@@ -404,7 +419,11 @@ impl core::fmt::Display for SettingsError {
         if self.value.is_nan() {
             write!(f, "{}: {}", self.field, self.allowed)
         } else {
-            write!(f, "{} = {} is not allowed (must be {})", self.field, self.value, self.allowed)
+            write!(
+                f,
+                "{} = {} is not allowed (must be {})",
+                self.field, self.value, self.allowed
+            )
         }
     }
 }
@@ -413,7 +432,11 @@ fn positive(field: &'static str, v: f64) -> Result<(), SettingsError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(SettingsError { field, value: v, allowed: "finite and > 0" })
+        Err(SettingsError {
+            field,
+            value: v,
+            allowed: "finite and > 0",
+        })
     }
 }
 
@@ -421,12 +444,20 @@ fn nonneg(field: &'static str, v: f64) -> Result<(), SettingsError> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
-        Err(SettingsError { field, value: v, allowed: "finite and >= 0" })
+        Err(SettingsError {
+            field,
+            value: v,
+            allowed: "finite and >= 0",
+        })
     }
 }
 
 fn combo(field: &'static str, allowed: &'static str) -> SettingsError {
-    SettingsError { field, value: f64::NAN, allowed }
+    SettingsError {
+        field,
+        value: f64::NAN,
+        allowed,
+    }
 }
 
 impl AttitudeGains {
@@ -485,13 +516,24 @@ impl PmabcSettings {
         positive("position.c_x2", p.c_x2)?;
         positive("position.c_y1", p.c_y1)?;
         positive("position.c_y2", p.c_y2)?;
-        if !(p.tilt_max.is_finite() && p.tilt_max > 0.0 && p.tilt_max < core::f64::consts::FRAC_PI_2) {
-            return Err(SettingsError { field: "position.tilt_max", value: p.tilt_max, allowed: "in (0, pi/2) rad" });
+        if !(p.tilt_max.is_finite()
+            && p.tilt_max > 0.0
+            && p.tilt_max < core::f64::consts::FRAC_PI_2)
+        {
+            return Err(SettingsError {
+                field: "position.tilt_max",
+                value: p.tilt_max,
+                allowed: "in (0, pi/2) rad",
+            });
         }
         positive("position.filter_wn", p.filter_wn)?;
         positive("position.filter_zeta", p.filter_zeta)?;
         if let Err(e) = self.model.validate() {
-            return Err(SettingsError { field: "model", value: e.value, allowed: "a valid vehicle (see its own error)" });
+            return Err(SettingsError {
+                field: "model",
+                value: e.value,
+                allowed: "a valid vehicle (see its own error)",
+            });
         }
         positive("prior_scale", self.prior_scale)?;
         positive("m_p_max", self.m_p_max)?;
@@ -503,7 +545,10 @@ impl PmabcSettings {
             return Err(combo("switches.mass_di", "e_modification is not available for the mass law (its nominal 0 is wrong, spec §2.3)"));
         }
         if s.sign == SignSource::PredictionError {
-            return Err(combo("switches.sign", "prediction_error is a mass-only sign source; use oracle, nominal or estimate"));
+            return Err(combo(
+                "switches.sign",
+                "prediction_error is a mass-only sign source; use oracle, nominal or estimate",
+            ));
         }
         if s.mass_sign == SignSource::Nominal {
             return Err(combo("switches.mass_sign", "nominal has no meaning for the payload mass; use oracle, estimate or prediction_error"));
@@ -518,18 +563,36 @@ impl PmabcSettings {
             positive("switches.projection.eps", eps)?;
         }
         match s.set {
-            ProjectionSet::Ball { radius_factor } => positive("switches.set.radius_factor", radius_factor)?,
-            ProjectionSet::Box { beta1, beta2, beta3 } => {
-                for (f, b) in [("switches.set.beta1", beta1), ("switches.set.beta2", beta2), ("switches.set.beta3", beta3)] {
+            ProjectionSet::Ball { radius_factor } => {
+                positive("switches.set.radius_factor", radius_factor)?
+            }
+            ProjectionSet::Box {
+                beta1,
+                beta2,
+                beta3,
+            } => {
+                for (f, b) in [
+                    ("switches.set.beta1", beta1),
+                    ("switches.set.beta2", beta2),
+                    ("switches.set.beta3", beta3),
+                ] {
                     if !(b[0].is_finite() && b[1].is_finite() && b[0] < b[1]) {
-                        return Err(SettingsError { field: f, value: b[0], allowed: "[lo, hi] with finite lo < hi" });
+                        return Err(SettingsError {
+                            field: f,
+                            value: b[0],
+                            allowed: "[lo, hi] with finite lo < hi",
+                        });
                     }
                 }
             }
         }
         if let MassBounds::Interval { lo, hi } = s.mass_bounds {
             if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-                return Err(SettingsError { field: "switches.mass_bounds", value: lo, allowed: "lo < hi, both finite" });
+                return Err(SettingsError {
+                    field: "switches.mass_bounds",
+                    value: lo,
+                    allowed: "lo < hi, both finite",
+                });
             }
         }
         if let MassLaw::Composite { kappa } = s.mass_law {
@@ -537,7 +600,11 @@ impl PmabcSettings {
         }
         if let OmegaPhiEval::FixedPoint { iters } = s.omega_phi_eval {
             if iters == 0 || iters > 100 {
-                return Err(SettingsError { field: "switches.omega_phi_eval.iters", value: iters as f64, allowed: "in 1..=100" });
+                return Err(SettingsError {
+                    field: "switches.omega_phi_eval.iters",
+                    value: iters as f64,
+                    allowed: "in 1..=100",
+                });
             }
         }
         Ok(())
@@ -557,7 +624,8 @@ impl PmabcSettings {
             || ((di_accel || mass_di_on) && matches!(s.accel, AccelSource::Oracle))
             || matches!(
                 s.dist,
-                DistEstLaw::PaperPitchYaw { oracle_sign: true } | DistEstLaw::Paper26 { oracle_sign: true }
+                DistEstLaw::PaperPitchYaw { oracle_sign: true }
+                    | DistEstLaw::Paper26 { oracle_sign: true }
             )
     }
 }

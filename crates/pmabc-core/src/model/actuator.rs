@@ -5,7 +5,10 @@ use crate::model::mixer::Mixer;
 /// How commands reach the plant (spec §1.7).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)
+)]
 pub enum ActuatorModel {
     /// The commanded U is applied unchanged (the paper's setting). Default.
     #[default]
@@ -28,7 +31,10 @@ impl ActuatorModel {
     /// Apply the model to a command.
     pub fn apply(&self, mixer: &Mixer, u: &[f64; 4]) -> ActuatorOutput {
         match self {
-            ActuatorModel::Ideal => ActuatorOutput { u: *u, saturated: false },
+            ActuatorModel::Ideal => ActuatorOutput {
+                u: *u,
+                saturated: false,
+            },
             ActuatorModel::RotorLimited => {
                 let w2 = mixer.inverse(u);
                 let lo2 = mixer.omega_min * mixer.omega_min;
@@ -46,7 +52,10 @@ impl ActuatorModel {
                         w2[i]
                     };
                 }
-                ActuatorOutput { u: mixer.forward(&c), saturated: sat }
+                ActuatorOutput {
+                    u: mixer.forward(&c),
+                    saturated: sat,
+                }
             }
         }
     }

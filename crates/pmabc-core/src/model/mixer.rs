@@ -29,7 +29,10 @@ pub enum OmegaPhiDef {
 /// How Ω_Φ is evaluated from the commands (spec §1.5 gap 4).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)
+)]
 pub enum OmegaPhiEval {
     /// From U₁ and U₄ only, at U₂ = U₃ = 0: no algebraic loop through U₂, U₃. Default.
     #[default]
@@ -62,7 +65,14 @@ pub struct Mixer {
 impl Mixer {
     /// The mixer of a vehicle.
     pub fn new(p: &crate::model::VehicleParams, def: OmegaPhiDef) -> Self {
-        Self { k: p.k, b: p.b, l: p.l, omega_min: p.omega_min, omega_max: p.omega_max, def }
+        Self {
+            k: p.k,
+            b: p.b,
+            l: p.l,
+            omega_min: p.omega_min,
+            omega_max: p.omega_max,
+            def,
+        }
     }
 
     /// Eq. (2) with erratum E2 (row 1 is kΣΩ², not lkΣΩ²): squared rotor speeds → U.
@@ -139,7 +149,10 @@ mod tests {
         let u = [20.0, 0.3, -0.7, 0.05];
         let back = m.forward(&m.inverse(&u));
         for i in 0..4 {
-            assert!((back[i] - u[i]).abs() <= 1e-12 * (1.0 + u[i].abs()), "{i}: {back:?}");
+            assert!(
+                (back[i] - u[i]).abs() <= 1e-12 * (1.0 + u[i].abs()),
+                "{i}: {back:?}"
+            );
         }
     }
 
@@ -155,7 +168,10 @@ mod tests {
         // Near hover Ω_Φ ≈ −U₄/(2bΩ̄) with Ω̄ = √(U₁/4k) (spec §1.5 gap 4).
         let approx = -0.01 / (2.0 * p.b * libm::sqrt(hover / (4.0 * p.k)));
         assert!((w - approx).abs() < 1e-3 * approx.abs());
-        let mb = Mixer { def: OmegaPhiDef::Bouabdallah, ..m };
+        let mb = Mixer {
+            def: OmegaPhiDef::Bouabdallah,
+            ..m
+        };
         assert_eq!(mb.omega_phi_from_u1u4(hover, 0.01), -w);
     }
 }

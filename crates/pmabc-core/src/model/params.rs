@@ -118,7 +118,11 @@ pub struct ParamError {
 
 impl core::fmt::Display for ParamError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(f, "{} = {} is not allowed (must be {})", self.field, self.value, self.allowed)
+        write!(
+            f,
+            "{} = {} is not allowed (must be {})",
+            self.field, self.value, self.allowed
+        )
     }
 }
 
@@ -203,7 +207,11 @@ impl VehicleParams {
         ];
         for (field, value) in pos {
             if !(value.is_finite() && value > 0.0) {
-                return Err(ParamError { field, value, allowed: "finite and > 0" });
+                return Err(ParamError {
+                    field,
+                    value,
+                    allowed: "finite and > 0",
+                });
             }
         }
         let nonneg: [(&'static str, f64); 5] = [
@@ -215,11 +223,19 @@ impl VehicleParams {
         ];
         for (field, value) in nonneg {
             if !(value.is_finite() && value >= 0.0) {
-                return Err(ParamError { field, value, allowed: "finite and >= 0" });
+                return Err(ParamError {
+                    field,
+                    value,
+                    allowed: "finite and >= 0",
+                });
             }
         }
         if !(self.m_g.is_finite() && self.m_g > 0.0) {
-            return Err(ParamError { field: "m_g", value: self.m_g, allowed: "finite and > 0" });
+            return Err(ParamError {
+                field: "m_g",
+                value: self.m_g,
+                allowed: "finite and > 0",
+            });
         }
         if !(self.omega_max.is_finite() && self.omega_max > self.omega_min) {
             return Err(ParamError {

@@ -54,7 +54,17 @@ impl Sign {
 /// * `EModification{σ}`: γ(τ − σD(β̂ − β_nom)).
 #[allow(clippy::too_many_arguments)]
 #[inline]
-pub fn update_law(form: DiForm, gamma: f64, tau: f64, z_r: f64, s: f64, d: f64, literal_dir: f64, beta_hat: f64, beta_nom: f64) -> f64 {
+pub fn update_law(
+    form: DiForm,
+    gamma: f64,
+    tau: f64,
+    z_r: f64,
+    s: f64,
+    d: f64,
+    literal_dir: f64,
+    beta_hat: f64,
+    beta_nom: f64,
+) -> f64 {
     match form {
         DiForm::Off => gamma * tau,
         DiForm::PaperLiteral => gamma * (tau + literal_dir * z_r * s * d),

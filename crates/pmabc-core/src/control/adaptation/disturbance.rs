@@ -29,19 +29,42 @@ pub struct DistRates {
 /// * `Paper26`: ϱ̂̇ = −(γ_ϱ/2)Sz_r, χ̂̇ = −(γ_χ/2)SQz_r;
 /// * `Lumped{γ_d}`: d̂̇ = γ_d z_r (spec §6.5);
 /// * `Off`: nothing.
-pub fn rates(law: DistEstLaw, gamma_rho: f64, gamma_chi: f64, q: f64, z_r: f64, s_tilde: Option<f64>) -> DistRates {
+pub fn rates(
+    law: DistEstLaw,
+    gamma_rho: f64,
+    gamma_chi: f64,
+    q: f64,
+    z_r: f64,
+    s_tilde: Option<f64>,
+) -> DistRates {
     let s = |oracle: bool| if oracle { s_tilde.unwrap_or(0.0) } else { 1.0 };
     match law {
-        DistEstLaw::Corrected => DistRates { rho: 0.5 * gamma_rho * z_r, chi: -0.5 * gamma_chi * q * z_r, d: 0.0 },
+        DistEstLaw::Corrected => DistRates {
+            rho: 0.5 * gamma_rho * z_r,
+            chi: -0.5 * gamma_chi * q * z_r,
+            d: 0.0,
+        },
         DistEstLaw::PaperPitchYaw { oracle_sign } => {
             let s = s(oracle_sign);
-            DistRates { rho: 0.5 * gamma_rho * s * z_r, chi: 0.5 * gamma_chi * s * q * z_r, d: 0.0 }
+            DistRates {
+                rho: 0.5 * gamma_rho * s * z_r,
+                chi: 0.5 * gamma_chi * s * q * z_r,
+                d: 0.0,
+            }
         }
         DistEstLaw::Paper26 { oracle_sign } => {
             let s = s(oracle_sign);
-            DistRates { rho: -0.5 * gamma_rho * s * z_r, chi: -0.5 * gamma_chi * s * q * z_r, d: 0.0 }
+            DistRates {
+                rho: -0.5 * gamma_rho * s * z_r,
+                chi: -0.5 * gamma_chi * s * q * z_r,
+                d: 0.0,
+            }
         }
-        DistEstLaw::Lumped { gamma_d } => DistRates { rho: 0.0, chi: 0.0, d: gamma_d * z_r },
+        DistEstLaw::Lumped { gamma_d } => DistRates {
+            rho: 0.0,
+            chi: 0.0,
+            d: gamma_d * z_r,
+        },
         DistEstLaw::Off => DistRates::default(),
     }
 }

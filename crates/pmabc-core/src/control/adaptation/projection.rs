@@ -96,7 +96,13 @@ impl<const N: usize> ConvexSet<N> {
     ///
     /// Eq. (32) with E20 (`Standard`), eq. (12) (the tangent-plane projection), KKK Lemma E.1
     /// (`weighted`), and the Lavretsky–Gibson smooth operator (spec §6.4).
-    pub fn project(&self, mode: ProjectionMode, beta: &[f64; N], gamma: &[f64; N], raw: [f64; N]) -> ([f64; N], bool) {
+    pub fn project(
+        &self,
+        mode: ProjectionMode,
+        beta: &[f64; N],
+        gamma: &[f64; N],
+        raw: [f64; N],
+    ) -> ([f64; N], bool) {
         match (self, mode) {
             (_, ProjectionMode::Off) | (ConvexSet::Unbounded, _) => (raw, false),
             (ConvexSet::Ball { radius }, mode) => project_ball(mode, *radius, beta, gamma, raw),
@@ -105,7 +111,13 @@ impl<const N: usize> ConvexSet<N> {
     }
 }
 
-fn project_ball<const N: usize>(mode: ProjectionMode, radius: f64, beta: &[f64; N], gamma: &[f64; N], raw: [f64; N]) -> ([f64; N], bool) {
+fn project_ball<const N: usize>(
+    mode: ProjectionMode,
+    radius: f64,
+    beta: &[f64; N],
+    gamma: &[f64; N],
+    raw: [f64; N],
+) -> ([f64; N], bool) {
     // ∇f = 2β̂; the factor 2 cancels in every ratio below, so β̂ itself is used.
     let g2 = norm2(beta);
     if !(g2 > 0.0) {
@@ -173,7 +185,13 @@ fn project_ball<const N: usize>(mode: ProjectionMode, radius: f64, beta: &[f64; 
     }
 }
 
-fn project_box<const N: usize>(mode: ProjectionMode, lo: &[f64; N], hi: &[f64; N], beta: &[f64; N], raw: [f64; N]) -> ([f64; N], bool) {
+fn project_box<const N: usize>(
+    mode: ProjectionMode,
+    lo: &[f64; N],
+    hi: &[f64; N],
+    beta: &[f64; N],
+    raw: [f64; N],
+) -> ([f64; N], bool) {
     let mut out = raw;
     let mut active = false;
     for i in 0..N {
@@ -236,12 +254,25 @@ mod tests {
     fn paper_literal_freezes_the_norm_even_inwards() {
         let set = ConvexSet::Ball { radius: 1.0 };
         let beta = [1.0, 0.0, 0.0];
-        let (p, act) = set.project(ProjectionMode::PaperLiteral, &beta, &[1.0; 3], [-1.0, 0.3, 0.0]);
+        let (p, act) = set.project(
+            ProjectionMode::PaperLiteral,
+            &beta,
+            &[1.0; 3],
+            [-1.0, 0.3, 0.0],
+        );
         assert!(act);
         assert_eq!(p[0], 0.0);
         // Inside the ball the printed rule is inactive.
         let inner = [0.1, 0.0, 0.0];
-        assert!(!set.project(ProjectionMode::PaperLiteral, &inner, &[1.0; 3], [-1.0, 0.3, 0.0]).1);
+        assert!(
+            !set.project(
+                ProjectionMode::PaperLiteral,
+                &inner,
+                &[1.0; 3],
+                [-1.0, 0.3, 0.0]
+            )
+            .1
+        );
     }
 
     #[test]
@@ -250,7 +281,10 @@ mod tests {
         let mut b = [0.3, -0.2, 0.1];
         assert!(set.reproject(&mut b));
         assert!(set.f(&b) <= 0.0);
-        let bx = ConvexSet::Box { lo: [0.0, -1.0], hi: [2.0, 1.0] };
+        let bx = ConvexSet::Box {
+            lo: [0.0, -1.0],
+            hi: [2.0, 1.0],
+        };
         let mut c = [3.0, -4.0];
         assert!(bx.reproject(&mut c));
         assert_eq!(c, [2.0, -1.0]);
