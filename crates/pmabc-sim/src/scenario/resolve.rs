@@ -1,0 +1,895 @@
+//! Parsing, resolution (preset → overrides) and validation of scenarios.
+
+use super::error::{key_at, line_col, ScenarioError, ScenarioErrors};
+use super::schema::*;
+use crate::config::{
+    ControllerConfig, Disturbances, Injection, IntegratorConfig, PayloadEvent, QuinticStep, Recoil,
+    RecoilAxes, References, Signal, SimConfig, Sinusoid,
+};
+use pmabc_core::control::settings::SettingsError;
+use pmabc_core::control::{BacksteppingSettings, PmabcSettings, Preset};
+use pmabc_core::model::{
+    idx, OmegaPhiDef, PlantOptions, PlantState, VehicleParams, YAccelSign, NX,
+};
+
+/// Largest allowed step dt [s].
+pub const DT_MAX: f64 = 0.01;
+/// Largest allowed number of integration steps, duration/dt (a guard against typos that
+/// would run for days).
+pub const MAX_STEPS: f64 = 1e9;
+/// Largest allowed initial |φ|, |θ| [rad]: the runner's attitude-failure limit (spec §2.10).
+pub const ATTITUDE_LIMIT: f64 = 1.5;
+
+/// Values given on the command line that replace the file's.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// Replaces `controller.preset` (PMABC only) and, unless the file sets `plant.y_accel`,
+    /// the ÿ sign that follows the preset.
+    pub preset: Option<Preset>,
+    /// Replaces `dt` [s].
+    pub dt: Option<f64>,
+    /// Replaces `duration` [s].
+    pub duration: Option<f64>,
+    /// Replaces `log_every` [1].
+    pub log_every: Option<u64>,
+}
+
+impl Overrides {
+    /// The key paths these overrides replace, with the flag that set each.
+    pub fn keys(&self) -> Vec<(&'static str, &'static str)> {
+        let mut v = Vec::new();
+        if self.preset.is_some() {
+            v.push(("controller.preset", "--preset"));
+        }
+        if self.dt.is_some() {
+            v.push(("dt", "--dt"));
+        }
+        if self.duration.is_some() {
+            v.push(("duration", "--duration"));
+        }
+        if self.log_every.is_some() {
+            v.push(("log_every", "--log-every"));
+        }
+        v
+    }
+}
+
+/// A scenario parsed, overridden and resolved.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Loaded {
+    /// The scenario after the overrides.
+    pub scenario: Scenario,
+    /// The resolved, validated run configuration.
+    pub config: SimConfig,
+    /// Notes for the user (for example file values that a `--preset` does not replace).
+    pub notes: Vec<String>,
+}
+
+/// Parse, apply command-line overrides, resolve and validate; errors carry the origin and
+/// line/column numbers in `text`.
+pub fn load(text: &str, origin: &str, overrides: &Overrides) -> Result<Loaded, ScenarioErrors> {
+    let mut scenario = Scenario::from_toml(text).map_err(|e| e.with_origin(origin))?;
+    let keys = overrides.keys();
+    let skip: Vec<&str> = keys.iter().map(|k| k.0).collect();
+    let finish = |mut e: ScenarioErrors| {
+        for err in &mut e.errors {
+            if let Some((_, flag)) = keys.iter().find(|k| k.0 == err.key) {
+                err.message.push_str(&format!(" (set by {flag})"));
+            }
+        }
+        e.locate(text, &skip).with_origin(origin)
+    };
+    let notes = scenario.apply_overrides(overrides).map_err(finish)?;
+    let config = scenario.resolve().map_err(finish)?;
+    Ok(Loaded {
+        scenario,
+        config,
+        notes,
+    })
+}
+
+/// Display a number the way the messages quote values (`-1`, `0.0001`, `NaN`).
+fn num(v: f64) -> String {
+    format!("{v}")
+}
+
+impl Scenario {
+    /// Parse a scenario file. Errors name the key path and carry line/column numbers.
+    pub fn from_toml(text: &str) -> Result<Scenario, ScenarioErrors> {
+        toml::from_str(text).map_err(|e: toml::de::Error| {
+            let span = e.span();
+            let key = span
+                .as_ref()
+                .and_then(|s| key_at(text, s.start))
+                .unwrap_or_default();
+            let msg = e.message().trim_end().to_owned();
+            let message = if key.is_empty() {
+                format!("TOML syntax: {msg}")
+            } else {
+                format!("{key}: {msg}")
+            };
+            let line_col = span.as_ref().map(|s| line_col(text, s.start));
+            ScenarioErrors::new(vec![ScenarioError {
+                key,
+                message,
+                span,
+                line_col,
+            }])
+        })
+    }
+
+    /// Apply command-line overrides. Returns notes for the user; fails when an override
+    /// does not apply (a `--preset` for a non-PMABC controller).
+    pub fn apply_overrides(&mut self, o: &Overrides) -> Result<Vec<String>, ScenarioErrors> {
+        let mut notes = Vec::new();
+        if let Some(p) = o.preset {
+            if self.controller.kind != ControllerKind::Pmabc {
+                return Err(ScenarioError::new(
+                    "controller.preset",
+                    format!(
+                        "--preset {} is only valid for controller.kind = \"pmabc\" (this scenario has controller.kind = \"{}\")",
+                        p.name(),
+                        self.controller.kind.name()
+                    ),
+                )
+                .into());
+            }
+            self.controller.preset = Some(p);
+            let given = self.controller.switches.given();
+            if !given.is_empty() {
+                notes.push(format!(
+                    "--preset {}: the scenario overrides controller.switches.{{{}}}, which keep the file's values",
+                    p.name(),
+                    given.join(", ")
+                ));
+            }
+            if let Some(y) = self.plant.y_accel {
+                if y != p.plant_y_accel() {
+                    notes.push(format!(
+                        "--preset {}: plant.y_accel is set in the file ({y:?}) and is kept; the preset implies {:?}",
+                        p.name(),
+                        p.plant_y_accel()
+                    ));
+                }
+            }
+        }
+        if let Some(dt) = o.dt {
+            self.dt = dt;
+        }
+        if let Some(d) = o.duration {
+            self.duration = d;
+            // A shorter run simply ends before the later events: drop them (with a note)
+            // rather than rejecting the file, whose own events are checked strictly.
+            if d.is_finite() && d > 0.0 {
+                let mut dropped = Vec::new();
+                for (i, p) in self
+                    .events
+                    .payload
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, p)| p.t > d)
+                {
+                    dropped.push(format!("events.payload[{i}] (t = {} s)", num(p.t)));
+                }
+                for (i, r) in self
+                    .disturbances
+                    .recoil
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, r)| r.t0 > d)
+                {
+                    dropped.push(format!("disturbances.recoil[{i}] (t0 = {} s)", num(r.t0)));
+                }
+                for (i, j) in self
+                    .disturbances
+                    .injection
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, j)| j.t_start > d)
+                {
+                    dropped.push(format!(
+                        "disturbances.injection[{i}] (t_start = {} s)",
+                        num(j.t_start)
+                    ));
+                }
+                self.events.payload.retain(|p| p.t <= d);
+                self.disturbances.recoil.retain(|r| r.t0 <= d);
+                self.disturbances.injection.retain(|j| j.t_start <= d);
+                if !dropped.is_empty() {
+                    notes.push(format!(
+                        "--duration {}: dropped {}, after the end of the run",
+                        num(d),
+                        dropped.join(", ")
+                    ));
+                }
+            }
+        }
+        if let Some(n) = o.log_every {
+            self.log_every = n;
+        }
+        Ok(notes)
+    }
+
+    /// The true vehicle: `vehicle.set` (default `table1`) with the per-field overrides.
+    pub fn true_vehicle(&self) -> VehicleParams {
+        self.vehicle.build(VehicleParams::table1())
+    }
+
+    /// The controller's nominal model: `controller.model` over the true vehicle.
+    pub fn controller_model(&self) -> VehicleParams {
+        self.controller.model.build(self.true_vehicle())
+    }
+
+    /// The preset in effect (PMABC; `corrected` when absent).
+    pub fn preset(&self) -> Preset {
+        self.controller.preset.unwrap_or_default()
+    }
+
+    /// The plant's ÿ sign: `plant.y_accel`, else the preset's (`standard` for backstepping).
+    pub fn plant_y_accel(&self) -> YAccelSign {
+        self.plant.y_accel.unwrap_or(match self.controller.kind {
+            ControllerKind::Pmabc => self.preset().plant_y_accel(),
+            ControllerKind::Backstepping => YAccelSign::Standard,
+        })
+    }
+
+    /// PMABC settings: the preset with the overrides applied (not validated).
+    pub fn pmabc_settings(&self) -> PmabcSettings {
+        let c = &self.controller;
+        let mut s = PmabcSettings::preset(self.preset(), self.controller_model());
+        c.switches.apply_to(&mut s.switches);
+        c.roll.apply_to(&mut s.roll);
+        c.pitch.apply_to(&mut s.pitch);
+        c.yaw.apply_to(&mut s.yaw);
+        c.altitude.apply_to(&mut s.altitude);
+        c.position.apply_to(&mut s.position);
+        if let Some(v) = c.prior_scale {
+            s.prior_scale = v;
+        }
+        if let Some(v) = c.m_p_max {
+            s.m_p_max = v;
+        }
+        if let Some(v) = c.q_def {
+            s.q_def = v;
+        }
+        s.omega_phi_def = self.plant.omega_phi_def;
+        s
+    }
+
+    /// Backstepping settings: Table 2 gains with the overrides applied (not validated).
+    pub fn backstepping_settings(&self) -> BacksteppingSettings {
+        let c = &self.controller;
+        let mut s = BacksteppingSettings::with_model(self.controller_model());
+        c.roll.apply_to(&mut s.roll);
+        c.pitch.apply_to(&mut s.pitch);
+        c.yaw.apply_to(&mut s.yaw);
+        c.altitude.apply_to(&mut s.altitude);
+        c.position.apply_to(&mut s.position);
+        s
+    }
+
+    /// The same scenario with every inherited value written out (vehicle fields, ÿ sign,
+    /// every switch and gain, the controller model, φ_d/θ_d): resolves to the same
+    /// [`SimConfig`], and no longer depends on `vehicle.set` or `controller.preset`.
+    pub fn explicit(&self) -> Scenario {
+        let mut s = self.clone();
+        s.vehicle = VehicleSpec {
+            set: Some(self.vehicle.set.unwrap_or_default()),
+            ..VehicleSpec::full(&self.true_vehicle())
+        };
+        s.plant.y_accel = Some(self.plant_y_accel());
+        if s.references.position.is_none() {
+            s.references.phi.get_or_insert(SignalSpec::ZERO);
+            s.references.theta.get_or_insert(SignalSpec::ZERO);
+        }
+        let c = &mut s.controller;
+        match c.kind {
+            ControllerKind::Pmabc => {
+                let p = self.pmabc_settings();
+                c.preset = Some(self.preset());
+                c.prior_scale = Some(p.prior_scale);
+                c.m_p_max = Some(p.m_p_max);
+                c.q_def = Some(p.q_def);
+                c.switches = SwitchOverrides::full(&p.switches);
+                c.roll = AttitudeGainOverrides::full(&p.roll);
+                c.pitch = AttitudeGainOverrides::full(&p.pitch);
+                c.yaw = AttitudeGainOverrides::full(&p.yaw);
+                c.altitude = AltitudeGainOverrides::full(&p.altitude);
+                c.position = PositionGainOverrides::full(&p.position);
+                c.model = VehicleSpec::full(&p.model);
+            }
+            ControllerKind::Backstepping => {
+                let b = self.backstepping_settings();
+                let att =
+                    |g: &pmabc_core::control::settings::AttitudeGains| AttitudeGainOverrides {
+                        c1: Some(g.c1),
+                        c2: Some(g.c2),
+                        ..Default::default()
+                    };
+                c.roll = att(&b.roll);
+                c.pitch = att(&b.pitch);
+                c.yaw = att(&b.yaw);
+                c.altitude = AltitudeGainOverrides {
+                    c_z1: Some(b.altitude.c_z1),
+                    c_z2: Some(b.altitude.c_z2),
+                    ..Default::default()
+                };
+                c.position = PositionGainOverrides::full(&b.position);
+                c.model = VehicleSpec::full(&b.model);
+            }
+        }
+        s
+    }
+
+    /// Resolve into a run configuration: apply `vehicle.set` and `controller.preset`, then the
+    /// overrides, then validate everything. All problems found are reported together.
+    pub fn resolve(&self) -> Result<SimConfig, ScenarioErrors> {
+        let mut errs = Vec::new();
+        self.check_run(&mut errs);
+        let vehicle = self.true_vehicle();
+        check_vehicle(
+            "vehicle",
+            &vehicle,
+            &VehicleParams::from_set(self.vehicle.set.unwrap_or_default()),
+            &mut errs,
+        );
+        let initial_state = self.check_initial(&mut errs);
+        let disturbances = self.check_disturbances(&mut errs);
+        let references = self.check_references(&mut errs);
+        let controller = self.check_controller(&mut errs);
+        if !errs.is_empty() {
+            return Err(ScenarioErrors::new(errs));
+        }
+        let integrator = match self.integrator {
+            IntegratorSpec::Rk4 => IntegratorConfig::Rk4,
+            IntegratorSpec::Dopri5 { rtol, atol } => IntegratorConfig::Dopri5 { rtol, atol },
+        };
+        Ok(SimConfig {
+            name: self.name.clone(),
+            vehicle,
+            plant: PlantOptions {
+                y_accel: self.plant_y_accel(),
+            },
+            actuator: self.plant.actuator,
+            omega_phi_def: self.plant.omega_phi_def,
+            disturbances,
+            references,
+            controller,
+            integrator,
+            dt: self.dt,
+            duration: self.duration,
+            log_every: self.log_every,
+            seed: self.seed,
+            initial_state,
+        })
+    }
+
+    fn check_run(&self, errs: &mut Vec<ScenarioError>) {
+        if self.name.trim().is_empty() {
+            errs.push(ScenarioError::new(
+                "name",
+                "name = \"\" is not allowed (must be a non-empty string)",
+            ));
+        }
+        let dt_ok = self.dt.is_finite() && self.dt > 0.0 && self.dt <= DT_MAX;
+        if !dt_ok {
+            errs.push(ScenarioError::value(
+                "dt",
+                num(self.dt),
+                format!("in (0, {DT_MAX}] s"),
+            ));
+        }
+        let dur_ok = self.duration.is_finite() && self.duration > 0.0;
+        if !dur_ok {
+            errs.push(ScenarioError::value(
+                "duration",
+                num(self.duration),
+                "finite and > 0 s",
+            ));
+        }
+        if dt_ok && dur_ok {
+            if self.duration < self.dt {
+                errs.push(ScenarioError::value(
+                    "duration",
+                    num(self.duration),
+                    format!(">= dt = {} s", num(self.dt)),
+                ));
+            } else if self.duration / self.dt > MAX_STEPS {
+                errs.push(ScenarioError::value(
+                    "duration",
+                    num(self.duration),
+                    format!("at most {MAX_STEPS:e} steps of dt = {} s", num(self.dt)),
+                ));
+            }
+        }
+        if self.log_every == 0 {
+            errs.push(ScenarioError::value("log_every", 0, ">= 1"));
+        }
+        if let IntegratorSpec::Dopri5 { rtol, atol } = self.integrator {
+            if !(rtol.is_finite() && rtol > 0.0 && rtol < 1.0) {
+                errs.push(ScenarioError::value(
+                    "integrator.rtol",
+                    num(rtol),
+                    "in (0, 1)",
+                ));
+            }
+            if !(atol.is_finite() && atol > 0.0) {
+                errs.push(ScenarioError::value(
+                    "integrator.atol",
+                    num(atol),
+                    "finite and > 0",
+                ));
+            }
+        }
+    }
+
+    fn check_initial(&self, errs: &mut Vec<ScenarioError>) -> PlantState {
+        let i = &self.initial;
+        let fields: [(&str, usize, f64); NX] = [
+            ("x", idx::X, i.x),
+            ("vx", idx::VX, i.vx),
+            ("y", idx::Y, i.y),
+            ("vy", idx::VY, i.vy),
+            ("z", idx::Z, i.z),
+            ("vz", idx::VZ, i.vz),
+            ("phi", idx::PHI, i.phi),
+            ("phi_dot", idx::DPHI, i.phi_dot),
+            ("theta", idx::THETA, i.theta),
+            ("theta_dot", idx::DTHETA, i.theta_dot),
+            ("psi", idx::PSI, i.psi),
+            ("psi_dot", idx::DPSI, i.psi_dot),
+        ];
+        let mut x = [0.0; NX];
+        for (name, k, v) in fields {
+            let key = format!("initial.{name}");
+            if !v.is_finite() {
+                errs.push(ScenarioError::value(key, num(v), "finite"));
+            } else if (k == idx::PHI || k == idx::THETA) && v.abs() >= ATTITUDE_LIMIT {
+                errs.push(ScenarioError::value(
+                    key,
+                    num(v),
+                    format!("|value| < {ATTITUDE_LIMIT} rad, the runner's attitude-failure limit"),
+                ));
+            }
+            x[k] = v;
+        }
+        x
+    }
+
+    fn in_run(&self, key: String, t: f64, errs: &mut Vec<ScenarioError>) -> bool {
+        let ok = t.is_finite() && t >= 0.0 && (!self.duration.is_finite() || t <= self.duration);
+        if !ok {
+            errs.push(ScenarioError::value(
+                key,
+                num(t),
+                format!("in [0, duration = {}] s", num(self.duration)),
+            ));
+        }
+        ok
+    }
+
+    fn check_disturbances(&self, errs: &mut Vec<ScenarioError>) -> Disturbances {
+        let d = &self.disturbances;
+        let sinusoid = d.sinusoid.as_ref().map(|s| {
+            for (i, a) in s.amplitude.iter().enumerate() {
+                finite(format!("disturbances.sinusoid.amplitude[{i}]"), *a, errs);
+            }
+            if !(s.omega.is_finite() && s.omega >= 0.0) {
+                errs.push(ScenarioError::value(
+                    "disturbances.sinusoid.omega",
+                    num(s.omega),
+                    "finite and >= 0 rad/s",
+                ));
+            }
+            finite("disturbances.sinusoid.phase".into(), s.phase, errs);
+            Sinusoid {
+                amplitude: s.amplitude,
+                omega: s.omega,
+                phase: s.phase,
+            }
+        });
+        let mut recoil = Vec::new();
+        for (i, r) in d.recoil.iter().enumerate() {
+            let p = format!("disturbances.recoil[{i}]");
+            if self.in_run(format!("{p}.t0"), r.t0, errs) && i > 0 && r.t0 < d.recoil[i - 1].t0 {
+                errs.push(ScenarioError::value(
+                    format!("{p}.t0"),
+                    num(r.t0),
+                    format!(
+                        ">= disturbances.recoil[{}].t0 = {} s: shots must be sorted by time",
+                        i - 1,
+                        num(d.recoil[i - 1].t0)
+                    ),
+                ));
+            }
+            if !(r.width.is_finite() && r.width > 0.0) {
+                errs.push(ScenarioError::value(
+                    format!("{p}.width"),
+                    num(r.width),
+                    "finite and > 0 s",
+                ));
+            }
+            if !(r.severity.is_finite() && r.severity >= 0.0) {
+                errs.push(ScenarioError::value(
+                    format!("{p}.severity"),
+                    num(r.severity),
+                    "finite and >= 0",
+                ));
+            }
+            let axes = match r.axes {
+                RecoilAxesSpec::Both => RecoilAxes::Both,
+                RecoilAxesSpec::SingleGun { azimuth } => {
+                    finite(format!("{p}.axes.azimuth"), azimuth, errs);
+                    RecoilAxes::SingleGun { azimuth }
+                }
+            };
+            recoil.push(Recoil {
+                t0: r.t0,
+                width: r.width,
+                severity: r.severity,
+                axes,
+                translational: r.translational,
+            });
+        }
+        let mut injections = Vec::new();
+        for (i, j) in d.injection.iter().enumerate() {
+            let p = format!("disturbances.injection[{i}]");
+            let start_ok = self.in_run(format!("{p}.t_start"), j.t_start, errs);
+            let t_end = j.t_end.unwrap_or(f64::INFINITY);
+            if start_ok && (t_end.is_nan() || t_end <= j.t_start) {
+                errs.push(ScenarioError::value(
+                    format!("{p}.t_end"),
+                    num(t_end),
+                    format!(
+                        "> t_start = {} s, or absent for \"until the end\"",
+                        num(j.t_start)
+                    ),
+                ));
+            }
+            for k in 0..3 {
+                finite(format!("{p}.force[{k}]"), j.force[k], errs);
+                finite(format!("{p}.torque[{k}]"), j.torque[k], errs);
+            }
+            injections.push(Injection {
+                t_start: j.t_start,
+                t_end,
+                force: j.force,
+                torque: j.torque,
+            });
+        }
+        let e = &self.events;
+        if !(e.payload_initial.is_finite() && e.payload_initial >= 0.0) {
+            errs.push(ScenarioError::value(
+                "events.payload_initial",
+                num(e.payload_initial),
+                "finite and >= 0 kg",
+            ));
+        }
+        let mut payload = Vec::new();
+        for (i, ev) in e.payload.iter().enumerate() {
+            let p = format!("events.payload[{i}]");
+            if self.in_run(format!("{p}.t"), ev.t, errs) && i > 0 {
+                let prev = &e.payload[i - 1];
+                if ev.t <= prev.t {
+                    errs.push(ScenarioError::value(
+                        format!("{p}.t"),
+                        num(ev.t),
+                        format!(
+                            "> events.payload[{}].t = {} s: events must be sorted by time",
+                            i - 1,
+                            num(prev.t)
+                        ),
+                    ));
+                } else if self.dt.is_finite()
+                    && self.dt > 0.0
+                    && (ev.t / self.dt).round() == (prev.t / self.dt).round()
+                {
+                    errs.push(ScenarioError::value(
+                        format!("{p}.t"),
+                        num(ev.t),
+                        format!(
+                            "on a later step than events.payload[{}].t = {} s: both round to the same step of dt = {} s",
+                            i - 1,
+                            num(prev.t),
+                            num(self.dt)
+                        ),
+                    ));
+                }
+            }
+            if !(ev.mass.is_finite() && ev.mass >= 0.0) {
+                errs.push(ScenarioError::value(
+                    format!("{p}.mass"),
+                    num(ev.mass),
+                    "finite and >= 0 kg",
+                ));
+            }
+            payload.push(PayloadEvent {
+                t: ev.t,
+                mass: ev.mass,
+            });
+        }
+        Disturbances {
+            sinusoid,
+            recoil,
+            payload,
+            payload_initial: e.payload_initial,
+            injections,
+        }
+    }
+
+    fn check_references(&self, errs: &mut Vec<ScenarioError>) -> References {
+        let r = &self.references;
+        let z = signal("references.z", &r.z, errs);
+        let psi = signal("references.psi", &r.psi, errs);
+        let position = r.position.as_ref().map(|p| {
+            for (name, given) in [("phi", &r.phi), ("theta", &r.theta)] {
+                if given.is_some() {
+                    errs.push(ScenarioError::new(
+                        format!("references.{name}"),
+                        format!(
+                            "references.{name} must be absent when references.position is set (the position loop supplies it)"
+                        ),
+                    ));
+                }
+            }
+            [signal("references.position.x", &p.x, errs), signal("references.position.y", &p.y, errs)]
+        });
+        let phi = signal(
+            "references.phi",
+            r.phi.as_ref().unwrap_or(&SignalSpec::ZERO),
+            errs,
+        );
+        let theta = signal(
+            "references.theta",
+            r.theta.as_ref().unwrap_or(&SignalSpec::ZERO),
+            errs,
+        );
+        References {
+            z,
+            phi,
+            theta,
+            psi,
+            position,
+        }
+    }
+
+    fn check_controller(&self, errs: &mut Vec<ScenarioError>) -> ControllerConfig {
+        let c = &self.controller;
+        let model = self.controller_model();
+        let model_base = match c.model.set {
+            Some(set) => VehicleParams::from_set(set),
+            None => self.true_vehicle(),
+        };
+        // The model inherits the true vehicle: report only problems with what the model
+        // itself sets (the rest are already reported under `vehicle.`).
+        let mut model_errs = Vec::new();
+        check_vehicle("controller.model", &model, &model_base, &mut model_errs);
+        let model_ok = model_errs.is_empty() && errs.iter().all(|e| !e.key.starts_with("vehicle."));
+        let own = c.model.given();
+        errs.extend(model_errs.into_iter().filter(|e| {
+            c.model.set.is_some() || own.iter().any(|f| e.key == format!("controller.model.{f}"))
+        }));
+        match c.kind {
+            ControllerKind::Pmabc => {
+                let s = self.pmabc_settings();
+                if let Err(e) = s.validate() {
+                    if e.field != "model" || model_ok {
+                        errs.push(settings_error(e));
+                    }
+                }
+                ControllerConfig::Pmabc(s)
+            }
+            ControllerKind::Backstepping => {
+                let only = |key: &str, errs: &mut Vec<ScenarioError>| {
+                    errs.push(ScenarioError::new(
+                        format!("controller.{key}"),
+                        format!(
+                            "controller.{key} is only valid for controller.kind = \"pmabc\" (backstepping does not adapt; remove it)"
+                        ),
+                    ))
+                };
+                for (key, given) in [
+                    ("preset", c.preset.is_some()),
+                    ("prior_scale", c.prior_scale.is_some()),
+                    ("m_p_max", c.m_p_max.is_some()),
+                    ("q_def", c.q_def.is_some()),
+                ] {
+                    if given {
+                        only(key, errs);
+                    }
+                }
+                for f in c.switches.given() {
+                    only(&format!("switches.{f}"), errs);
+                }
+                for (ch, g) in [("roll", &c.roll), ("pitch", &c.pitch), ("yaw", &c.yaw)] {
+                    for f in g.given() {
+                        if f != "c1" && f != "c2" {
+                            only(&format!("{ch}.{f}"), errs);
+                        }
+                    }
+                }
+                for f in c.altitude.given() {
+                    if f != "c_z1" && f != "c_z2" {
+                        only(&format!("altitude.{f}"), errs);
+                    }
+                }
+                if self.plant.omega_phi_def != OmegaPhiDef::NetSpinPlusZ {
+                    errs.push(ScenarioError::new(
+                        "plant.omega_phi_def",
+                        "plant.omega_phi_def = \"bouabdallah\" is not supported with controller.kind = \"backstepping\" \
+                         (that law always uses \"net_spin_plus_z\"; the controller must match the plant, spec §1.5 gap 3)",
+                    ));
+                }
+                let b = self.backstepping_settings();
+                // Backstepping is PMABC with frozen adaptation: validate its gains the same way.
+                let mut s = PmabcSettings::preset(Preset::Abc, b.model);
+                s.roll = b.roll;
+                s.pitch = b.pitch;
+                s.yaw = b.yaw;
+                s.altitude = b.altitude;
+                s.position = b.position;
+                if let Err(e) = s.validate() {
+                    if e.field != "model" || model_ok {
+                        errs.push(settings_error(e));
+                    }
+                }
+                ControllerConfig::Backstepping(b)
+            }
+        }
+    }
+}
+
+fn finite(key: String, v: f64, errs: &mut Vec<ScenarioError>) -> bool {
+    let ok = v.is_finite();
+    if !ok {
+        errs.push(ScenarioError::value(key, num(v), "finite"));
+    }
+    ok
+}
+
+fn settings_error(e: SettingsError) -> ScenarioError {
+    let key = format!("controller.{}", e.field);
+    if e.value.is_nan() {
+        let message = format!("{key}: {}", e.allowed);
+        ScenarioError::new(key, message)
+    } else {
+        ScenarioError::value(key, num(e.value), e.allowed)
+    }
+}
+
+fn signal(key: &str, s: &SignalSpec, errs: &mut Vec<ScenarioError>) -> Signal {
+    match s {
+        SignalSpec::Constant { value } => {
+            finite(format!("{key}.value"), *value, errs);
+            Signal::Constant(*value)
+        }
+        SignalSpec::Sine {
+            amplitude,
+            omega,
+            phase,
+            offset,
+        } => {
+            for (f, v) in [
+                ("amplitude", amplitude),
+                ("omega", omega),
+                ("phase", phase),
+                ("offset", offset),
+            ] {
+                finite(format!("{key}.{f}"), *v, errs);
+            }
+            Signal::Sine {
+                amplitude: *amplitude,
+                omega: *omega,
+                phase: *phase,
+                offset: *offset,
+            }
+        }
+        SignalSpec::Quintic { steps } => {
+            if steps.is_empty() {
+                errs.push(ScenarioError::new(
+                    format!("{key}.steps"),
+                    format!("{key}.steps = [] is not allowed (must have at least one step)"),
+                ));
+            }
+            let mut out = Vec::new();
+            for (i, q) in steps.iter().enumerate() {
+                let p = format!("{key}.steps[{i}]");
+                let ok = finite(format!("{p}.from"), q.from, errs)
+                    & finite(format!("{p}.to"), q.to, errs)
+                    & finite(format!("{p}.t0"), q.t0, errs);
+                let dur_ok = q.duration.is_finite() && q.duration > 0.0;
+                if !dur_ok {
+                    errs.push(ScenarioError::value(
+                        format!("{p}.duration"),
+                        num(q.duration),
+                        "finite and > 0 s",
+                    ));
+                }
+                if i > 0 && ok && dur_ok {
+                    let prev = &steps[i - 1];
+                    let end = prev.t0 + prev.duration;
+                    if q.t0 < end {
+                        errs.push(ScenarioError::value(
+                            format!("{p}.t0"),
+                            num(q.t0),
+                            format!(
+                                ">= {} s, the end of steps[{}]: moves may not overlap",
+                                num(end),
+                                i - 1
+                            ),
+                        ));
+                    }
+                    if q.from != prev.to {
+                        errs.push(ScenarioError::value(
+                            format!("{p}.from"),
+                            num(q.from),
+                            format!(
+                                "equal to steps[{}].to = {}, else the reference jumps",
+                                i - 1,
+                                num(prev.to)
+                            ),
+                        ));
+                    }
+                }
+                out.push(QuinticStep {
+                    from: q.from,
+                    to: q.to,
+                    t0: q.t0,
+                    duration: q.duration,
+                });
+            }
+            Signal::Quintic(out)
+        }
+    }
+}
+
+/// Read or write one `VehicleParams` field by name.
+fn vehicle_field<'a>(p: &'a mut VehicleParams, name: &str) -> Option<&'a mut f64> {
+    Some(match name {
+        "ix" => &mut p.ix,
+        "iy" => &mut p.iy,
+        "iz" => &mut p.iz,
+        "m_o" => &mut p.m_o,
+        "k" => &mut p.k,
+        "b" => &mut p.b,
+        "i_m" => &mut p.i_m,
+        "l" => &mut p.l,
+        "omega_min" => &mut p.omega_min,
+        "omega_max" => &mut p.omega_max,
+        "g" => &mut p.g,
+        "h_g" => &mut p.h_g,
+        "m_b" => &mut p.m_b,
+        "m_g" => &mut p.m_g,
+        "v_g" => &mut p.v_g,
+        _ => return None,
+    })
+}
+
+/// Validate a vehicle with `VehicleParams::validate`, reporting every bad field: after each
+/// error the field is reset to its value in `fallback` and validation runs again.
+fn check_vehicle(
+    prefix: &str,
+    p: &VehicleParams,
+    fallback: &VehicleParams,
+    errs: &mut Vec<ScenarioError>,
+) {
+    let mut p = *p;
+    let mut fallback = *fallback;
+    let mut seen: Vec<&'static str> = Vec::new();
+    while let Err(e) = p.validate() {
+        if seen.contains(&e.field) {
+            break;
+        }
+        seen.push(e.field);
+        errs.push(ScenarioError::value(
+            format!("{prefix}.{}", e.field),
+            num(e.value),
+            e.allowed,
+        ));
+        let good = vehicle_field(&mut fallback, e.field).map(|v| *v);
+        match (vehicle_field(&mut p, e.field), good) {
+            (Some(slot), Some(v)) => *slot = v,
+            _ => break,
+        }
+    }
+}
