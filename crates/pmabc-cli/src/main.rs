@@ -1,1 +1,293 @@
-fn main() {}
+//! `pmabc`: run the paper's quadcopter scenarios and inspect scenario files.
+//!
+//! ```text
+//! pmabc run SCENARIO --out DIR [--preset NAME] [--dt S] [--duration S] [--log-every N]
+//! pmabc scenario list
+//! pmabc scenario print SCENARIO [--explicit] [overrides]
+//! pmabc scenario check SCENARIO [overrides]
+//! ```
+//!
+//! `SCENARIO` is a TOML file or the name of a built-in (`S0`…`S4`, case-insensitive); an
+//! existing file of that name wins.
+//!
+//! Exit codes: 0 success; 1 the flight failed (a non-ok exit status) or the outputs could not
+//! be written; 2 invalid input (a bad scenario, a bad flag), in which case nothing is written.
+#![deny(missing_docs)]
+
+use clap::{Args, Parser, Subcommand};
+use pmabc_core::control::Preset;
+use pmabc_sim::config::ControllerConfig;
+use pmabc_sim::output::{run_to_dir, OutputError};
+use pmabc_sim::scenario::{builtin, builtin_names, load, Loaded, Overrides, PrintStyle, BUILTINS};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Projection-modification robust adaptive backstepping (PMABC) quadcopter simulator.
+#[derive(Parser, Debug)]
+#[command(name = "pmabc", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run a scenario and write DIR/timeseries.csv and DIR/summary.json.
+    Run {
+        /// Scenario file (TOML) or built-in name (S0-S4).
+        scenario: String,
+        /// Output directory (created if needed).
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        #[command(flatten)]
+        overrides: OverrideArgs,
+    },
+    /// List, print or check scenarios.
+    #[command(subcommand)]
+    Scenario(ScenarioCommand),
+}
+
+#[derive(Subcommand, Debug)]
+enum ScenarioCommand {
+    /// List the built-in scenarios with one-line descriptions.
+    List,
+    /// Print a scenario as a complete, commented TOML file that `pmabc run` accepts.
+    Print {
+        /// Scenario file (TOML) or built-in name (S0-S4).
+        scenario: String,
+        /// Write every inherited value (vehicle fields, switches, gains) explicitly instead of
+        /// as commented-out lines; the file then no longer follows `set` or `preset`.
+        #[arg(long)]
+        explicit: bool,
+        #[command(flatten)]
+        overrides: OverrideArgs,
+    },
+    /// Parse, resolve and validate a scenario without running it.
+    Check {
+        /// Scenario file (TOML) or built-in name (S0-S4).
+        scenario: String,
+        #[command(flatten)]
+        overrides: OverrideArgs,
+    },
+}
+
+/// Values that replace the scenario's.
+#[derive(Args, Debug, Default)]
+struct OverrideArgs {
+    /// Controller preset (pmabc only): literal, faithful, corrected, practical, abc. Also sets
+    /// the plant's ÿ sign that follows the preset, unless the file sets plant.y_accel.
+    #[arg(long, value_name = "NAME", value_parser = parse_preset)]
+    preset: Option<Preset>,
+    /// Integration step [s], in (0, 0.01].
+    #[arg(long, value_name = "S")]
+    dt: Option<f64>,
+    /// Simulated time [s]; events after the new end are dropped (with a note).
+    #[arg(long, value_name = "S")]
+    duration: Option<f64>,
+    /// Log every N steps (>= 1).
+    #[arg(long, value_name = "N")]
+    log_every: Option<u64>,
+}
+
+impl OverrideArgs {
+    fn overrides(&self) -> Overrides {
+        Overrides {
+            preset: self.preset,
+            dt: self.dt,
+            duration: self.duration,
+            log_every: self.log_every,
+        }
+    }
+}
+
+fn parse_preset(s: &str) -> Result<Preset, String> {
+    Preset::from_name(&s.to_ascii_lowercase()).ok_or_else(|| {
+        let names: Vec<&str> = Preset::ALL.iter().map(|p| p.name()).collect();
+        format!("unknown preset `{s}` (allowed: {})", names.join(", "))
+    })
+}
+
+/// Why the command failed, which decides the exit code.
+enum Failure {
+    /// Invalid input: exit code 2, nothing written.
+    Input(String),
+    /// The run or the output failed: exit code 1.
+    Run(anyhow::Error),
+}
+
+impl From<anyhow::Error> for Failure {
+    fn from(e: anyhow::Error) -> Self {
+        Failure::Run(e)
+    }
+}
+
+/// A scenario's text and where it came from.
+struct Source {
+    text: String,
+    origin: String,
+}
+
+fn read_scenario(arg: &str) -> Result<Source, Failure> {
+    let path = PathBuf::from(arg);
+    if path.is_file() {
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| Failure::Input(format!("cannot read {arg}: {e}")))?;
+        return Ok(Source {
+            text,
+            origin: arg.to_owned(),
+        });
+    }
+    if let Some(b) = builtin(arg) {
+        return Ok(Source {
+            text: b.source.to_owned(),
+            origin: format!("built-in {}", b.name),
+        });
+    }
+    let names: Vec<&str> = builtin_names().collect();
+    Err(Failure::Input(format!(
+        "`{arg}` is neither a scenario file nor a built-in scenario (built-ins: {})",
+        names.join(", ")
+    )))
+}
+
+fn load_scenario(arg: &str, o: &OverrideArgs) -> Result<Loaded, Failure> {
+    let src = read_scenario(arg)?;
+    let loaded =
+        load(&src.text, &src.origin, &o.overrides()).map_err(|e| Failure::Input(e.to_string()))?;
+    for n in &loaded.notes {
+        eprintln!("note: {n}");
+    }
+    Ok(loaded)
+}
+
+/// `pmabc/<preset>` or `backstepping`.
+fn controller_label(l: &Loaded) -> String {
+    match &l.config.controller {
+        ControllerConfig::Pmabc(_) => format!("pmabc/{}", l.scenario.preset().name()),
+        ControllerConfig::Backstepping(_) => "backstepping".to_owned(),
+    }
+}
+
+fn run(cli: Cli) -> Result<ExitCode, Failure> {
+    match cli.command {
+        Command::Run {
+            scenario,
+            out,
+            overrides,
+        } => {
+            // Everything is parsed and validated before anything is created on disk.
+            let loaded = load_scenario(&scenario, &overrides)?;
+            let cfg = &loaded.config;
+            let summary = run_to_dir(cfg, &out).map_err(|e| match e {
+                OutputError::Settings(msg) => Failure::Input(msg),
+                other => Failure::Run(
+                    anyhow::Error::new(other).context(format!("writing {}", out.display())),
+                ),
+            })?;
+            let r = &summary.result;
+            println!(
+                "{}: {} ({}), {} steps of {} s to t = {} s in {:.2} s wall",
+                summary.scenario,
+                summary.status,
+                controller_label(&loaded),
+                r.steps,
+                cfg.dt,
+                r.t_end,
+                r.wall_s
+            );
+            println!(
+                "wrote {} and {}",
+                out.join("timeseries.csv").display(),
+                out.join("summary.json").display()
+            );
+            if summary.status.is_ok() {
+                Ok(ExitCode::SUCCESS)
+            } else {
+                eprintln!("error: the flight did not complete: {}", summary.status);
+                Ok(ExitCode::from(1))
+            }
+        }
+        Command::Scenario(ScenarioCommand::List) => {
+            let width = BUILTINS.iter().map(|b| b.name.len()).max().unwrap_or(0);
+            for b in &BUILTINS {
+                println!("{:width$}  {}", b.name, b.description());
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Scenario(ScenarioCommand::Print {
+            scenario,
+            explicit,
+            overrides,
+        }) => {
+            let loaded = load_scenario(&scenario, &overrides)?;
+            let style = if explicit {
+                PrintStyle::Explicit
+            } else {
+                PrintStyle::Inherit
+            };
+            print!("{}", loaded.scenario.to_commented_toml(style));
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Scenario(ScenarioCommand::Check {
+            scenario,
+            overrides,
+        }) => {
+            let loaded = load_scenario(&scenario, &overrides)?;
+            let c = &loaded.config;
+            println!(
+                "{}: ok ({}, T = {} s, dt = {} s, {} steps, log every {})",
+                c.name,
+                controller_label(&loaded),
+                c.duration,
+                c.dt,
+                (c.duration / c.dt).round(),
+                c.log_every
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(code) => code,
+        Err(Failure::Input(msg)) => {
+            eprintln!("error: {msg}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Run(e)) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn cli_definition_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn preset_names_parse_case_insensitively_and_unknown_ones_list_the_allowed() {
+        assert_eq!(parse_preset("ABC"), Ok(Preset::Abc));
+        let e = parse_preset("fast").unwrap_err();
+        assert!(
+            e.contains("literal, faithful, corrected, practical, abc"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn unknown_scenario_names_list_the_builtins() {
+        let Err(Failure::Input(msg)) = read_scenario("S9-does-not-exist") else {
+            panic!()
+        };
+        assert!(msg.contains("S0, S1, S2, S3, S4"), "{msg}");
+    }
+}

@@ -1,0 +1,197 @@
+//! The `pmabc` binary: exit codes, messages, and that rejected input writes nothing.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn pmabc(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_pmabc"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("run pmabc")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// A rejected invocation: (what, scenario file to write as `case.toml` or none, arguments
+/// after `run`, fragment expected on stderr). `--out out` is appended.
+const BAD_RUNS: &[(&str, Option<&str>, &[&str], &str)] = &[
+    (
+        "negative vehicle mass",
+        Some("[vehicle]\nm_o = -1.0\n"),
+        &["case.toml"],
+        "case.toml:2:7: vehicle.m_o = -1 is not allowed (must be finite and > 0)",
+    ),
+    (
+        "unknown field",
+        Some("[plant]\nactuators = \"ideal\"\n"),
+        &["case.toml"],
+        "plant.actuators: unknown field `actuators`",
+    ),
+    (
+        "negative payload mass",
+        Some("[[events.payload]]\nt = 2.0\nmass = -1.0\n"),
+        &["case.toml"],
+        "events.payload[0].mass = -1 is not allowed (must be finite and >= 0 kg)",
+    ),
+    (
+        "TOML syntax error",
+        Some("duration = \n"),
+        &["case.toml"],
+        "case.toml:1:12: TOML syntax",
+    ),
+    (
+        "--preset for the non-adaptive baseline",
+        Some("[controller]\nkind = \"backstepping\"\n"),
+        &["case.toml", "--preset", "abc"],
+        "--preset abc is only valid for controller.kind = \"pmabc\"",
+    ),
+    (
+        "--dt out of range",
+        None,
+        &["S1", "--dt", "0.5"],
+        "dt = 0.5 is not allowed (must be in (0, 0.01] s) (set by --dt)",
+    ),
+    (
+        "--log-every 0",
+        None,
+        &["S1", "--log-every", "0"],
+        "log_every = 0 is not allowed (must be >= 1) (set by --log-every)",
+    ),
+    (
+        "--duration negative",
+        None,
+        &["S1", "--duration=-1"],
+        "duration = -1 is not allowed",
+    ),
+    (
+        "unknown preset",
+        None,
+        &["S1", "--preset", "fast"],
+        "unknown preset `fast` (allowed: literal, faithful, corrected, practical, abc)",
+    ),
+    (
+        "unknown scenario",
+        None,
+        &["S9"],
+        "`S9` is neither a scenario file nor a built-in scenario (built-ins: S0, S1, S2, S3, S4)",
+    ),
+];
+
+#[test]
+fn rejected_input_exits_2_with_a_clear_message_and_writes_nothing() {
+    for (what, file, args, fragment) in BAD_RUNS {
+        let dir = tempfile::tempdir().unwrap();
+        if let Some(f) = file {
+            std::fs::write(dir.path().join("case.toml"), f).unwrap();
+        }
+        let mut argv = vec!["run"];
+        argv.extend_from_slice(args);
+        argv.extend_from_slice(&["--out", "out"]);
+        let o = pmabc(&argv, dir.path());
+        let err = text(&o.stderr);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{what}: exit code; stderr:\n{err}"
+        );
+        assert!(
+            err.contains(fragment),
+            "{what}: stderr lacks `{fragment}`:\n{err}"
+        );
+        assert!(
+            !dir.path().join("out").exists(),
+            "{what}: created the output directory"
+        );
+        let mut left: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        left.retain(|n| n != "case.toml");
+        assert!(left.is_empty(), "{what}: wrote {left:?}");
+    }
+}
+
+#[test]
+fn run_writes_the_timeseries_and_the_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = pmabc(
+        &["run", "s1", "--out", "out/S1", "--duration", "0.05"],
+        dir.path(),
+    );
+    let (out, err) = (text(&o.stdout), text(&o.stderr));
+    assert_eq!(o.status.code(), Some(0), "stdout:\n{out}\nstderr:\n{err}");
+    assert!(
+        out.starts_with("S1: ") && out.contains("(pmabc/corrected)") && out.contains("500 steps"),
+        "{out}"
+    );
+    assert!(
+        err.contains("note: --duration 0.05: dropped"),
+        "the later events are dropped with a note: {err}"
+    );
+    for f in ["timeseries.csv", "summary.json"] {
+        let meta = std::fs::metadata(dir.path().join("out/S1").join(f))
+            .unwrap_or_else(|e| panic!("{f}: {e}"));
+        assert!(meta.len() > 0, "{f} is empty");
+    }
+}
+
+#[test]
+fn printed_scenarios_are_accepted_unchanged_and_resolve_alike() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["S0", "S1", "S2", "S3", "S4"] {
+        for extra in [&[][..], &["--explicit"][..]] {
+            let mut argv = vec!["scenario", "print", name];
+            argv.extend_from_slice(extra);
+            let o = pmabc(&argv, dir.path());
+            assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+            let file = dir.path().join(format!("{name}.toml"));
+            std::fs::write(&file, &o.stdout).unwrap();
+            let direct = pmabc(&["scenario", "check", name], dir.path());
+            let printed = pmabc(&["scenario", "check", file.to_str().unwrap()], dir.path());
+            assert_eq!(
+                printed.status.code(),
+                Some(0),
+                "{name} {extra:?}: {}",
+                text(&printed.stderr)
+            );
+            assert_eq!(
+                text(&printed.stdout),
+                text(&direct.stdout),
+                "{name} {extra:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn preset_flag_overrides_the_scenario_preset() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = pmabc(&["scenario", "print", "S1", "--preset", "abc"], dir.path());
+    let out = text(&o.stdout);
+    assert!(out.contains("\npreset = \"abc\"\n"), "{out}");
+    assert!(
+        out.contains("\n# di = \"off\"\n"),
+        "the inherited switches are the abc preset's"
+    );
+    let o = pmabc(&["scenario", "check", "S1", "--preset", "ABC"], dir.path());
+    assert!(
+        text(&o.stdout).contains("(pmabc/abc,"),
+        "{}",
+        text(&o.stdout)
+    );
+}
+
+#[test]
+fn list_names_every_builtin_with_its_description() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = pmabc(&["scenario", "list"], dir.path());
+    let out = text(&o.stdout);
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 5, "{out}");
+    for (l, name) in lines.iter().zip(["S0", "S1", "S2", "S3", "S4"]) {
+        assert!(l.starts_with(name) && l.len() > name.len() + 10, "{l}");
+    }
+}
