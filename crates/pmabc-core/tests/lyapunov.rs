@@ -95,6 +95,15 @@
 //! * `DistEstLaw::Paper26` / `PaperPitchYaw` (E13): the printed ϱ̂ and χ̂ signs add
 //!   −2β₁ϱ̂z_r and +2β₁Qχ̂z_r to V̇ respectively.
 //!
+//! # DI terms
+//!
+//! With the DI switched on (preset `Corrected`, projection off, oracle sign and acceleration),
+//! the same finite difference must differ from −c₁z_a² − c₂z_r² by exactly the DI's own
+//! contribution, derived from V ⊃ β̃ⱼ²/(2γⱼ) ⇒ V̇ ⊃ −β̃ⱼβ̂̇ⱼ/γⱼ: −Σ|β̃ⱼ|Dⱼ for the
+//! Lyapunov-consistent law (the paper's (30)), +z_r|β̃ⱼ|Dⱼ (j = 1, 2) and −z_r|β̃₃|D₃ for the
+//! printed (29), −σDⱼβ̃ⱼ² for e-modification with an exact nominal; and −|m̃_p|D_z (resp.
+//! −z₈|m̃_p|D_z) for the mass law.
+//!
 //! Case counts: 384 random closed-loop states for each of the two main properties (each case
 //! checks four to five V̇'s), 128 for each negative-control property (≈ 0.02 s in all).
 
@@ -103,7 +112,8 @@ mod common;
 use common::{asymmetric, true_betas, PlantProbe};
 use pmabc_core::control::channel::Errors;
 use pmabc_core::control::settings::{
-    AlphaDotForm, AltUpdateSign, AltitudeStructure, PitchGyroSign,
+    AlphaDotForm, AltUpdateSign, AltitudeStructure, DiForm, MassBounds, PitchGyroSign,
+    ProjectionMode, SignSource,
 };
 use pmabc_core::control::state::*;
 use pmabc_core::control::{
@@ -743,6 +753,93 @@ proptest! {
             let c = check_channel(&ppy, &sc, ch, 1.0);
             let predicted = sx.map_or(0.0, |i| 2.0 * cs.beta[0] * q * sc.xc[i] * z_r);
             prop_assert!((c.err() - predicted).abs() <= c.tol + 1e-9 * predicted.abs(), "{:?} PaperPitchYaw: {:e} vs {:e}", ch, c.err(), predicted);
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// DI terms (spec §2.3, (30)): the same finite difference, with the DI switched on
+
+/// The `Corrected` preset with projection off (so that V̇ has no projection terms), the
+/// unified altitude structure and a chosen DI form for both attitude and mass.
+fn di_law(p: &VehicleParams, di: DiForm) -> Pmabc {
+    let mut s = PmabcSettings::preset(Preset::Corrected, *p);
+    s.switches.projection = ProjectionMode::Off;
+    s.switches.reproject = false;
+    s.switches.mass_bounds = MassBounds::None;
+    s.switches.alt_structure = AltitudeStructure::Unified;
+    s.switches.di = di;
+    s.switches.mass_di = match di {
+        DiForm::EModification { .. } => DiForm::Off,
+        d => d,
+    };
+    s.switches.sign = SignSource::Oracle;
+    s.switches.mass_sign = SignSource::Oracle;
+    Pmabc::new(s).expect("valid settings")
+}
+
+/// Σⱼ wⱼ·|β̃ⱼ|·Dⱼ-type predictions need Dⱼ = kdⱼ|ẋ_r − r̈| + kiⱼ|x_r − ṙ| (spec §2.3, E15)
+/// with the oracle acceleration ẋ_r = the plant's own derivative.
+fn di_magnitude(kd: f64, ki: f64, accel: f64, x_r: f64, r: &Ref3) -> f64 {
+    kd * (accel - r.rdd).abs() + ki * (x_r - r.rd).abs()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+
+    /// LyapunovConsistent with the oracle sign: β̂̇ⱼ = γⱼ(τⱼ + sgn(β̃ⱼ)Dⱼ) adds
+    /// −β̃ⱼ·sgn(β̃ⱼ)Dⱼ = −|β̃ⱼ|Dⱼ to V̇ (the paper's (30)); the mass law adds −|m̃_p|D_z.
+    /// PaperLiteral (29)/(42): β̂̇ⱼ = γⱼ(τⱼ + dⱼz_rSⱼDⱼ) with dⱼ = −1 for j = 1, 2 and +1 for the
+    /// third law (its printed leading minus) adds −dⱼz_r|β̃ⱼ|Dⱼ: +z_r|β̃|D for j = 1, 2, the
+    /// sign-indefinite term of spec §2.3; and −z₈|m̃_p|D_z for the mass law.
+    /// EModification{σ} with an exact nominal (β_nom = β): adds σDⱼβ̃ⱼ(β̂ⱼ − βⱼ) = −σDⱼβ̃ⱼ².
+    #[test]
+    fn di_terms_add_exactly_their_predicted_vdot(sc in scenario(false, false)) {
+        let forms = [DiForm::LyapunovConsistent, DiForm::PaperLiteral, DiForm::EModification { sigma: 10.0 }];
+        for di in forms {
+            let law = di_law(&sc.p, di);
+            let (dx, _) = closed_loop(&law, &sc);
+            for ch in [Ch::Roll, Ch::Pitch, Ch::Yaw] {
+                let c = check_channel(&law, &sc, ch, 1.0);
+                let (ia, ir, sb, ..) = layout(ch);
+                let r = sc.sig[sig_of(ch)].at(sc.t);
+                let cs = channel_spec(&law, &sc.p, ch, 1.0);
+                let g = match ch {
+                    Ch::Roll => law.settings().roll,
+                    Ch::Pitch => law.settings().pitch,
+                    Ch::Yaw => law.settings().yaw,
+                };
+                let z_r = sc.x[ir] + cs.c1 * (sc.x[ia] - r.r) - r.rd;
+                let mut predicted = 0.0;
+                for j in 0..cs.n {
+                    let bt = cs.beta[j] - sc.xc[sb + j];
+                    let d = di_magnitude(g.kd[j], g.ki[j], dx[ir], sc.x[ir], &r);
+                    predicted += match di {
+                        DiForm::LyapunovConsistent => -bt.abs() * d,
+                        DiForm::PaperLiteral => {
+                            let dir = if j == 2 { 1.0 } else { -1.0 };
+                            -dir * z_r * bt.abs() * d
+                        }
+                        DiForm::EModification { sigma } => -sigma * d * bt * bt,
+                        DiForm::Off => 0.0,
+                    };
+                }
+                prop_assert!((c.err() - predicted).abs() <= c.tol + 1e-9 * predicted.abs(),
+                    "{:?} {:?}: err {:e} vs predicted {:e}", di, ch, c.err(), predicted);
+            }
+            let c = check_alt(&law, &sc);
+            let a = law.settings().altitude;
+            let r = sc.sig[0].at(sc.t);
+            let z8 = sc.x[5] + a.c_z1 * (sc.x[4] - r.r) - r.rd;
+            let mt = sc.m_p - sc.xc[BETA_Z2];
+            let d = di_magnitude(a.kd_z1, a.ki_z1, dx[5], sc.x[5], &r);
+            let predicted = match di {
+                DiForm::LyapunovConsistent => -mt.abs() * d,
+                DiForm::PaperLiteral => -z8 * mt.abs() * d,
+                _ => 0.0,
+            };
+            prop_assert!((c.err() - predicted).abs() <= c.tol + 1e-9 * predicted.abs(),
+                "{:?} altitude: err {:e} vs predicted {:e}", di, c.err(), predicted);
         }
     }
 }
