@@ -659,3 +659,76 @@ proptest! {
         prop_assert!((out.theta_c.sin() - ux).abs() <= 1e-14);
     }
 }
+
+#[test]
+fn projection_sets_follow_spec_2_4() {
+    use pmabc_core::control::adaptation::projection::ConvexSet;
+    use pmabc_core::control::Truth;
+    let p = VehicleParams::table1();
+    // Truth of spec §2.5-2.7.
+    let t = Truth::from_vehicle(&asymmetric(), 0.4);
+    let (bp, bt, by) = true_betas(&asymmetric());
+    assert_eq!(
+        (t.beta_phi, t.beta_theta, t.beta_psi, t.m_p),
+        (bp, bt, by, 0.4)
+    );
+    // Radii: β_M = 1.5‖β‖ = 0.01283 (roll, pitch) and 0.01277 (yaw), spec §2.4 [A].
+    let law = Pmabc::new(PmabcSettings::preset(Preset::Corrected, p)).unwrap();
+    let radius = |s: &ConvexSet<3>| match s {
+        ConvexSet::Ball { radius } => *radius,
+        other => panic!("not a ball: {other:?}"),
+    };
+    assert!((radius(&law.roll().set) - 0.01283).abs() < 5e-6);
+    assert!((radius(&law.pitch().set) - 0.01283).abs() < 5e-6);
+    match law.yaw().set {
+        ConvexSet::Ball { radius } => assert!((radius - 0.01277).abs() < 5e-6),
+        other => panic!("{other:?}"),
+    }
+    // Mass interval [0, m_p,max = 2] (spec §2.4 "mass parameter").
+    assert_eq!(
+        law.altitude().bounds,
+        ConvexSet::Box {
+            lo: [0.0],
+            hi: [2.0]
+        }
+    );
+    // Box option: β₁ ∈ [0.5, 2]·I, β₂ ∈ [−I, I], β₃ ∈ [0, 5·I_m]; under the printed pitch gyro
+    // sign the pitch β₃ estimates −I_m, so its interval is mirrored to [−5·I_m, 0].
+    for gyro in [PitchGyroSign::Corrected, PitchGyroSign::Paper] {
+        let mut s = PmabcSettings::preset(Preset::Corrected, asymmetric());
+        s.switches.set = ProjectionSet::Box {
+            beta1: [0.5, 2.0],
+            beta2: [-1.0, 1.0],
+            beta3: [0.0, 5.0],
+        };
+        s.switches.pitch_gyro = gyro;
+        let law = Pmabc::new(s).unwrap();
+        let q = asymmetric();
+        let close =
+            |a: [f64; 3], b: [f64; 3]| a.iter().zip(b.iter()).all(|(x, y)| (x - y).abs() <= 1e-15);
+        match law.roll().set {
+            ConvexSet::Box { lo, hi } => {
+                assert!(
+                    close(lo, [0.5 * q.ix, -q.ix, 0.0])
+                        && close(hi, [2.0 * q.ix, q.ix, 5.0 * q.i_m]),
+                    "{lo:?} {hi:?}"
+                );
+            }
+            other => panic!("{other:?}"),
+        }
+        match law.pitch().set {
+            ConvexSet::Box { lo, hi } => {
+                let (l3, h3) = if gyro == PitchGyroSign::Paper {
+                    (-5.0 * q.i_m, 0.0)
+                } else {
+                    (0.0, 5.0 * q.i_m)
+                };
+                assert!(
+                    close(lo, [0.5 * q.iy, -q.iy, l3]) && close(hi, [2.0 * q.iy, q.iy, h3]),
+                    "{gyro:?}: {lo:?} {hi:?}"
+                );
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+}
