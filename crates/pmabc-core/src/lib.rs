@@ -20,6 +20,9 @@
 //! ```
 #![no_std]
 #![deny(missing_docs)]
+// Index loops mirror the paper's sums over parameters (Σⱼ βⱼYⱼ) and states; iterator chains
+// over several parallel arrays would hide the subscripts the equations are written in.
+#![allow(clippy::needless_range_loop)]
 
 pub mod control;
 pub mod math;

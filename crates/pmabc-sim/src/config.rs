@@ -136,6 +136,8 @@ pub struct References {
 }
 
 /// Which control law flies.
+// Built once per run and matched once; boxing the settings would buy nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum ControllerConfig {
     /// PMABC under resolved settings (any preset, including ABC).

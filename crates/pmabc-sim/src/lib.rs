@@ -5,6 +5,8 @@
 //! sinusoid, payload pick-up/drop, gun recoil, user force/torque injection), scenario files,
 //! the runner, the metrics of spec §5 and the CSV/JSON outputs.
 #![deny(missing_docs)]
+// Index loops mirror the state and parameter subscripts of the equations.
+#![allow(clippy::needless_range_loop)]
 
 pub mod claims;
 pub mod closed_loop;

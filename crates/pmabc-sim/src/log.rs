@@ -199,7 +199,7 @@ impl<W: Write> CsvLog<W> {
 
 impl<W: Write> Observer for CsvLog<W> {
     fn observe(&mut self, v: &StepView<'_>) {
-        if self.error.is_some() || v.k % self.every != 0 {
+        if self.error.is_some() || !v.k.is_multiple_of(self.every) {
             return;
         }
         if let Err(e) = self.write_row(v) {
@@ -257,7 +257,7 @@ impl TraceRecorder {
 
 impl Observer for TraceRecorder {
     fn observe(&mut self, v: &StepView<'_>) {
-        if v.k % self.every == 0 {
+        if v.k.is_multiple_of(self.every) {
             let mut row = Vec::with_capacity(COLUMNS.len());
             fill_row(&mut row, v, self.q);
             self.trace.rows.push(row);

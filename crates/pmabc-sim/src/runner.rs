@@ -195,6 +195,8 @@ pub trait Observer {
 }
 
 /// A law chosen at run time.
+// Matched on every right-hand-side call: keeping the law inline avoids a pointer chase.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum AnyLaw {
     /// PMABC (any preset).
@@ -397,7 +399,7 @@ pub fn run_law_with<C: ControlLaw>(
         let (k1, cap) = cl.eval(t, &x);
         flags |= cap.flags;
         observe(observers, k, t, &x, &cap, cl.m_p);
-        if limits.positive_thrust && !(cap.cmd.u[0] > 0.0) && cap.cmd.u[0].is_finite() {
+        if limits.positive_thrust && cap.cmd.u[0].is_finite() && cap.cmd.u[0] <= 0.0 {
             status = ExitStatus::ThrustNonPositive {
                 u1: cap.cmd.u[0],
                 t,

@@ -82,6 +82,7 @@ enum Job {
     },
 }
 
+#[allow(clippy::large_enum_variant)]
 enum JobResult {
     Run(String, StudyRun),
     Lyapunov(bool, LyapunovReport),

@@ -80,9 +80,7 @@ impl Reference {
             && self.phi.is_finite()
             && self.theta.is_finite()
             && self.psi.is_finite()
-            && self
-                .xy
-                .map_or(true, |[a, b]| a.is_finite() && b.is_finite())
+            && self.xy.is_none_or(|[a, b]| a.is_finite() && b.is_finite())
     }
 }
 

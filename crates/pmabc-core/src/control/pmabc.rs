@@ -226,6 +226,26 @@ impl Pmabc {
         (t.beta_phi, th, t.beta_psi)
     }
 
+    /// Move every projected estimate to the nearest point of its set (spec §2.4 discrete
+    /// re-projection). Returns true when something moved.
+    fn reproject_all(&self, xc: &mut CtrlState) -> bool {
+        let mut moved = false;
+        let mut b = arr3(xc, BETA_PHI);
+        moved |= self.roll.set.reproject(&mut b);
+        xc[BETA_PHI..BETA_PHI + 3].copy_from_slice(&b);
+        let mut b = arr3(xc, BETA_THETA);
+        moved |= self.pitch.set.reproject(&mut b);
+        xc[BETA_THETA..BETA_THETA + 3].copy_from_slice(&b);
+        let mut b = [xc[BETA_PSI], xc[BETA_PSI + 1]];
+        moved |= self.yaw.set.reproject(&mut b);
+        xc[BETA_PSI] = b[0];
+        xc[BETA_PSI + 1] = b[1];
+        let mut m = [xc[BETA_Z2]];
+        moved |= self.alt.bounds.reproject(&mut m);
+        xc[BETA_Z2] = m[0];
+        moved
+    }
+
     fn delta_z(x: &crate::model::PlantState) -> (f64, bool) {
         let dz = libm::cos(x[idx::THETA]) * libm::cos(x[idx::PHI]);
         if dz < DELTA_Z_MIN {
@@ -261,6 +281,12 @@ impl ControlLaw for Pmabc {
         // so that the composite law sees no spurious prediction error at t = 0.
         let mut xc = [0.0; NC];
         xc[MASS_YF] = self.settings.model.m_o * self.settings.model.g;
+        // A projected estimate must start inside its set: 0 is inside every ball, but a box
+        // such as β₁ ∈ [0.5, 2]·I excludes it, so the start is moved to the nearest point of
+        // the set (for that box: β₁ = 0.5·I).
+        if !matches!(self.settings.switches.projection, ProjectionMode::Off) {
+            self.reproject_all(&mut xc);
+        }
         xc
     }
 
@@ -474,21 +500,7 @@ impl ControlLaw for Pmabc {
             }
         }
         if self.settings.switches.reproject {
-            let mut moved = false;
-            let mut b = arr3(xc, BETA_PHI);
-            moved |= self.roll.set.reproject(&mut b);
-            xc[BETA_PHI..BETA_PHI + 3].copy_from_slice(&b);
-            let mut b = arr3(xc, BETA_THETA);
-            moved |= self.pitch.set.reproject(&mut b);
-            xc[BETA_THETA..BETA_THETA + 3].copy_from_slice(&b);
-            let mut b = [xc[BETA_PSI], xc[BETA_PSI + 1]];
-            moved |= self.yaw.set.reproject(&mut b);
-            xc[BETA_PSI] = b[0];
-            xc[BETA_PSI + 1] = b[1];
-            let mut m = [xc[BETA_Z2]];
-            moved |= self.alt.bounds.reproject(&mut m);
-            xc[BETA_Z2] = m[0];
-            flags.set_if(moved, StatusFlags::REPROJECTED);
+            flags.set_if(self.reproject_all(xc), StatusFlags::REPROJECTED);
         }
         flags
     }

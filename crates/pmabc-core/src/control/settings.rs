@@ -399,7 +399,9 @@ pub struct PmabcSettings {
     /// Nominal prior β_nom = `prior_scale`·β_model for `SignSource::Nominal` and
     /// e-modification [1] (spec §6.1; 0.95 in the practical preset).
     pub prior_scale: f64,
-    /// Upper bound m_p,max of the payload used by the presets' mass bounds [kg] [A]: 2.
+    /// Upper bound m_p,max of the payload [kg] [A]: 2. The interval against which spec §5 M8
+    /// reports an *unbounded* mass estimate (ABC); a projected estimate uses
+    /// `switches.mass_bounds`, which the presets set to [0, 2].
     pub m_p_max: f64,
 }
 

@@ -111,6 +111,10 @@ impl<const N: usize> ConvexSet<N> {
     }
 }
 
+/// Relative tolerance of "on the boundary" (f ≥ −1e-12·β_M²): a few ulps of ‖β̂‖², so a
+/// re-projected estimate still counts as on the sphere.
+pub const BOUNDARY_TOL: f64 = 1e-12;
+
 fn project_ball<const N: usize>(
     mode: ProjectionMode,
     radius: f64,
@@ -120,7 +124,7 @@ fn project_ball<const N: usize>(
 ) -> ([f64; N], bool) {
     // ∇f = 2β̂; the factor 2 cancels in every ratio below, so β̂ itself is used.
     let g2 = norm2(beta);
-    if !(g2 > 0.0) {
+    if g2.partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater) {
         // At β̂ = 0 the ball's gradient vanishes; the origin is interior (radius > 0).
         return (raw, false);
     }
@@ -155,14 +159,16 @@ fn project_ball<const N: usize>(
             // sphere once it reaches it. This reading reproduces the spec's prototype evidence
             // (§7: β̂_φ1, β̂_θ1 end at β_M); applied from the origin it would freeze ‖β̂‖ after
             // the first step and let RK4's stage creep blow up (docs/errata.md, N1).
-            if g2 - r2 >= 0.0 {
+            if g2 - r2 >= -BOUNDARY_TOL * r2 {
                 (remove(raw, 1.0, false), true)
             } else {
                 (raw, false)
             }
         }
         ProjectionMode::Standard { weighted } => {
-            if g2 - r2 >= 0.0 && outward > 0.0 {
+            // "On the boundary" with a relative tolerance of 1e-12: the discrete re-projection
+            // lands a rounding error inside the sphere, which must still count as on it.
+            if g2 - r2 >= -BOUNDARY_TOL * r2 && outward > 0.0 {
                 (remove(raw, 1.0, weighted), true)
             } else {
                 (raw, false)
@@ -247,7 +253,7 @@ mod tests {
         assert_eq!(set.project(mode, &beta, &g, inward), (inward, false));
         // Interior point: untouched whatever the direction.
         let inner = [0.1, 0.1, 0.1];
-        assert_eq!(set.project(mode, &inner, &g, [5.0, 5.0, 5.0]).1, false);
+        assert!(!set.project(mode, &inner, &g, [5.0, 5.0, 5.0]).1);
     }
 
     #[test]
