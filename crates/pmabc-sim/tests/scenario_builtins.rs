@@ -356,3 +356,116 @@ fn an_empty_file_is_the_documented_defaults() {
     assert_eq!(c.disturbances, Disturbances::default());
     assert_eq!(c.references.z, Signal::Constant(0.0));
 }
+
+/// Every optional part of the schema at a non-default value.
+const KITCHEN_SINK: &str = r#"
+name = "sink"
+description = "every optional part"
+duration = 4.0
+dt = 2e-4
+integrator = { kind = "dopri5", rtol = 1e-7 }
+log_every = 5
+seed = 42
+
+[vehicle]
+set = "plausible_k"
+m_o = 1.7
+iz = 0.012
+
+[plant]
+y_accel = "paper"
+actuator = "rotor_limited"
+omega_phi_def = "bouabdallah"
+
+[initial]
+z = 0.5
+phi = 0.1
+psi_dot = -0.2
+
+[disturbances.sinusoid]
+amplitude = [0.5, -1.0, 2.0]
+omega = 3.0
+phase = 0.25
+
+[[disturbances.recoil]]
+t0 = 0.4
+axes = { kind = "single_gun", azimuth = 0.7 }
+translational = true
+
+[[disturbances.recoil]]
+t0 = 1.2
+width = 0.002
+severity = 0.1
+
+[[disturbances.injection]]
+t_start = 1.0
+t_end = 1.5
+force = [1.0, 0.0, -2.0]
+
+[[disturbances.injection]]
+t_start = 2.0
+torque = [0.0, 0.01, 0.0]
+
+[events]
+payload_initial = 0.3
+
+[[events.payload]]
+t = 1.0
+mass = 0.8
+
+[references]
+z = { kind = "quintic", steps = [{ from = 0.5, to = 1.5, t0 = 0.0, duration = 1.0 }, { from = 1.5, to = 1.0, t0 = 2.0, duration = 0.5 }] }
+psi = { kind = "sine", amplitude = 0.1, omega = 2.0, phase = 0.5, offset = 0.05 }
+
+[references.position]
+x = { kind = "constant", value = 0.2 }
+y = { kind = "sine", amplitude = 0.3, omega = 1.0 }
+
+[controller]
+kind = "pmabc"
+preset = "practical"
+prior_scale = 0.9
+q_def = "text_with_ix"
+
+[controller.switches]
+di = { kind = "e_modification", sigma = 10.0 }
+set = { kind = "box", beta1 = [0.5, 2.0], beta2 = [-1.0, 1.0], beta3 = [0.0, 5.0] }
+mass_bounds = { kind = "interval", lo = 0.0, hi = 1.5 }
+omega_phi_eval = { kind = "fixed_point", iters = 3 }
+freeze_on_saturation = true
+
+[controller.roll]
+c1 = 15.0
+kd = [0.1, 0.2, 0.3]
+
+[controller.altitude]
+tau_m = 0.02
+
+[controller.model]
+set = "table1"
+ix = 0.009
+"#;
+
+#[test]
+fn printing_round_trips_every_optional_part_of_the_schema() {
+    let backstepping = KITCHEN_SINK
+        .replace("omega_phi_def = \"bouabdallah\"", "")
+        .split("[controller]")
+        .next()
+        .unwrap()
+        .to_owned()
+        + "[controller]\nkind = \"backstepping\"\n[controller.yaw]\nc2 = 3.0\n[controller.position]\ntilt_max = 0.4\n[controller.model]\nm_o = 1.6\n";
+    for text in [KITCHEN_SINK.to_owned(), backstepping] {
+        let s = Scenario::from_toml(&text).unwrap_or_else(|e| panic!("{e}"));
+        let want = s.resolve().unwrap_or_else(|e| panic!("{e}"));
+        for style in [PrintStyle::Inherit, PrintStyle::Explicit] {
+            let printed = s.to_commented_toml(style);
+            let back = Scenario::from_toml(&printed)
+                .unwrap_or_else(|e| panic!("{style:?}: {e}\n{printed}"));
+            assert_eq!(back.resolve().unwrap(), want, "{style:?}:\n{printed}");
+        }
+        // The explicit form is complete: nothing in it is inherited any more.
+        let e = s.explicit();
+        assert_eq!(e.explicit(), e);
+    }
+}
