@@ -17,8 +17,9 @@ pub const DT_MAX: f64 = 0.01;
 /// Largest allowed number of integration steps, duration/dt (a guard against typos that
 /// would run for days).
 pub const MAX_STEPS: f64 = 1e9;
-/// Largest allowed initial |φ|, |θ| [rad]: the runner's attitude-failure limit (spec §2.10).
-pub const ATTITUDE_LIMIT: f64 = 1.5;
+/// Largest allowed initial |φ|, |θ| [rad]: the runner's attitude-failure limit (spec §2.10),
+/// so that a run never starts already failed.
+pub use crate::runner::ATTITUDE_LIMIT;
 
 /// Values given on the command line that replace the file's.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
