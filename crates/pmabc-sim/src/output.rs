@@ -71,10 +71,17 @@ impl RunSummary {
     }
 }
 
-/// A short description of the controller of a configuration.
+/// A short description of the controller of a configuration: `pmabc/<preset>` when the
+/// switches are exactly a preset's, `pmabc/custom` otherwise, or `backstepping`.
 pub fn controller_label(cfg: &SimConfig) -> String {
     match &cfg.controller {
-        ControllerConfig::Pmabc(_) => "pmabc".to_string(),
+        ControllerConfig::Pmabc(s) => {
+            let name = pmabc_core::control::Preset::ALL
+                .into_iter()
+                .find(|p| p.switches() == s.switches)
+                .map_or("custom", |p| p.name());
+            format!("pmabc/{name}")
+        }
         ControllerConfig::Backstepping(_) => "backstepping".to_string(),
     }
 }
@@ -103,6 +110,8 @@ fn tmp_name(path: &Path) -> PathBuf {
 
 /// Run a configuration and write `dir/timeseries.csv` and `dir/summary.json`.
 pub fn run_to_dir(cfg: &SimConfig, dir: &Path) -> Result<RunSummary, OutputError> {
+    // Validate before anything is created, so rejected settings leave no trace on disk.
+    crate::runner::AnyLaw::build(cfg).map_err(|e| OutputError::Settings(e.to_string()))?;
     fs::create_dir_all(dir).map_err(|source| OutputError::Io {
         path: dir.to_path_buf(),
         source,
