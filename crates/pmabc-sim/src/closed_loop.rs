@@ -129,10 +129,7 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
     pub fn eval(&self, t: f64, x: &ClState) -> (ClState, Capture) {
         let (p, c) = split(x);
         let reference = self.cfg.references.eval(t);
-        let ext = self
-            .cfg
-            .disturbances
-            .external(&self.cfg.vehicle, p[idx::PSI], t);
+        let ext = self.cfg.disturbances.external(&self.cfg.vehicle, &p, t);
         let mut probe = SimProbe {
             coeffs: &self.coeffs,
             vehicle: &self.cfg.vehicle,

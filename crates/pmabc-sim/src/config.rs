@@ -71,6 +71,46 @@ pub struct Injection {
     pub torque: [f64; 3],
 }
 
+/// A user-defined disturbance: anything that acts on the plant as a function of time and
+/// state (wind models, tethers, contact, a payload swinging on a rope…). The result is added
+/// to the built-in disturbances at every right-hand-side evaluation.
+///
+/// ```
+/// use pmabc_core::model::{ExternalInputs, PlantState};
+/// use pmabc_sim::config::ExternalDisturbance;
+/// /// Linear drag −c·v on the translational axes.
+/// #[derive(Debug)]
+/// struct Drag(f64);
+/// impl ExternalDisturbance for Drag {
+///     fn external(&self, _t: f64, x: &PlantState) -> ExternalInputs {
+///         ExternalInputs { force: [-self.0 * x[1], -self.0 * x[3], -self.0 * x[5]], ..Default::default() }
+///     }
+/// }
+/// let mut x = [0.0; 12];
+/// x[1] = 2.0; // ẋ = 2 m/s
+/// assert_eq!(Drag(0.5).external(0.0, &x).force[0], -1.0);
+/// ```
+pub trait ExternalDisturbance: Send + Sync + std::fmt::Debug {
+    /// What acts on the plant at stage time `t` [s] and plant state `x`.
+    fn external(&self, t: f64, x: &PlantState) -> pmabc_core::model::ExternalInputs;
+}
+
+/// User disturbances of a run (shared, so configurations stay cheap to clone). Two lists are
+/// equal when they hold the same objects.
+#[derive(Clone, Debug, Default)]
+pub struct CustomDisturbances(pub Vec<std::sync::Arc<dyn ExternalDisturbance>>);
+
+impl PartialEq for CustomDisturbances {
+    fn eq(&self, other: &Self) -> bool {
+        self.0.len() == other.0.len()
+            && self
+                .0
+                .iter()
+                .zip(&other.0)
+                .all(|(a, b)| std::sync::Arc::ptr_eq(a, b))
+    }
+}
+
 /// All disturbances and events of a run.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct Disturbances {
@@ -84,6 +124,8 @@ pub struct Disturbances {
     pub payload_initial: f64,
     /// User force/torque injections.
     pub injections: Vec<Injection>,
+    /// User disturbance models (library API; not expressible in scenario files).
+    pub custom: CustomDisturbances,
 }
 
 /// A smooth C² step: `from + (to − from)·s((t − t0)/T)` with the quintic

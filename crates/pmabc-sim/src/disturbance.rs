@@ -2,7 +2,7 @@
 //! schedule on integer step indices, and user force/torque injections.
 
 use crate::config::{Disturbances, Injection, PayloadEvent, Recoil, RecoilAxes, Sinusoid};
-use pmabc_core::model::{ExternalInputs, VehicleParams};
+use pmabc_core::model::{ExternalInputs, PlantState, VehicleParams};
 use std::f64::consts::PI;
 
 impl Sinusoid {
@@ -110,9 +110,9 @@ impl PayloadSchedule {
 }
 
 impl Disturbances {
-    /// Everything acting on the plant at stage time `t` [s] with yaw `psi` [rad] (for the
-    /// recoil kick's direction).
-    pub fn external(&self, v: &VehicleParams, psi: f64, t: f64) -> ExternalInputs {
+    /// Everything acting on the plant at stage time `t` [s] in plant state `x`.
+    pub fn external(&self, v: &VehicleParams, x: &PlantState, t: f64) -> ExternalInputs {
+        let psi = x[pmabc_core::model::idx::PSI];
         let mut ext = ExternalInputs::default();
         if let Some(s) = &self.sinusoid {
             ext.rho = s.eval(t);
@@ -125,6 +125,16 @@ impl Disturbances {
             for i in 0..3 {
                 ext.force[i] += f[i];
             }
+        }
+        for c in &self.custom.0 {
+            let e = c.external(t, x);
+            for i in 0..3 {
+                ext.rho[i] += e.rho[i];
+                ext.force[i] += e.force[i];
+                ext.torque[i] += e.torque[i];
+            }
+            ext.recoil[0] += e.recoil[0];
+            ext.recoil[1] += e.recoil[1];
         }
         for inj in &self.injections {
             if inj.active(t) {

@@ -107,3 +107,37 @@ fn payload_changes_at_the_rounded_step_index_for_non_binary_dt() {
         assert_eq!(m.changes, vec![(k2, 1.0), (k5, 0.0)], "dt = {dt}");
     }
 }
+
+/// A constant user torque through the library's disturbance trait reaches the plant exactly as
+/// τ/I (spec §1.2 rows 8/10/12 with the injection term).
+#[test]
+fn custom_disturbance_reaches_the_plant() {
+    use pmabc_core::model::ExternalInputs;
+    use pmabc_sim::closed_loop::{join, ClosedLoop};
+    use pmabc_sim::config::{CustomDisturbances, ExternalDisturbance};
+    use std::sync::Arc;
+
+    #[derive(Debug)]
+    struct Torque;
+    impl ExternalDisturbance for Torque {
+        fn external(&self, _t: f64, _x: &PlantState) -> ExternalInputs {
+            ExternalInputs {
+                torque: [0.01, 0.0, 0.0],
+                force: [0.0, 0.0, 1.5],
+                ..Default::default()
+            }
+        }
+    }
+    let base = config("S0");
+    let mut cfg = base.clone();
+    cfg.disturbances.custom = CustomDisturbances(vec![Arc::new(Torque)]);
+    let law = pmabc_sim::runner::AnyLaw::build(&cfg).unwrap();
+    use pmabc_core::control::ControlLaw;
+    let x = join(&cfg.initial_state, &law.initial_state());
+    let (d1, _) = ClosedLoop::new(&cfg, &law).eval(0.3, &x);
+    let (d0, _) = ClosedLoop::new(&base, &law).eval(0.3, &x);
+    let v = cfg.vehicle;
+    assert!((d1[7] - d0[7] - 0.01 / v.ix).abs() < 1e-9);
+    assert!((d1[5] - d0[5] - 1.5 / v.m_o).abs() < 1e-12);
+    assert_eq!(d1[9], d0[9]);
+}

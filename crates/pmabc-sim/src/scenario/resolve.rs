@@ -615,6 +615,7 @@ impl Scenario {
             payload,
             payload_initial: e.payload_initial,
             injections,
+            custom: Default::default(),
         }
     }
 
