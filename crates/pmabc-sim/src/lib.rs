@@ -21,3 +21,4 @@ pub mod reference;
 pub mod runner;
 pub mod scenario;
 pub mod study;
+pub mod sweep;

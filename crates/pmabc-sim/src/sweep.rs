@@ -1,0 +1,873 @@
+//! Monte Carlo sweeps: N runs around a base scenario with randomised fields, on every core,
+//! streamed to disk so that memory stays flat and an interrupted sweep loses nothing.
+//!
+//! A sweep file names a base scenario (a built-in such as `S1`, or a scenario file relative to
+//! the sweep file), the number of runs, a master seed, and distributions over any scenario
+//! key path (`events.payload[0].mass`, `controller.model.ix`, `controller.preset`, …):
+//!
+//! ```toml
+//! base = "S1"
+//! runs = 1000
+//! seed = 42
+//! [[param]]
+//! key = "disturbances.recoil[0].severity"
+//! dist = { kind = "uniform", lo = 0.0, hi = 1.0 }
+//! [[param]]
+//! key = "controller.model.ix"        # a 5 % inertia error of the controller's model
+//! mode = "scale"                      # multiply the base value (also: "set", "add")
+//! dist = { kind = "normal", mean = 1.0, std = 0.05 }
+//! [[param]]
+//! key = "controller.preset"
+//! dist = { kind = "choice", values = ["corrected", "practical", "abc"] }
+//! ```
+//!
+//! Run i draws its values from a ChaCha8 stream seeded with splitmix64(seed, i), so its result
+//! depends only on (seed, i): not on the thread count or on the order runs finish in.
+
+use crate::claims::bounded;
+use crate::claims::Outcome;
+use crate::config::SimConfig;
+use crate::metrics::{Metrics, RunMetrics};
+use crate::runner::{run, ExitStatus, Observer};
+use crate::scenario::{self, Scenario};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::fs::{self, OpenOptions};
+use std::io::{BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use toml::Value;
+
+/// A distribution over a scenario field.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Dist {
+    /// Uniform on [lo, hi].
+    Uniform {
+        /// Lower bound.
+        lo: f64,
+        /// Upper bound (> lo).
+        hi: f64,
+    },
+    /// Normal(mean, std²), optionally truncated to [lo, hi] by rejection.
+    Normal {
+        /// Mean.
+        mean: f64,
+        /// Standard deviation (> 0).
+        std: f64,
+        /// Optional lower truncation.
+        #[serde(default)]
+        lo: Option<f64>,
+        /// Optional upper truncation.
+        #[serde(default)]
+        hi: Option<f64>,
+    },
+    /// One of the values with equal probability (any TOML value: numbers, strings).
+    Choice {
+        /// The values (non-empty).
+        values: Vec<Value>,
+    },
+}
+
+/// How a sampled number is applied to the base value.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    /// Replace the value. Default.
+    #[default]
+    Set,
+    /// Multiply the base value (relative errors).
+    Scale,
+    /// Add to the base value (offsets).
+    Add,
+}
+
+/// One randomised field.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParamSpec {
+    /// Scenario key path, e.g. `events.payload[0].mass`.
+    pub key: String,
+    /// How the sample is applied (default `set`).
+    #[serde(default)]
+    pub mode: Mode,
+    /// The distribution.
+    pub dist: Dist,
+}
+
+/// The sweep file.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    /// Sweep name (default: the file stem or "sweep").
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Base scenario: a built-in name or a path relative to the sweep file.
+    pub base: String,
+    /// Number of runs (default 100).
+    #[serde(default = "default_runs")]
+    pub runs: u64,
+    /// Master seed (default 0).
+    #[serde(default)]
+    pub seed: u64,
+    /// Randomised fields.
+    #[serde(default)]
+    pub param: Vec<ParamSpec>,
+}
+
+fn default_runs() -> u64 {
+    100
+}
+
+/// A sweep that could not be loaded or run.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// The sweep file is invalid.
+    #[error("{origin}: {message}")]
+    Invalid {
+        /// File or "<string>".
+        origin: String,
+        /// What is wrong, naming the key.
+        message: String,
+    },
+    /// An output file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+enum Seg {
+    Key(String),
+    Index(usize),
+}
+
+fn parse_path(key: &str) -> Option<Vec<Seg>> {
+    let mut out = Vec::new();
+    for part in key.split('.') {
+        let (name, rest) = match part.find('[') {
+            Some(i) => (&part[..i], &part[i..]),
+            None => (part, ""),
+        };
+        if name.is_empty() {
+            return None;
+        }
+        out.push(Seg::Key(name.to_string()));
+        let mut r = rest;
+        while !r.is_empty() {
+            let close = r.find(']')?;
+            if !r.starts_with('[') {
+                return None;
+            }
+            out.push(Seg::Index(r[1..close].parse().ok()?));
+            r = &r[close + 1..];
+        }
+    }
+    Some(out)
+}
+
+fn get<'a>(v: &'a Value, path: &[Seg]) -> Option<&'a Value> {
+    let mut cur = v;
+    for s in path {
+        cur = match s {
+            Seg::Key(k) => cur.as_table()?.get(k)?,
+            Seg::Index(i) => cur.as_array()?.get(*i)?,
+        };
+    }
+    Some(cur)
+}
+
+/// Set a value, creating missing tables (not array elements) along the way.
+fn set(v: &mut Value, path: &[Seg], new: Value) -> Result<(), String> {
+    let mut cur = v;
+    for (n, s) in path.iter().enumerate() {
+        let last = n + 1 == path.len();
+        match s {
+            Seg::Key(k) => {
+                let t = cur
+                    .as_table_mut()
+                    .ok_or_else(|| format!("'{k}' is not inside a table"))?;
+                if last {
+                    t.insert(k.clone(), new);
+                    return Ok(());
+                }
+                let next_is_index = matches!(path[n + 1], Seg::Index(_));
+                cur = t.entry(k.clone()).or_insert_with(|| {
+                    if next_is_index {
+                        Value::Array(vec![])
+                    } else {
+                        Value::Table(Default::default())
+                    }
+                });
+            }
+            Seg::Index(i) => {
+                let a = cur
+                    .as_array_mut()
+                    .ok_or("indexing something that is not an array")?;
+                let len = a.len();
+                let e = a.get_mut(*i).ok_or_else(|| {
+                    format!("index {i} out of range (the base has {len} elements)")
+                })?;
+                if last {
+                    *e = new;
+                    return Ok(());
+                }
+                cur = e;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// splitmix64 (Steele, Lea & Flood 2014): a bijective 64-bit mixer, used to derive run i's
+/// seed from (seed, i) so that neighbouring runs get unrelated streams.
+pub fn splitmix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The seed of run `i` of a sweep with master seed `seed`: 63 bits, so that it fits a TOML
+/// integer (i64) as the run's scenario `seed`.
+pub fn run_seed(seed: u64, i: u64) -> u64 {
+    splitmix64(seed ^ splitmix64(i)) >> 1
+}
+
+#[derive(Clone, Debug)]
+struct Param {
+    spec: ParamSpec,
+    path: Vec<Seg>,
+    base: Option<f64>,
+}
+
+/// A loaded, validated sweep.
+#[derive(Clone, Debug)]
+pub struct SweepSpec {
+    /// Name.
+    pub name: String,
+    /// The sweep file as parsed.
+    pub file: SweepFile,
+    /// The base scenario.
+    pub base: Scenario,
+    sparse: Value,
+    params: Vec<Param>,
+    n_mass: usize,
+    n_recoil: usize,
+}
+
+fn invalid(origin: &str, message: impl Into<String>) -> SweepError {
+    SweepError::Invalid {
+        origin: origin.to_string(),
+        message: message.into(),
+    }
+}
+
+impl SweepSpec {
+    /// Load a sweep from its text; `origin` is the file path (used for messages and to resolve
+    /// a relative base scenario path) or `"<string>"`.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self, SweepError> {
+        let file: SweepFile = toml::from_str(text).map_err(|e| invalid(origin, e.to_string()))?;
+        let base = match scenario::builtin(&file.base) {
+            Some(b) => b.scenario(),
+            None => {
+                let dir = Path::new(origin).parent().unwrap_or(Path::new("."));
+                let p = dir.join(&file.base);
+                let t = fs::read_to_string(&p).map_err(|e| {
+                    invalid(
+                        origin,
+                        format!(
+                            "base = {:?}: not a built-in scenario and not readable as {}: {e}",
+                            file.base,
+                            p.display()
+                        ),
+                    )
+                })?;
+                Scenario::from_toml(&t)
+                    .map_err(|e| invalid(origin, format!("base = {:?}: {e}", file.base)))?
+            }
+        };
+        Self::new(file, base, origin)
+    }
+
+    /// Build from a parsed sweep file and a base scenario.
+    pub fn new(file: SweepFile, base: Scenario, origin: &str) -> Result<Self, SweepError> {
+        if file.runs == 0 {
+            return Err(invalid(origin, "runs = 0 is not allowed (must be >= 1)"));
+        }
+        let sparse =
+            Value::try_from(&base).map_err(|e| invalid(origin, format!("base scenario: {e}")))?;
+        let explicit = Value::try_from(base.explicit())
+            .map_err(|e| invalid(origin, format!("base scenario: {e}")))?;
+        let mut params = Vec::new();
+        for (n, p) in file.param.iter().enumerate() {
+            let key = format!("param[{n}] (key = {:?})", p.key);
+            let path = parse_path(&p.key)
+                .ok_or_else(|| invalid(origin, format!("{key}: not a key path like a.b[0].c")))?;
+            match &p.dist {
+                Dist::Uniform { lo, hi } => {
+                    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                        return Err(invalid(origin, format!("{key}: dist uniform needs finite lo < hi, got lo = {lo}, hi = {hi}")));
+                    }
+                }
+                Dist::Normal { mean, std, lo, hi } => {
+                    if !(mean.is_finite() && std.is_finite() && *std > 0.0) {
+                        return Err(invalid(origin, format!("{key}: dist normal needs a finite mean and std > 0, got mean = {mean}, std = {std}")));
+                    }
+                    if let (Some(l), Some(h)) = (lo, hi) {
+                        if !(l < h) {
+                            return Err(invalid(
+                                origin,
+                                format!(
+                                    "{key}: dist normal truncation needs lo < hi, got {l} >= {h}"
+                                ),
+                            ));
+                        }
+                    }
+                }
+                Dist::Choice { values } => {
+                    if values.is_empty() {
+                        return Err(invalid(
+                            origin,
+                            format!("{key}: dist choice needs at least one value"),
+                        ));
+                    }
+                    if p.mode != Mode::Set {
+                        return Err(invalid(
+                            origin,
+                            format!("{key}: mode must be \"set\" for a choice"),
+                        ));
+                    }
+                }
+            }
+            let base_val = get(&explicit, &path)
+                .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)));
+            if p.mode != Mode::Set && base_val.is_none() {
+                return Err(invalid(origin, format!("{key}: mode {:?} needs a numeric base value, and the base scenario has none at this key", p.mode)));
+            }
+            params.push(Param {
+                spec: p.clone(),
+                path,
+                base: base_val,
+            });
+        }
+        let cfg0 = base
+            .resolve()
+            .map_err(|e| invalid(origin, format!("base scenario: {e}")))?;
+        let name = file.name.clone().unwrap_or_else(|| {
+            Path::new(origin)
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .filter(|s| !s.starts_with('<'))
+                .unwrap_or("sweep")
+                .to_string()
+        });
+        let spec = Self {
+            name,
+            n_mass: cfg0.disturbances.payload.len(),
+            n_recoil: cfg0.disturbances.recoil.len(),
+            file,
+            base,
+            sparse,
+            params,
+        };
+        // Every key must exist and every sample must give a valid scenario: check run 0 now,
+        // so a typo fails before any run starts.
+        spec.config(0)
+            .map_err(|m| invalid(origin, format!("run 0: {m}")))?;
+        Ok(spec)
+    }
+
+    /// Number of runs.
+    pub fn runs(&self) -> u64 {
+        self.file.runs
+    }
+
+    /// The sampled values of run `i`, in parameter order.
+    pub fn sample(&self, i: u64) -> Vec<Value> {
+        let mut rng = ChaCha8Rng::seed_from_u64(splitmix64(self.file.seed ^ splitmix64(i)));
+        self.params
+            .iter()
+            .map(|p| {
+                let x = match &p.spec.dist {
+                    Dist::Uniform { lo, hi } => lo + (hi - lo) * rng.random::<f64>(),
+                    Dist::Normal { mean, std, lo, hi } => {
+                        let n = Normal::new(*mean, *std).expect("validated");
+                        // Rejection keeps the truncated normal exact; give up after 1000 draws
+                        // (only for truncations far in the tails) and clamp.
+                        let mut v = n.sample(&mut rng);
+                        let mut tries = 0;
+                        while (lo.is_some_and(|l| v < l) || hi.is_some_and(|h| v > h))
+                            && tries < 1000
+                        {
+                            v = n.sample(&mut rng);
+                            tries += 1;
+                        }
+                        v.clamp(lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY))
+                    }
+                    Dist::Choice { values } => {
+                        let k = rng.random_range(0..values.len());
+                        return values[k].clone();
+                    }
+                };
+                let v = match p.spec.mode {
+                    Mode::Set => x,
+                    Mode::Scale => p.base.unwrap_or(0.0) * x,
+                    Mode::Add => p.base.unwrap_or(0.0) + x,
+                };
+                Value::Float(v)
+            })
+            .collect()
+    }
+
+    /// The resolved configuration of run `i`, and its sampled values.
+    pub fn config(&self, i: u64) -> Result<SimConfig, String> {
+        self.config_with(&self.sample(i), i)
+    }
+
+    fn config_with(&self, values: &[Value], i: u64) -> Result<SimConfig, String> {
+        let mut tree = self.sparse.clone();
+        for (p, v) in self.params.iter().zip(values) {
+            set(&mut tree, &p.path, v.clone()).map_err(|e| format!("{}: {e}", p.spec.key))?;
+        }
+        if let Some(t) = tree.as_table_mut() {
+            t.insert(
+                "seed".into(),
+                Value::Integer(run_seed(self.file.seed, i) as i64),
+            );
+        }
+        let s: Scenario = tree
+            .try_into()
+            .map_err(|e: toml::de::Error| e.to_string())?;
+        let mut cfg = s.resolve().map_err(|e| e.to_string())?;
+        cfg.name = format!("{}#{i}", self.name);
+        Ok(cfg)
+    }
+
+    /// The header of `runs.csv`.
+    pub fn csv_header(&self) -> String {
+        let mut h = vec!["run".to_string(), "seed".to_string()];
+        h.extend(self.params.iter().map(|p| p.spec.key.clone()));
+        h.extend(["status", "t_end", "bounded"].map(String::from));
+        h.extend(
+            [
+                "max_abs_phi",
+                "max_abs_theta",
+                "max_abs_ez",
+                "min_u1",
+                "max_u1",
+                "rms_phi",
+                "rms_theta",
+                "rms_psi",
+                "params_converged",
+                "param_error",
+            ]
+            .map(String::from),
+        );
+        for k in 0..self.n_mass {
+            h.extend([
+                format!("t90_{k}"),
+                format!("overshoot_{k}"),
+                format!("max_abs_ez_{k}"),
+            ]);
+        }
+        for k in 0..self.n_recoil {
+            h.extend([format!("recoil_peak_{k}"), format!("recoil_settle_{k}")]);
+        }
+        h.extend(
+            [
+                "max_f_phi",
+                "max_f_theta",
+                "max_f_psi",
+                "max_f_mass",
+                "rho_rms",
+                "max_abs_ex",
+                "max_abs_ey",
+            ]
+            .map(String::from),
+        );
+        h.join(",")
+    }
+
+    /// The `runs.csv` line (without newline) of run `i`: deterministic in (seed, i).
+    pub fn run_row(&self, i: u64) -> String {
+        let values = self.sample(i);
+        let mut f: Vec<String> = vec![i.to_string(), run_seed(self.file.seed, i).to_string()];
+        f.extend(values.iter().map(csv_value));
+        match self.config_with(&values, i) {
+            Err(_) => {
+                // A sample that makes the scenario invalid (e.g. a drop drawn before the
+                // pick-up) is a run too: status "invalid", metric columns empty.
+                // `SweepSpec::config(i)` gives the reason.
+                f.push("invalid".into());
+                let n = self.csv_header().split(',').count();
+                while f.len() < n {
+                    f.push(String::new());
+                }
+            }
+            Ok(cfg) => {
+                let o = run_metrics(&cfg);
+                f.push(o.status.kind().to_string());
+                f.push(fmt(o.metrics.t_end));
+                f.push((bounded(&o) as u8).to_string());
+                f.extend(metric_fields(&o.metrics, self.n_mass, self.n_recoil));
+            }
+        }
+        f.join(",")
+    }
+
+    /// Rows for a set of run ids (for distributed execution, e.g. as Ray tasks).
+    pub fn run_rows(&self, ids: &[u64]) -> Vec<(u64, String)> {
+        ids.iter().map(|&i| (i, self.run_row(i))).collect()
+    }
+}
+
+fn run_metrics(cfg: &SimConfig) -> Outcome {
+    let mut m = Metrics::new(cfg);
+    let status = {
+        let mut o: [&mut dyn Observer; 1] = [&mut m];
+        match run(cfg, &mut o) {
+            Ok(r) => r.status,
+            Err(_) => ExitStatus::IntegratorFailure { t: 0.0 },
+        }
+    };
+    Outcome {
+        status,
+        metrics: m.into_result(),
+    }
+}
+
+fn fmt(x: f64) -> String {
+    format!("{x}")
+}
+
+fn csv_value(v: &Value) -> String {
+    match v {
+        Value::Float(x) => fmt(*x),
+        Value::Integer(i) => i.to_string(),
+        Value::String(s) => s.replace([',', '\n', '"'], "_"),
+        other => other.to_string().replace([',', '\n', '"'], "_"),
+    }
+}
+
+fn opt(x: Option<f64>) -> String {
+    x.map(fmt).unwrap_or_default()
+}
+
+fn metric_fields(m: &RunMetrics, n_mass: usize, n_recoil: usize) -> Vec<String> {
+    let b = &m.bounded;
+    let mut f: Vec<String> = [
+        b.max_abs_phi,
+        b.max_abs_theta,
+        b.max_abs_ez,
+        b.min_u1,
+        b.max_u1,
+        m.rms_att[0],
+        m.rms_att[1],
+        m.rms_att[2],
+    ]
+    .iter()
+    .map(|x| fmt(*x))
+    .collect();
+    f.push(m.params_converged.to_string());
+    f.push(fmt(m.param_error));
+    for k in 0..n_mass {
+        match m.mass_events.get(k) {
+            Some(e) => f.extend([opt(e.t90), fmt(e.overshoot), fmt(e.max_abs_ez)]),
+            None => f.extend([String::new(), String::new(), String::new()]),
+        }
+    }
+    for k in 0..n_recoil {
+        match m.recoil_events.get(k) {
+            Some(e) => f.extend([fmt(e.peak_phi.max(e.peak_theta)), opt(e.settle)]),
+            None => f.extend([String::new(), String::new()]),
+        }
+    }
+    f.extend(
+        [m.max_f[0], m.max_f[1], m.max_f[2], m.max_f_mass, m.rho_rms]
+            .iter()
+            .map(|x| fmt(*x)),
+    );
+    let exy = m.max_abs_exy;
+    f.push(opt(exy.map(|e| e[0])));
+    f.push(opt(exy.map(|e| e[1])));
+    f
+}
+
+/// Options of a sweep run.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SweepOptions {
+    /// Worker threads (default: every core).
+    pub jobs: Option<usize>,
+    /// Override the file's number of runs.
+    pub runs: Option<u64>,
+    /// Keep the finished runs of an earlier, interrupted sweep in the same directory and run
+    /// only the missing ones.
+    pub resume: bool,
+}
+
+/// What a sweep returns (also written as `summary.json`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SweepSummary {
+    /// Sweep name.
+    pub name: String,
+    /// Runs requested.
+    pub runs: u64,
+    /// Runs already present when resuming.
+    pub resumed: u64,
+    /// Runs executed now.
+    pub executed: u64,
+    /// Runs per exit-status kind.
+    pub status: std::collections::BTreeMap<String, u64>,
+    /// Fraction of runs that completed and stayed bounded (spec §5 M1).
+    pub success_rate: f64,
+    /// Percentiles (p5, p50, p95, max) of the main metrics over completed runs.
+    pub percentiles: std::collections::BTreeMap<String, [f64; 4]>,
+    /// Wall time of this invocation [s].
+    pub wall_s: f64,
+}
+
+fn read_done(
+    path: &Path,
+    header: &str,
+) -> Result<(std::collections::BTreeSet<u64>, u64), SweepError> {
+    let io = |source| SweepError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let f = match fs::File::open(path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((Default::default(), 0)),
+        Err(e) => return Err(io(e)),
+    };
+    let mut done = std::collections::BTreeSet::new();
+    let mut good_len = 0u64;
+    let mut r = BufReader::new(f);
+    let mut line = String::new();
+    let mut first = true;
+    loop {
+        line.clear();
+        let n = r.read_line(&mut line).map_err(io)?;
+        if n == 0 || !line.ends_with('\n') {
+            break; // EOF, or a row cut short by a kill: dropped (and truncated below)
+        }
+        if first {
+            if line.trim_end() != header {
+                return Err(SweepError::Invalid {
+                    origin: path.display().to_string(),
+                    message: "its header differs from this sweep's: it belongs to another sweep (use another --out, or delete it)".into(),
+                });
+            }
+            first = false;
+        } else if let Some(id) = line.split(',').next().and_then(|s| s.parse::<u64>().ok()) {
+            done.insert(id);
+        }
+        good_len += n as u64;
+    }
+    Ok((done, good_len))
+}
+
+/// Run a sweep into `out`: `runs.csv` (one row per run, appended as runs finish) and
+/// `summary.json`. `progress(done, total)` is called after each run.
+pub fn run_sweep(
+    spec: &SweepSpec,
+    out: &Path,
+    opts: &SweepOptions,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Result<SweepSummary, SweepError> {
+    let start = std::time::Instant::now();
+    let n = opts.runs.unwrap_or(spec.runs());
+    let io = |p: &Path| {
+        let p = p.to_path_buf();
+        move |source| SweepError::Io { path: p, source }
+    };
+    fs::create_dir_all(out).map_err(io(out))?;
+    let csv = out.join("runs.csv");
+    let header = spec.csv_header();
+    let (done, good_len) = if opts.resume {
+        read_done(&csv, &header)?
+    } else {
+        (Default::default(), 0)
+    };
+    if !opts.resume && csv.exists() {
+        fs::remove_file(&csv).map_err(io(&csv))?;
+    }
+    let mut file = OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&csv)
+        .map_err(io(&csv))?;
+    if good_len == 0 {
+        file.set_len(0).map_err(io(&csv))?;
+        writeln!(file, "{header}").map_err(io(&csv))?;
+    } else {
+        // Drop a partial last row left by a kill.
+        file.set_len(good_len).map_err(io(&csv))?;
+    }
+    let todo: Vec<u64> = (0..n).filter(|i| !done.contains(i)).collect();
+    let resumed = n - todo.len() as u64;
+    let writer = Mutex::new(file);
+    let counter = std::sync::atomic::AtomicU64::new(resumed);
+    let work = || {
+        todo.par_iter().try_for_each(|&i| {
+            let mut row = spec.run_row(i);
+            row.push('\n');
+            // One write per row: rows never interleave, and a kill can cut at most the row
+            // being written, which `--resume` drops.
+            writer
+                .lock()
+                .expect("writer")
+                .write_all(row.as_bytes())
+                .map_err(io(&csv))?;
+            let d = counter.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+            progress(d, n);
+            Ok::<(), SweepError>(())
+        })
+    };
+    match opts.jobs {
+        Some(j) => rayon::ThreadPoolBuilder::new()
+            .num_threads(j.max(1))
+            .build()
+            .map_err(|e| invalid("--jobs", e.to_string()))?
+            .install(work)?,
+        None => work()?,
+    }
+    writer
+        .lock()
+        .expect("writer")
+        .sync_all()
+        .map_err(io(&csv))?;
+    let summary = summarize(
+        spec,
+        &csv,
+        n,
+        resumed,
+        todo.len() as u64,
+        start.elapsed().as_secs_f64(),
+    )?;
+    let json = serde_json::to_vec_pretty(&summary).expect("serialisable");
+    crate::output::write_atomic(&out.join("summary.json"), &json)
+        .map_err(|e| invalid("summary.json", e.to_string()))?;
+    Ok(summary)
+}
+
+fn summarize(
+    spec: &SweepSpec,
+    csv: &Path,
+    n: u64,
+    resumed: u64,
+    executed: u64,
+    wall_s: f64,
+) -> Result<SweepSummary, SweepError> {
+    let text = fs::read_to_string(csv).map_err(|source| SweepError::Io {
+        path: csv.to_path_buf(),
+        source,
+    })?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name);
+    let (st, bd) = (col("status").unwrap_or(0), col("bounded").unwrap_or(0));
+    let mut status = std::collections::BTreeMap::new();
+    let mut ok = 0u64;
+    let keys = [
+        "rms_phi",
+        "param_error",
+        "max_abs_ez",
+        "max_abs_phi",
+        "t90_0",
+        "max_abs_ez_0",
+        "recoil_peak_0",
+    ];
+    let mut samples: Vec<Vec<f64>> = vec![Vec::new(); keys.len()];
+    let mut rows = 0u64;
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        rows += 1;
+        *status
+            .entry(f.get(st).unwrap_or(&"").to_string())
+            .or_insert(0) += 1;
+        if f.get(bd) == Some(&"1") {
+            ok += 1;
+        }
+        if f.get(st) == Some(&"ok") {
+            for (k, key) in keys.iter().enumerate() {
+                if let Some(v) = col(key)
+                    .and_then(|c| f.get(c))
+                    .and_then(|s| s.parse::<f64>().ok())
+                {
+                    samples[k].push(v);
+                }
+            }
+        }
+    }
+    let mut percentiles = std::collections::BTreeMap::new();
+    for (k, key) in keys.iter().enumerate() {
+        let v = &mut samples[k];
+        if v.is_empty() {
+            continue;
+        }
+        v.sort_by(f64::total_cmp);
+        let q = |p: f64| v[((p * (v.len() - 1) as f64).round() as usize).min(v.len() - 1)];
+        percentiles.insert(key.to_string(), [q(0.05), q(0.5), q(0.95), v[v.len() - 1]]);
+    }
+    Ok(SweepSummary {
+        name: spec.name.clone(),
+        runs: n,
+        resumed,
+        executed,
+        status,
+        success_rate: if rows > 0 {
+            ok as f64 / rows as f64
+        } else {
+            0.0
+        },
+        percentiles,
+        wall_s,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn key_paths_parse_and_set() {
+        assert_eq!(
+            parse_path("a.b[2].c"),
+            Some(vec![
+                Seg::Key("a".into()),
+                Seg::Key("b".into()),
+                Seg::Index(2),
+                Seg::Key("c".into())
+            ])
+        );
+        assert_eq!(parse_path("a..b"), None);
+        let mut v: Value = toml::from_str("x = [{ y = 1.0 }]").unwrap();
+        set(&mut v, &parse_path("x[0].y").unwrap(), Value::Float(2.0)).unwrap();
+        set(&mut v, &parse_path("new.deep").unwrap(), Value::Float(3.0)).unwrap();
+        assert_eq!(
+            get(&v, &parse_path("x[0].y").unwrap()),
+            Some(&Value::Float(2.0))
+        );
+        assert_eq!(
+            get(&v, &parse_path("new.deep").unwrap()),
+            Some(&Value::Float(3.0))
+        );
+        assert!(set(&mut v, &parse_path("x[5].y").unwrap(), Value::Float(1.0)).is_err());
+    }
+
+    #[test]
+    fn run_seeds_differ_and_are_stable() {
+        assert_ne!(run_seed(0, 0), run_seed(0, 1));
+        assert_ne!(run_seed(0, 1), run_seed(1, 0));
+        // splitmix64 reference value (Vigna's C implementation, state 0 → first output).
+        assert_eq!(splitmix64(0), 0xE220_A839_7B1D_CDAF);
+    }
+}

@@ -1,0 +1,172 @@
+//! Sweeps: results independent of the thread count, and an interrupted sweep resumed gives the
+//! same rows as an uninterrupted one, none missing or repeated.
+
+use pmabc_sim::sweep::{run_sweep, SweepOptions, SweepSpec};
+use std::path::Path;
+
+fn small() -> SweepSpec {
+    let text = r#"
+        base = "S1"
+        runs = 12
+        seed = 7
+        [[param]]
+        key = "duration"
+        dist = { kind = "uniform", lo = 0.45, hi = 0.6 }
+        [[param]]
+        key = "disturbances.recoil[0].severity"
+        dist = { kind = "uniform", lo = 0.0, hi = 1.0 }
+        [[param]]
+        key = "controller.model.ix"
+        mode = "scale"
+        dist = { kind = "normal", mean = 1.0, std = 0.05 }
+        [[param]]
+        key = "controller.preset"
+        dist = { kind = "choice", values = ["corrected", "abc", "literal"] }
+        [[param]]
+        key = "events.payload[0].t"
+        dist = { kind = "uniform", lo = 0.1, hi = 0.2 }
+        [[param]]
+        key = "events.payload[1].t"
+        dist = { kind = "uniform", lo = 0.25, hi = 0.29 }
+    "#;
+    SweepSpec::from_toml(text, "<test>").unwrap()
+}
+
+fn sorted_rows(dir: &Path) -> (String, Vec<String>) {
+    let text = std::fs::read_to_string(dir.join("runs.csv")).unwrap();
+    let mut lines = text.lines().map(String::from);
+    let header = lines.next().unwrap();
+    let mut rows: Vec<String> = lines.collect();
+    rows.sort_by_key(|r| r.split(',').next().unwrap().parse::<u64>().unwrap());
+    (header, rows)
+}
+
+#[test]
+fn jobs_one_and_two_give_identical_runs() {
+    let spec = small();
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    run_sweep(
+        &spec,
+        &a,
+        &SweepOptions {
+            jobs: Some(1),
+            ..Default::default()
+        },
+        &|_, _| {},
+    )
+    .unwrap();
+    run_sweep(
+        &spec,
+        &b,
+        &SweepOptions {
+            jobs: Some(2),
+            ..Default::default()
+        },
+        &|_, _| {},
+    )
+    .unwrap();
+    let (ha, ra) = sorted_rows(&a);
+    let (hb, rb) = sorted_rows(&b);
+    assert_eq!(ha, hb);
+    assert_eq!(ra, rb);
+    assert_eq!(ra.len(), 12);
+    // The sampled preset took effect: literal runs diverge, the others complete.
+    let status = ha.split(',').position(|c| c == "status").unwrap();
+    let preset = ha
+        .split(',')
+        .position(|c| c == "controller.preset")
+        .unwrap();
+    for r in &ra {
+        let f: Vec<&str> = r.split(',').collect();
+        assert_eq!(f[preset] == "literal", f[status] != "ok", "{r}");
+    }
+    // The model error was applied relative to the true inertia.
+    let ix = ha
+        .split(',')
+        .position(|c| c == "controller.model.ix")
+        .unwrap();
+    for r in &ra {
+        let v: f64 = r.split(',').nth(ix).unwrap().parse().unwrap();
+        assert!((v / 0.0085136 - 1.0).abs() < 0.3, "{v}");
+    }
+}
+
+#[test]
+fn interrupted_sweep_resumes_without_gaps_or_duplicates() {
+    let spec = small();
+    let tmp = tempfile::tempdir().unwrap();
+    let full = tmp.path().join("full");
+    run_sweep(&spec, &full, &SweepOptions::default(), &|_, _| {}).unwrap();
+    // Simulate a kill: keep the header and 5 complete rows plus half of a sixth row.
+    let part = tmp.path().join("part");
+    std::fs::create_dir_all(&part).unwrap();
+    let text = std::fs::read_to_string(full.join("runs.csv")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let mut cut = lines[..6].join("\n");
+    cut.push('\n');
+    cut.push_str(&lines[6][..lines[6].len() / 2]);
+    std::fs::write(part.join("runs.csv"), cut).unwrap();
+    let s = run_sweep(
+        &spec,
+        &part,
+        &SweepOptions {
+            resume: true,
+            ..Default::default()
+        },
+        &|_, _| {},
+    )
+    .unwrap();
+    assert_eq!(s.resumed, 5);
+    assert_eq!(s.executed, 7);
+    assert_eq!(sorted_rows(&part), sorted_rows(&full));
+}
+
+#[test]
+fn resume_refuses_another_sweeps_file() {
+    let spec = small();
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("runs.csv"), "run,other\n0,1\n").unwrap();
+    let e = run_sweep(
+        &spec,
+        tmp.path(),
+        &SweepOptions {
+            resume: true,
+            ..Default::default()
+        },
+        &|_, _| {},
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("another sweep"), "{e}");
+}
+
+#[test]
+fn bad_sweeps_are_rejected_naming_the_key() {
+    for (text, frag) in [
+        ("base = \"S1\"\n[[param]]\nkey = \"vehicle.nope\"\ndist = { kind = \"uniform\", lo = 0.0, hi = 1.0 }", "nope"),
+        ("base = \"S1\"\n[[param]]\nkey = \"duration\"\ndist = { kind = \"uniform\", lo = 1.0, hi = 0.0 }", "lo < hi"),
+        ("base = \"S1\"\n[[param]]\nkey = \"duration\"\ndist = { kind = \"normal\", mean = 1.0, std = -1.0 }", "std > 0"),
+        ("base = \"S1\"\n[[param]]\nkey = \"controller.preset\"\ndist = { kind = \"choice\", values = [] }", "at least one"),
+        ("base = \"S9\"", "not a built-in"),
+        ("base = \"S1\"\nruns = 0", "runs = 0"),
+        ("base = \"S1\"\nbogus = 1", "bogus"),
+    ] {
+        let e = match SweepSpec::from_toml(text, "<test>") {
+            Ok(_) => panic!("accepted: {text}"),
+            Err(e) => e.to_string(),
+        };
+        assert!(e.contains(frag), "{text}\n→ {e}");
+    }
+}
+
+#[test]
+fn the_shipped_paper_sweep_loads_and_its_first_run_resolves() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/sweeps/paper.toml"
+    );
+    let spec = SweepSpec::from_toml(&std::fs::read_to_string(path).unwrap(), path).unwrap();
+    assert_eq!(spec.runs(), 1000);
+    let cfg = spec.config(3).unwrap();
+    assert_eq!(cfg.disturbances.payload.len(), 2);
+}
