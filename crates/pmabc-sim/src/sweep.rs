@@ -322,7 +322,7 @@ impl SweepSpec {
                         return Err(invalid(origin, format!("{key}: dist normal needs a finite mean and std > 0, got mean = {mean}, std = {std}")));
                     }
                     if let (Some(l), Some(h)) = (lo, hi) {
-                        if !(l < h) {
+                        if l >= h || l.is_nan() || h.is_nan() {
                             return Err(invalid(
                                 origin,
                                 format!(
