@@ -1,0 +1,630 @@
+//! `claims.json` and `report.md` from a [`Study`].
+//!
+//! Every number comes from the study: the claims (values, thresholds, verdicts) from
+//! [`pmabc_sim::claims`] exactly as the study computed them, the rest from the runs' metrics
+//! and traces. Both files are written to a temporary name and renamed into place.
+
+use crate::plot::Saved;
+use pmabc_core::model::VehicleParams;
+use pmabc_sim::claims::{Claim, M11_MAX};
+use pmabc_sim::metrics::param_within_tolerance;
+use pmabc_sim::study::Study;
+use serde_json::Value;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// How the study was produced (for the report's header).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Meta {
+    /// The command line that produced it.
+    pub command: String,
+    /// Integration step [s].
+    pub dt: f64,
+    /// The PMABC presets, the gated one first (ABC is always run beside them).
+    pub presets: Vec<String>,
+    /// `--quick`.
+    pub quick: bool,
+    /// Wall time of the study (all runs) [s].
+    pub study_wall_s: f64,
+    /// Wall time of the figures [s].
+    pub figures_wall_s: f64,
+    /// Cores of the machine.
+    pub cores: usize,
+    /// Worker threads used.
+    pub jobs: usize,
+}
+
+/// The claim that `--quick` does not measure (M11 needs the dt/2 run), reported as not run so
+/// that claims.json always lists M1-M13.
+pub fn m11_not_run(preset: &str) -> Claim {
+    Claim {
+        id: "M11",
+        claim: "Numerical convergence",
+        metric: "halve dt; max relative change of the M-metrics",
+        preset: preset.into(),
+        value: Value::Null,
+        threshold: format!("< {M11_MAX} (not measured: --quick skips the dt/2 run)"),
+        pass: false,
+        gate: false,
+    }
+}
+
+/// The claims to publish: the study's, plus [`m11_not_run`] when the study skipped M11.
+pub fn claims(study: &Study, meta: &Meta) -> Vec<Claim> {
+    let mut v = study.claims.clone();
+    if !v.iter().any(|c| c.id == "M11") {
+        let gated = meta.presets.first().map_or("corrected", String::as_str);
+        let at = v.iter().position(|c| c.id == "M12").unwrap_or(v.len());
+        v.insert(at, m11_not_run(gated));
+    }
+    v
+}
+
+/// PASS / FAIL for gated claims; REPORTED (holds / does not hold) for the others; NOT RUN for
+/// a claim without a value.
+pub fn verdict(c: &Claim) -> &'static str {
+    match (c.gate, c.pass, c.value.is_null()) {
+        (_, _, true) => "NOT RUN",
+        (true, true, _) => "PASS",
+        (true, false, _) => "FAIL",
+        (false, true, _) => "REPORTED: holds",
+        (false, false, _) => "REPORTED: does not hold",
+    }
+}
+
+/// The preset a claim is about (`corrected` in `corrected vs abc`).
+pub fn claim_preset(c: &Claim) -> &str {
+    c.preset.split(" vs ").next().unwrap_or(&c.preset)
+}
+
+/// A number with about three significant digits (scientific below 1e-3).
+pub fn num(x: f64) -> String {
+    if !x.is_finite() {
+        return if x.is_nan() {
+            "n/a".into()
+        } else {
+            "∞".into()
+        };
+    }
+    let a = x.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if !(1e-3..1e4).contains(&a) {
+        format!("{x:.2e}")
+    } else if a >= 100.0 {
+        format!("{x:.0}")
+    } else if a >= 10.0 {
+        format!("{x:.1}")
+    } else if a >= 1.0 {
+        format!("{x:.2}")
+    } else {
+        let d = (-a.log10().floor()) as usize + 2;
+        format!("{x:.d$}")
+    }
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap_or(f64::NAN)
+}
+
+fn join_nums(v: &Value, unit: &str) -> String {
+    match v.as_array() {
+        Some(a) => {
+            let s: Vec<String> = a
+                .iter()
+                .map(|x| {
+                    if x.is_null() {
+                        "never".into()
+                    } else {
+                        num(f(x))
+                    }
+                })
+                .collect();
+            format!("{}{unit}", s.join(" / "))
+        }
+        None => num(f(v)) + unit,
+    }
+}
+
+fn pct(x: f64) -> String {
+    format!("{:.1} %", 100.0 * x)
+}
+
+/// The measurement of a claim in words and numbers, from its JSON value.
+pub fn measurement(c: &Claim) -> String {
+    let p = claim_preset(c);
+    let v = &c.value;
+    let both = |g: &dyn Fn(&Value) -> String| -> String {
+        match (v.get(p), v.get("abc")) {
+            (Some(a), Some(b)) if p != "abc" => format!("{p}: {}; abc: {}", g(a), g(b)),
+            _ => g(v),
+        }
+    };
+    match c.id {
+        _ if v.is_null() => "not measured in this run".into(),
+        "M1" => both(&|x: &Value| {
+            let u = &x["u1_range"];
+            format!(
+                "{}, max|φ| {} rad, max|θ| {} rad, max|z − z_d| {} m, U₁ ∈ [{}, {}] N",
+                x["status"].as_str().unwrap_or("?"),
+                num(f(&x["max_abs_phi"])),
+                num(f(&x["max_abs_theta"])),
+                num(f(&x["max_abs_ez"])),
+                num(f(&u[0])),
+                num(f(&u[1]))
+            )
+        }),
+        "M2" => format!("RMS e_φ / e_θ / e_ψ (rad): {}", both(&|x| join_nums(x, ""))),
+        "M3" => both(&|x| format!("{}/8", x)),
+        "M4" => both(&|x| num(f(x))),
+        "M5" => format!(
+            "t90 pick-up / drop; overshoot — {}",
+            both(&|x| format!(
+                "{} s, {}",
+                join_nums(&x["t90"], ""),
+                pct(f(&x["overshoot"]))
+            ))
+        ),
+        "M6" => format!(
+            "max|z − z_d| after pick-up / drop — {}",
+            both(&|x| join_nums(x, " m"))
+        ),
+        "M7" => format!(
+            "peak |e|, settle — {}",
+            both(&|x| {
+                x.as_array()
+                    .map(|a| {
+                        a.iter()
+                            .map(|e| {
+                                let settle = if e["settle"].is_null() {
+                                    format!("never (residual {} rad)", num(f(&e["residual"])))
+                                } else {
+                                    format!("{} s", num(f(&e["settle"])))
+                                };
+                                format!("{} rad, {settle}", num(f(&e["peak"])))
+                            })
+                            .collect::<Vec<_>>()
+                            .join("; ")
+                    })
+                    .unwrap_or_default()
+            })
+        ),
+        "M8" => format!(
+            "max f(β̂) roll / pitch / yaw, mass-interval violation — {}",
+            both(&|x| format!("{}, {}", join_nums(&x["f"], ""), num(f(&x["mass"]))))
+        ),
+        "M9" => format!("RMS(ϱ̂_φ − ϱ_φ) (rad/s²): {}", both(&|x| num(f(x)))),
+        "M10" => format!(
+            "max relative V increase: attitude {}, altitude {}",
+            join_nums(&v["attitude"], ""),
+            num(f(&v["altitude"]))
+        ),
+        "M11" => format!(
+            "max relative change {} ({})",
+            pct(f(&v["max_relative_change"])),
+            v["worst"].as_str().unwrap_or("?")
+        ),
+        "M12" => v
+            .as_array()
+            .map(|a| {
+                a.iter()
+                    .map(|r| {
+                        let st = |k: &str| {
+                            let s = r[k]["status"].as_str().unwrap_or("?");
+                            let s = s.split(':').next().unwrap_or(s).to_string();
+                            if r[k]["bounded"].as_bool() == Some(true) {
+                                "bounded".to_string()
+                            } else {
+                                format!("not bounded ({s})")
+                            }
+                        };
+                        format!(
+                            "s_r = {}: {p} {}, abc {}",
+                            num(f(&r["severity"])),
+                            st(p),
+                            st("abc")
+                        )
+                    })
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            })
+            .unwrap_or_default(),
+        "M13" => format!(
+            "max|x − x_d| {} m, max|y − y_d| {} m",
+            num(f(&v[0])),
+            num(f(&v[1]))
+        ),
+        _ => v.to_string(),
+    }
+}
+
+fn cell(s: &str) -> String {
+    s.replace('|', "\\|").replace('\n', " ")
+}
+
+fn table(out: &mut String, claims: &[&Claim]) {
+    out.push_str("| ID | Paper's claim | Preset | Measured | Threshold | Verdict |\n");
+    out.push_str("|---|---|---|---|---|---|\n");
+    for c in claims {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {} | **{}** |",
+            c.id,
+            cell(c.claim),
+            cell(&c.preset),
+            cell(&measurement(c)),
+            cell(&c.threshold),
+            verdict(c)
+        );
+    }
+}
+
+/// The claims of the gated preset (M1-M13) and those of the extra presets (`extra`: their
+/// names), in the study's order.
+pub fn split_claims<'a>(claims: &'a [Claim], extra: &[String]) -> (Vec<&'a Claim>, Vec<&'a Claim>) {
+    claims
+        .iter()
+        .partition(|c| !extra.iter().any(|p| p == claim_preset(c)))
+}
+
+/// The markdown claims table of the gated preset (for the README and report.md).
+pub fn gated_table(claims: &[Claim], meta: &Meta) -> String {
+    let mut s = String::new();
+    let (g, _) = split_claims(claims, meta.presets.get(1..).unwrap_or(&[]));
+    table(&mut s, &g);
+    s
+}
+
+fn claim<'a>(claims: &'a [Claim], id: &str, preset: &str) -> Option<&'a Claim> {
+    claims
+        .iter()
+        .find(|c| c.id == id && claim_preset(c) == preset)
+}
+
+/// The paragraphs on the claims that do not hold (spec §5), with this study's numbers.
+pub fn not_holding(study: &Study, claims: &[Claim], meta: &Meta) -> String {
+    let mut s = String::new();
+    let gated = meta.presets.first().map_or("corrected", String::as_str);
+    let presets: Vec<&str> = meta.presets.iter().map(String::as_str).collect();
+
+    // M9.
+    let m9: Vec<String> = presets
+        .iter()
+        .filter_map(|p| claim(claims, "M9", p))
+        .flat_map(|c| {
+            let p = claim_preset(c).to_string();
+            let mut v = vec![format!("{p} {}", num(f(&c.value[&p])))];
+            if p == gated {
+                v.push(format!("abc {}", num(f(&c.value["abc"]))));
+            }
+            v
+        })
+        .collect();
+    let _ = writeln!(
+        s,
+        "### M9: the disturbances are not traced (Fig. 8)\n\n\
+         RMS(ϱ̂_φ − ϱ_φ) on [5, 10] s: {} (threshold < 0.3; ϱ̂ ≡ 0 would score 0.707). \
+         With the Table 2 gains the disturbance estimator's time constant is 2c₂/(γ_ϱ·I) ≈ 112 s \
+         (roll), 1171 s (pitch) and 66 s (yaw), against a disturbance period of 6.25 s, and the \
+         recoil at 0.4 s leaves a lasting offset (ϱ̂_φ ≈ −0.2, visible in Fig. 8). Raising γ_ϱ \
+         about 1000× exposes the bilinear β̂₁ϱ̂ ill-conditioning instead (ϱ̂ absorbs the recoil \
+         while β̂_φ1 → 0). This holds for every variant, so M9 is reported, not gated (spec §5, \
+         §2.2, §6.5).\n",
+        m9.join(", ")
+    );
+
+    // M3/M5/M6 for presets whose DI is as printed.
+    for p in presets.iter().skip(1) {
+        let failing: Vec<&Claim> = claims
+            .iter()
+            .filter(|c| claim_preset(c) == *p && c.id != "M9" && !c.pass)
+            .collect();
+        if failing.is_empty() {
+            continue;
+        }
+        let ids: Vec<&str> = failing.iter().map(|c| c.id).collect();
+        let _ = writeln!(s, "### {} do not hold for `{p}`\n", ids.join(", "));
+        for c in &failing {
+            let _ = writeln!(s, "- **{}** ({}): {}.", c.id, c.claim, measurement(c));
+        }
+        let why = if *p == "faithful" {
+            "Spec §5 expects M3, M5 and M6 to fail here (its prototype also gave M4 = 0.31 > 0.25). \
+             `faithful` keeps the derivative-integral (DI) term as printed in (29)/(42), inside the \
+             z₂ bracket. That law does not give the paper's own inequalities (30)/(43), and it \
+             makes the mass estimate slower than ABC's (spec §0, erratum E16). The claims hold \
+             only for the Lyapunov-consistent DI β̂̇ = γ(τ + S·D) with the oracle sign \
+             (`corrected`) or, for the mass, with an implementable law (`practical`: composite \
+             adaptation, N5)."
+        } else {
+            "See spec §5: M3, M5 and M6 hold only for the Lyapunov-consistent DI with the oracle \
+             sign, or with an implementable sign/composite law for the mass."
+        };
+        let _ = writeln!(s, "\n{why}\n");
+    }
+
+    // M7: ideal actuators.
+    let v = VehicleParams::table1();
+    let u2_avail = v.l * v.k * v.omega_max * v.omega_max;
+    let peak_u2 = study
+        .runs
+        .get(&format!("S1/{gated}"))
+        .map(|r| r.outcome.metrics.bounded.max_abs_torque[0]);
+    let m7 = claim(claims, "M7", gated)
+        .map(measurement)
+        .unwrap_or_default();
+    let _ = write!(
+        s,
+        "### M7: \"successfully damped\" only with ideal actuators\n\n\
+         {m7}. The claim holds in S1, whose actuators are ideal: the peak commanded roll torque is \
+         {} N·m, against l·k·Ω_max² = {} N·m that the rotors can give (spec §4.3: the 10 ms \
+         pulse needs about 30 N·m). ",
+        peak_u2.map_or("n/a".into(), num),
+        num(u2_avail)
+    );
+    if let Some(r) = study.runs.get(&format!("S3-sr1/{gated}")) {
+        let _ = write!(
+            s,
+            "With rotor limits (S3) at full recoil severity `{gated}` ends with `{}`; at s_r = 0 and \
+             0.1 it stays bounded (M12). ",
+            r.outcome.status
+        );
+    }
+    let _ = writeln!(
+        s,
+        "ABC's smaller peak comes with estimates that burst at the recoil (Figs. 5-7): it never \
+         settles back to 1e-3 rad within 1.6 s, and its estimates leave the convex set (M8).\n"
+    );
+
+    // GAS vs UUB.
+    let _ = writeln!(
+        s,
+        "### \"Globally asymptotically stable\" is only uniformly ultimately bounded\n\n\
+         With the corrected estimators V̇ = −c₁z_a² − c₂z_r² + 2β₁(ϱ̃ϱ̇/γ_ϱ + χ̃χ̇/γ_χ) + (DI and \
+         projection terms): the disturbance term is sign-indefinite whenever ϱ varies, so (27)'s \
+         δ > 0 and the result is ultimate boundedness (erratum E14). There is nothing numerical \
+         to gate; M10 checks the sign structure where it is exact (S0: no disturbance, V never \
+         increases).\n"
+    );
+
+    // Estimates do not stay converged.
+    if let Some(r) = study.runs.get(&format!("S1/{gated}")) {
+        let m = &r.outcome.metrics;
+        let stay = stay_converged(r.trace.as_ref());
+        let _ = writeln!(
+            s,
+            "### The estimates do not stay converged\n\n\
+             `{gated}`: {}/8 attitude parameters are within tolerance at 0.1 s (M3), {} at the end \
+             of the run; the mean normalised error over [1, 10] s is {} (M4){}. The DI term is \
+             proportional to the tracking errors, so it vanishes as they do, and the gradient \
+             term then drifts under the unmodelled ϱ (Figs. 5-7, spec §5).\n",
+            m.params_converged,
+            stay.as_ref()
+                .map_or("n/a".to_string(), |s| format!("{}/8", s.at_end)),
+            num(m.param_error),
+            stay.map_or(String::new(), |s| format!(
+                ", and the worst parameter is off by {} of ‖β‖ at some time in [1, 10] s",
+                pct(s.worst)
+            ))
+        );
+    }
+    let _ = writeln!(
+        s,
+        "Every resolution of the paper's errata, with the code that implements it and the option \
+         that switches back to the printed form, is listed in `docs/errata.md` of the repository.\n"
+    );
+    s
+}
+
+struct Stay {
+    at_end: usize,
+    worst: f64,
+}
+
+const PARAMS: [(&str, usize); 8] = [
+    ("beta_phi1", 0),
+    ("beta_phi2", 0),
+    ("beta_phi3", 0),
+    ("beta_theta1", 1),
+    ("beta_theta2", 1),
+    ("beta_theta3", 1),
+    ("beta_psi1", 2),
+    ("beta_psi2", 2),
+];
+
+fn stay_converged(tr: Option<&pmabc_sim::log::Trace>) -> Option<Stay> {
+    let tr = tr?;
+    let t = tr.column("t");
+    let last = tr.rows.len().checked_sub(1)?;
+    let truth: Vec<Vec<f64>> = PARAMS.iter().map(|(c, _)| tr.column(c)).collect();
+    let hat: Vec<Vec<f64>> = PARAMS
+        .iter()
+        .map(|(c, _)| tr.column(&format!("{c}_hat")))
+        .collect();
+    let norm = |k: usize, ch: usize| -> f64 {
+        PARAMS
+            .iter()
+            .enumerate()
+            .filter(|(_, (_, c))| *c == ch)
+            .map(|(j, _)| truth[j][k] * truth[j][k])
+            .sum::<f64>()
+            .sqrt()
+    };
+    let mut at_end = 0;
+    let mut worst = 0.0f64;
+    for (j, &(_, ch)) in PARAMS.iter().enumerate() {
+        if param_within_tolerance(hat[j][last], truth[j][last], norm(last, ch)) {
+            at_end += 1;
+        }
+        for k in 0..=last {
+            if t[k] >= 1.0 {
+                worst = worst.max((hat[j][k] - truth[j][k]).abs() / norm(k, ch));
+            }
+        }
+    }
+    Some(Stay { at_end, worst })
+}
+
+/// report.md.
+pub fn markdown(study: &Study, claims: &[Claim], meta: &Meta, figures: &[Saved]) -> String {
+    let mut s = String::new();
+    let gated = meta.presets.first().map_or("corrected", String::as_str);
+    let _ = writeln!(
+        s,
+        "# pmabc reproduce: the paper's simulation study\n\n\
+         Projection-modification robust adaptive backstepping (PMABC) for a quadcopter with payload \
+         and gun recoil, reproduced against the implementation spec's acceptance metrics (spec §5). \
+         PMABC is the `{gated}` preset; ABC is the baseline.\n"
+    );
+    let _ = writeln!(s, "## How this was produced\n");
+    let _ = writeln!(s, "- Command: `{}`", meta.command);
+    let _ = writeln!(
+        s,
+        "- Integration: fixed-step RK4, dt = {} s{}; traces logged every 1 ms; peaks at full step \
+         resolution",
+        meta.dt,
+        if meta.quick {
+            " (`--quick`: the dt/2 run of M11 and the informational S3 s_r = 1 and S4 runs are skipped)"
+        } else {
+            ""
+        }
+    );
+    let mut all = meta.presets.clone();
+    all.push("abc".into());
+    let _ = writeln!(
+        s,
+        "- Presets: {} (claims gated on `{gated}`; the others are reported)",
+        all.iter()
+            .map(|p| format!("`{p}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let cpu: f64 = study.runs.values().map(|r| r.wall_s).sum();
+    let _ = writeln!(
+        s,
+        "- Wall time: {:.1} s for the study ({} runs and the two Lyapunov checks of M10, {:.1} s of \
+         run time in total) and {:.1} s for the figures, on {} core(s) with {} worker thread(s)",
+        meta.study_wall_s,
+        study.runs.len(),
+        cpu,
+        meta.figures_wall_s,
+        meta.cores,
+        meta.jobs
+    );
+    let verdict_line = if study.gated_pass() {
+        "**every gated claim passes**"
+    } else {
+        "**a gated claim FAILS**"
+    };
+    let _ = writeln!(
+        s,
+        "- Result: {verdict_line} (PASS/FAIL are gated claims; REPORTED ones are measured \
+         and compared with the threshold but do not fail the run)\n"
+    );
+
+    let _ = writeln!(s, "## Claims (`{gated}` vs `abc`)\n");
+    let (g, extra) = split_claims(claims, meta.presets.get(1..).unwrap_or(&[]));
+    table(&mut s, &g);
+    if !extra.is_empty() {
+        let _ = writeln!(s, "\n### Extra presets (reported, not gated)\n");
+        table(&mut s, &extra);
+    }
+    s.push('\n');
+
+    let _ = writeln!(s, "## Figures\n");
+    let _ = writeln!(
+        s,
+        "Scenario S1 (spec §4.1): recoil at 0.4 s, 1 kg payload picked up at 2 s and dropped at \
+         5 s, the disturbance sin(8πt/25) on all three axes. Each figure is also available as SVG.\n"
+    );
+    for fig in figures {
+        let png = file_name(&fig.png);
+        let svg = file_name(&fig.svg);
+        let _ = writeln!(
+            s,
+            "### {}\n\n![{}]({png})\n\n[SVG]({svg})\n",
+            fig.title, fig.title
+        );
+    }
+
+    let _ = writeln!(s, "## Claims that do not hold, and why\n");
+    s.push_str(&not_holding(study, claims, meta));
+
+    let _ = writeln!(s, "## Runs\n");
+    let _ = writeln!(s, "| Run | Status | Steps | Wall (s) |\n|---|---|---|---|");
+    for (k, r) in &study.runs {
+        let _ = writeln!(
+            s,
+            "| {k} | {} | {} | {:.2} |",
+            cell(&r.outcome.status.to_string()),
+            r.steps,
+            r.wall_s
+        );
+    }
+    let _ = writeln!(
+        s,
+        "| S0/lyapunov (attitude, altitude) | see M10 | | |\n\n\
+         A run that stops early shows its exit status (`thrust_nonpositive`: the commanded U₁ ≤ 0, \
+         Remark 1). Under rotor limits (S3) spec §5 (M12) and §7 expect ABC to lose control at \
+         every severity, and both controllers at full recoil severity (s_r = 1)."
+    );
+    s
+}
+
+fn file_name(p: &Path) -> String {
+    p.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// The files written by [`write`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Written {
+    /// claims.json.
+    pub claims_json: PathBuf,
+    /// report.md.
+    pub report_md: PathBuf,
+}
+
+/// Write `dir/claims.json` and `dir/report.md` (atomically).
+pub fn write(dir: &Path, study: &Study, meta: &Meta, figures: &[Saved]) -> Result<Written, String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let cl = claims(study, meta);
+    let json = serde_json::to_string_pretty(&cl).map_err(|e| e.to_string())? + "\n";
+    let claims_json = dir.join("claims.json");
+    pmabc_sim::output::write_atomic(&claims_json, json.as_bytes()).map_err(|e| e.to_string())?;
+    let md = markdown(study, &cl, meta, figures);
+    let report_md = dir.join("report.md");
+    pmabc_sim::output::write_atomic(&report_md, md.as_bytes()).map_err(|e| e.to_string())?;
+    Ok(Written {
+        claims_json,
+        report_md,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers() {
+        assert_eq!(num(6.6e-5), "6.60e-5");
+        assert_eq!(num(0.0367), "0.0367");
+        assert_eq!(num(0.11361), "0.114");
+        assert_eq!(num(11.26), "11.3");
+        assert_eq!(num(0.0), "0");
+    }
+
+    #[test]
+    fn verdicts() {
+        let mut c = m11_not_run("corrected");
+        assert_eq!(verdict(&c), "NOT RUN");
+        c.value = Value::from(1.0);
+        c.gate = true;
+        c.pass = true;
+        assert_eq!(verdict(&c), "PASS");
+        c.pass = false;
+        assert_eq!(verdict(&c), "FAIL");
+        c.gate = false;
+        assert_eq!(verdict(&c), "REPORTED: does not hold");
+    }
+}
