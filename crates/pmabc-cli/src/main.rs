@@ -5,6 +5,7 @@
 //! pmabc scenario list
 //! pmabc scenario print SCENARIO [--explicit] [overrides]
 //! pmabc scenario check SCENARIO [overrides]
+//! pmabc reproduce [--out DIR] [--presets LIST] [--dt S] [--quick] [--jobs N]
 //! ```
 //!
 //! `SCENARIO` is a TOML file or the name of a built-in (`S0`…`S4`, case-insensitive); an
@@ -21,6 +22,8 @@ use pmabc_sim::output::{run_to_dir, OutputError};
 use pmabc_sim::scenario::{builtin, builtin_names, load, Loaded, Overrides, PrintStyle, BUILTINS};
 use std::path::PathBuf;
 use std::process::ExitCode;
+
+mod reproduce;
 
 /// Projection-modification robust adaptive backstepping (PMABC) quadcopter simulator.
 #[derive(Parser, Debug)]
@@ -45,6 +48,8 @@ enum Command {
     /// List, print or check scenarios.
     #[command(subcommand)]
     Scenario(ScenarioCommand),
+    /// Reproduce the paper's simulation study: figures 3-11, claims.json and report.md in DIR.
+    Reproduce(reproduce::ReproduceArgs),
 }
 
 #[derive(Subcommand, Debug)]
@@ -170,6 +175,7 @@ fn controller_label(l: &Loaded) -> String {
 
 fn run(cli: Cli) -> Result<ExitCode, Failure> {
     match cli.command {
+        Command::Reproduce(a) => reproduce::run(a),
         Command::Run {
             scenario,
             out,

@@ -1,0 +1,173 @@
+//! `pmabc reproduce`: the paper's simulation study (spec §4-§5) in one command: every run the
+//! claims M1-M13 need, in parallel, then figures 3-11 (PNG and SVG), `claims.json` and
+//! `report.md` in the output directory.
+//!
+//! Exit codes: 0 every gated claim passes; 1 a gated claim fails (or a file could not be
+//! written); 2 invalid input.
+
+use crate::{parse_preset, Failure};
+use anyhow::{anyhow, Context};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use pmabc_core::control::Preset;
+use pmabc_report::report::{self, claim_preset, measurement, verdict, Meta};
+use pmabc_sim::study::{run_study, StudyOptions};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// Default presets: the gated one first; ABC is always run beside them.
+const DEFAULT_PRESETS: [Preset; 4] = [
+    Preset::Corrected,
+    Preset::Faithful,
+    Preset::Practical,
+    Preset::Abc,
+];
+
+/// Arguments of `pmabc reproduce`.
+#[derive(Args, Debug)]
+pub struct ReproduceArgs {
+    /// Output directory (created if needed).
+    #[arg(long, value_name = "DIR", default_value = "out/reproduce")]
+    out: PathBuf,
+    /// Comma-separated presets; the first PMABC preset is the one whose claims are gated, and
+    /// abc is always run [default: corrected,faithful,practical,abc; with --quick: corrected].
+    #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_preset)]
+    presets: Option<Vec<Preset>>,
+    /// Integration step [s], in (0, 0.01].
+    #[arg(long, value_name = "S", default_value_t = 1e-4)]
+    dt: f64,
+    /// CI mode: only the gated preset (unless --presets is given), without the dt/2 run of M11
+    /// and the informational S3 (s_r = 1) and S4 runs.
+    #[arg(long)]
+    quick: bool,
+    /// Worker threads [default: all cores].
+    #[arg(long, value_name = "N")]
+    jobs: Option<usize>,
+}
+
+/// Run `pmabc reproduce`.
+pub fn run(a: ReproduceArgs) -> Result<ExitCode, Failure> {
+    // Validate everything before anything runs or is written.
+    if !(a.dt > 0.0 && a.dt <= 0.01) {
+        return Err(Failure::Input(format!(
+            "--dt {} is not allowed (must be in (0, 0.01] s)",
+            a.dt
+        )));
+    }
+    if a.jobs == Some(0) {
+        return Err(Failure::Input("--jobs must be at least 1".into()));
+    }
+    let requested = a.presets.clone().unwrap_or_else(|| {
+        if a.quick {
+            vec![Preset::Corrected]
+        } else {
+            DEFAULT_PRESETS.to_vec()
+        }
+    });
+    let mut presets: Vec<Preset> = Vec::new();
+    for p in requested {
+        if p != Preset::Abc && !presets.contains(&p) {
+            presets.push(p);
+        }
+    }
+    if presets.is_empty() {
+        return Err(Failure::Input(
+            "--presets needs at least one PMABC preset besides abc (abc is always run)".into(),
+        ));
+    }
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let jobs = a.jobs.unwrap_or(cores);
+    let opts = StudyOptions {
+        presets: presets.clone(),
+        dt: a.dt,
+        quick: a.quick,
+        ..StudyOptions::default()
+    };
+    let names: Vec<String> = presets.iter().map(|p| p.name().to_string()).collect();
+
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .map_err(|e| anyhow!("cannot start {jobs} worker threads: {e}"))?;
+    let bar = ProgressBar::new(0);
+    bar.set_style(
+        ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} {elapsed} {msg}")
+            .map_err(|e| anyhow!("progress bar: {e}"))?
+            .progress_chars("=> "),
+    );
+    bar.set_prefix("study");
+    let t0 = Instant::now();
+    let study = pool
+        .install(|| {
+            run_study(&opts, &|done, total, label| {
+                bar.set_length(total as u64);
+                bar.set_position(done as u64);
+                bar.set_message(label.to_string());
+            })
+        })
+        .map_err(|e| anyhow!("the study failed: {e}"))?;
+    let study_wall_s = t0.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+
+    let t1 = Instant::now();
+    let name_refs: Vec<&str> = names.iter().map(String::as_str).collect();
+    let figures = pool
+        .install(|| pmabc_report::figures::write_all(&study, &name_refs, &a.out))
+        .map_err(|e| anyhow!(e))
+        .with_context(|| format!("writing the figures to {}", a.out.display()))?;
+    let figures_wall_s = t1.elapsed().as_secs_f64();
+
+    let command = std::iter::once("pmabc".to_string())
+        .chain(std::env::args().skip(1))
+        .collect::<Vec<_>>()
+        .join(" ");
+    let meta = Meta {
+        command,
+        dt: a.dt,
+        presets: names.clone(),
+        quick: a.quick,
+        study_wall_s,
+        figures_wall_s,
+        cores,
+        jobs,
+    };
+    let written = report::write(&a.out, &study, &meta, &figures)
+        .map_err(|e| anyhow!(e))
+        .with_context(|| format!("writing the report to {}", a.out.display()))?;
+
+    let claims = report::claims(&study, &meta);
+    println!(
+        "pmabc reproduce: {} runs in {study_wall_s:.1} s, figures in {figures_wall_s:.1} s ({jobs} worker threads, {cores} cores, dt = {} s)",
+        study.runs.len(),
+        a.dt
+    );
+    for c in &claims {
+        println!(
+            "{:<4} {:<24} {:<24} {}",
+            c.id,
+            verdict(c),
+            claim_preset(c),
+            measurement(c)
+        );
+    }
+    println!(
+        "wrote {} figures (PNG and SVG), {} and {} in {}",
+        figures.len(),
+        written.claims_json.display(),
+        written.report_md.display(),
+        a.out.display()
+    );
+    if study.gated_pass() {
+        println!("every gated claim passes");
+        Ok(ExitCode::SUCCESS)
+    } else {
+        let failed: Vec<String> = claims
+            .iter()
+            .filter(|c| c.gate && !c.pass)
+            .map(|c| format!("{} ({})", c.id, c.preset))
+            .collect();
+        eprintln!("error: gated claims fail: {}", failed.join(", "));
+        Ok(ExitCode::from(1))
+    }
+}
