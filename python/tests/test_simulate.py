@@ -1,0 +1,117 @@
+"""pmabc.simulate and pmabc.scenario: the in-memory run is the CLI's run."""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+import threading
+import time
+from pathlib import Path
+from typing import Dict
+
+import numpy as np
+import pytest
+
+import pmabc
+
+
+def _read_csv(path: Path) -> Dict[str, np.ndarray]:
+    with open(path, newline="") as f:
+        r = csv.reader(f)
+        header = next(r)
+        rows = [[float(v) for v in row] for row in r]
+    a = np.array(rows, dtype=float)
+    return {name: a[:, i] for i, name in enumerate(header)}
+
+
+def _bits_equal(a: np.ndarray, b: np.ndarray) -> bool:
+    """Bit-for-bit equality, NaN only where the other has NaN (any NaN payload)."""
+    if a.shape != b.shape:
+        return False
+    na, nb = np.isnan(a), np.isnan(b)
+    return bool(np.array_equal(na, nb) and np.array_equal(a[~na].view(np.uint64), b[~nb].view(np.uint64)))
+
+
+def test_s1_matches_the_cli_csv_bit_for_bit(pmabc_cli: Path, tmp_path: Path) -> None:
+    # GIVEN the CLI's timeseries.csv of S1 (written in shortest round-trip form)
+    subprocess.run([str(pmabc_cli), "run", "S1", "--out", str(tmp_path)], check=True, capture_output=True)
+    cli = _read_csv(tmp_path / "timeseries.csv")
+    # WHEN the same scenario runs in memory
+    out = pmabc.simulate("S1")
+    # THEN every column is the same, in the same order, to the last bit
+    assert tuple(cli) == pmabc.COLUMNS
+    assert len(cli["t"]) == 10001
+    bad = [c for c in pmabc.COLUMNS if not _bits_equal(cli[c], out[c])]
+    assert bad == []
+    # and the summary is the CLI's summary.json (bar the wall-clock fields)
+    import json
+
+    with open(tmp_path / "summary.json") as f:
+        s_cli = json.load(f)
+    s_py = out["summary"]
+    for k in ("wall_time_s", "steps_per_s"):
+        s_cli.pop(k), s_py.pop(k)
+    assert s_py == s_cli
+
+
+def test_every_accepted_form_gives_the_same_run(tmp_path: Path) -> None:
+    ref = pmabc.simulate("S0", duration=0.5)
+    d = pmabc.scenario("S0")
+    p = tmp_path / "s0.toml"
+    p.write_text(pmabc._native.builtin_source("S0") or "")
+    for form in (d, p, str(p), p.read_text(), "s0"):
+        out = pmabc.simulate(form, duration=0.5)
+        assert all(_bits_equal(ref[c], out[c]) for c in pmabc.COLUMNS), type(form)
+    # an explicit scenario pins every inherited value and still gives the same run
+    out = pmabc.simulate(pmabc.scenario("S0", explicit=True), duration=0.5)
+    assert all(_bits_equal(ref[c], out[c]) for c in pmabc.COLUMNS)
+
+
+def test_dict_edits_take_effect_and_overrides_apply() -> None:
+    d = pmabc.scenario("S0")
+    d["duration"] = 0.3
+    out = pmabc.simulate(d, log_every=100)
+    assert out["t"][-1] == pytest.approx(0.3)
+    assert np.allclose(np.diff(out["t"]), 100 * d["dt"])
+    assert out["summary"]["controller"] == "pmabc/abc"
+    out = pmabc.simulate("S0", preset="practical", duration=0.2)
+    assert out["summary"]["controller"] == "pmabc/practical"
+
+
+def test_rejections_name_the_key_path() -> None:
+    d = pmabc.scenario("S0")
+    d["vehicle"]["m_o"] = -1.0
+    with pytest.raises(pmabc.ScenarioError, match=r"vehicle\.m_o = -1 is not allowed"):
+        pmabc.simulate(d)
+    with pytest.raises(pmabc.ScenarioError, match="unknown field"):
+        pmabc.simulate({"name": "x", "durration": 1.0})
+    with pytest.raises(pmabc.ScenarioError, match="neither a scenario file"):
+        pmabc.simulate("S9")
+    with pytest.raises(ValueError, match="unknown preset"):
+        pmabc.simulate("S0", preset="fastest")
+
+
+def test_the_gil_is_released_while_rust_runs() -> None:
+    # GIVEN a simulation running in a thread
+    result: Dict[str, float] = {}
+
+    def work() -> None:
+        t0 = time.perf_counter()
+        pmabc.simulate("S1")
+        result["t0"], result["t1"] = t0, time.perf_counter()
+
+    th = threading.Thread(target=work)
+    # WHEN the main thread keeps executing Python bytecode meanwhile
+    stamps = []
+    th.start()
+    while th.is_alive():
+        stamps.append(time.perf_counter())
+    th.join()
+    # THEN it was never blocked for the length of the run: with the GIL held, one gap would
+    # span the whole simulation.
+    run = result["t1"] - result["t0"]
+    inside = [s for s in stamps if result["t0"] <= s <= result["t1"]]
+    gaps = np.diff([result["t0"], *inside, result["t1"]])
+    assert run > 0.05
+    assert len(inside) > 100
+    assert gaps.max() < 0.5 * run

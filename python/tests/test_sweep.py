@@ -1,0 +1,69 @@
+"""pmabc.sweep and pmabc.ray.sweep: the same rows, locally and on Ray."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Dict
+
+import numpy as np
+import pytest
+
+import pmabc
+
+SWEEP: Dict[str, Any] = {
+    "name": "pytest",
+    "base": "S0",
+    "runs": 20,
+    "seed": 11,
+    "param": [
+        {"key": "initial.phi", "dist": {"kind": "uniform", "lo": -0.1, "hi": 0.1}},
+        {"key": "controller.model.ix", "mode": "scale", "dist": {"kind": "normal", "mean": 1.0, "std": 0.05}},
+        {"key": "controller.preset", "dist": {"kind": "choice", "values": ["abc", "practical"]}},
+        {"key": "duration", "dist": {"kind": "choice", "values": [1.0]}},
+    ],
+}
+
+
+def _sorted_lines(path: Path) -> list:
+    lines = path.read_text().splitlines()
+    return [lines[0]] + sorted(lines[1:], key=lambda l: int(l.split(",")[0]))
+
+
+def test_local_sweep_returns_the_table(tmp_path: Path) -> None:
+    res = pmabc.sweep(SWEEP, out=tmp_path, jobs=2)
+    assert list(res["run"]) == list(range(20))
+    assert set(res["status"]) <= {"ok", "attitude_limit", "diverged", "thrust_nonpositive", "over_spin", "fly_away"}
+    assert set(res["controller.preset"]) <= {"abc", "practical"}
+    assert np.all(np.abs(res["initial.phi"]) <= 0.1)
+    assert res["summary"]["runs"] == 20 and res["summary"]["executed"] == 20
+    assert (tmp_path / "runs.csv").is_file() and res["dir"] == str(tmp_path)
+    if "frame" in res:
+        assert list(res["frame"]["run"]) == list(range(20))
+    # the rows depend on (seed, run id) only, not on the thread count
+    again = pmabc.sweep(SWEEP, out=tmp_path / "one", jobs=1)
+    assert _sorted_lines(tmp_path / "one" / "runs.csv") == _sorted_lines(tmp_path / "runs.csv")
+    assert np.array_equal(again["rms_phi"], res["rms_phi"], equal_nan=True)
+
+
+def test_ray_sweep_on_a_local_two_cpu_ray_equals_the_local_sweep(tmp_path: Path) -> None:
+    pytest.importorskip("ray")
+    import pmabc.ray
+
+    local = pmabc.sweep(SWEEP, out=tmp_path / "local", jobs=2)
+    # chunks of 3 (7 tasks, the last one short) on a fresh local Ray with 2 CPUs
+    dist = pmabc.ray.sweep(SWEEP, chunk=3, out=tmp_path / "ray", num_cpus=2)
+    ray_lines = (tmp_path / "ray" / "runs.csv").read_text().splitlines()
+    assert ray_lines == _sorted_lines(tmp_path / "local" / "runs.csv")  # byte for byte, sorted by id
+    assert len(ray_lines) == 21
+    s_local, s_ray = local["summary"], dist["summary"]
+    for k in ("status", "success_rate", "percentiles", "runs"):
+        assert s_ray[k] == s_local[k]
+    assert s_ray["executed"] == 20
+
+
+def test_sweep_errors_are_reported() -> None:
+    bad = dict(SWEEP, param=[{"key": "vehicle.nope", "dist": {"kind": "uniform", "lo": 0, "hi": 1}}])
+    with pytest.raises(pmabc.ScenarioError, match="vehicle.nope|nope"):
+        pmabc.sweep(bad)
+    with pytest.raises(pmabc.ScenarioError, match="runs = 0"):
+        pmabc.sweep(dict(SWEEP, runs=0))
