@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Side-by-side speed of pmabc and RotorPy on 10 s of simulated flight, each at its own
+# default settings (issue 5): RotorPy's SE3 controller at 100 Hz (scipy RK45 per 10 ms step)
+# against pmabc's PMABC (Corrected) with RK4 at dt = 1e-4 (the paper's study S1, 100x finer).
+# Creates its own virtual environment, installs RotorPy from PyPI, runs both several times,
+# and prints the medians and the ratio of simulated seconds per wall second.
+#   benchmarks/rotorpy/compare.sh [REPEATS]
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+root="$(cd "$here/../.." && pwd)"
+repeats="${1:-5}"
+venv="$here/.venv"
+if [ ! -x "$venv/bin/python" ]; then
+    python3 -m venv "$venv"
+    "$venv/bin/pip" install --quiet --upgrade pip
+    "$venv/bin/pip" install --quiet rotorpy
+fi
+(cd "$root" && cargo build --release -q -p pmabc-cli)
+rotorpy_json="$("$venv/bin/python" "$here/rotorpy_run.py" "$repeats" 2>/dev/null | tail -n 1)"
+pm_walls=()
+tmp="$(mktemp -d)"
+trap 'rm -rf "$tmp"' EXIT
+for _ in $(seq "$repeats"); do
+    "$root/target/release/pmabc" run S1 --out "$tmp/s1" > /dev/null
+    pm_walls+=("$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["wall_time_s"])' "$tmp/s1/summary.json")")
+done
+python3 - "$rotorpy_json" "${pm_walls[@]}" <<'PY'
+import json, statistics, sys
+r = json.loads(sys.argv[1])
+pm = [float(w) for w in sys.argv[2:]]
+rp_med = statistics.median(r["wall_s"])
+pm_med = statistics.median(pm)
+rp_rate = r["sim_s"] / rp_med
+pm_rate = 10.0 / pm_med
+print(f"RotorPy  (SE3, 100 Hz, RK45 per step): median {rp_med:.3f} s wall for {r['sim_s']:.0f} s -> {rp_rate:8.1f} sim-s/wall-s ({r['steps']} steps)")
+print(f"pmabc    (PMABC corrected, RK4 1e-4):   median {pm_med:.3f} s wall for 10 s -> {pm_rate:8.1f} sim-s/wall-s (100000 steps, logging + metrics on)")
+print(f"ratio: pmabc is {pm_rate / rp_rate:.1f}x faster in simulated time per wall second, with 100x finer steps")
+PY

@@ -1,0 +1,147 @@
+//! Speed of the pieces of a closed-loop step (issue 5; results in docs/performance.md):
+//! the controller's right-hand side, the plant derivative, one RK4 closed-loop step, a whole
+//! S1 flight, and a sweep of 1,000 short flights on every core.
+//!
+//! `cargo bench -p pmabc-sim --bench step` measures; `cargo bench -p pmabc-sim --bench step --
+//! --test` runs each benchmark once (what CI does, so the benchmarks cannot rot).
+
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
+use pmabc_core::control::{Command, ControlLaw, Measurement, PlantResponse, Pmabc, Probe, Truth};
+use pmabc_core::model::{plant, ExternalInputs, PlantOptions, VehicleParams};
+use pmabc_sim::closed_loop::{join, ClosedLoop};
+use pmabc_sim::config::{ControllerConfig, SimConfig};
+use pmabc_sim::integrate::rk4_step;
+use pmabc_sim::runner::run_law;
+use pmabc_sim::sweep::{run_sweep, SweepOptions, SweepSpec};
+use std::hint::black_box;
+
+fn s1() -> SimConfig {
+    pmabc_sim::scenario::builtin("S1")
+        .unwrap()
+        .scenario()
+        .resolve()
+        .unwrap()
+}
+
+fn law(cfg: &SimConfig) -> Pmabc {
+    match cfg.controller {
+        ControllerConfig::Pmabc(s) => Pmabc::new(s).unwrap(),
+        _ => unreachable!(),
+    }
+}
+
+/// A probe with fixed accelerations and truth: isolates the controller's own cost.
+struct FixedProbe(Truth);
+impl Probe for FixedProbe {
+    fn respond(&mut self, _cmd: &Command) -> PlantResponse {
+        PlantResponse {
+            accel: Some([1.0, -0.5, 0.2, 0.1]),
+            saturated: false,
+        }
+    }
+    fn truth(&self) -> Option<Truth> {
+        Some(self.0)
+    }
+}
+
+fn benches(c: &mut Criterion) {
+    let cfg = s1();
+    let pm = law(&cfg);
+    // A representative mid-flight state: tilted, rotating, estimates off the truth.
+    let mut x = [0.0; 12];
+    x[4] = 2.0;
+    x[6] = 0.1;
+    x[7] = 0.3;
+    x[8] = -0.05;
+    x[9] = 0.2;
+    x[10] = 0.2;
+    x[11] = -0.1;
+    let mut xc = pm.initial_state();
+    xc[0] = 0.008;
+    xc[5] = 0.009;
+    xc[13] = 0.5;
+    let meas = Measurement { x };
+    let reference = cfg.references.eval(1.234);
+    let truth = Truth::from_vehicle(&cfg.vehicle, 1.0);
+
+    let mut g = c.benchmark_group("controller");
+    g.throughput(Throughput::Elements(1));
+    g.bench_function("pmabc_corrected_rhs", |b| {
+        b.iter(|| {
+            black_box(pm.rhs(
+                1.234,
+                black_box(&meas),
+                black_box(&xc),
+                &reference,
+                &mut FixedProbe(truth),
+            ))
+        })
+    });
+    g.finish();
+
+    let v = VehicleParams::table1();
+    let coeffs = v.coeffs();
+    let ext = ExternalInputs {
+        rho: [0.3, 0.3, 0.3],
+        ..Default::default()
+    };
+    let mut g = c.benchmark_group("plant");
+    g.throughput(Throughput::Elements(1));
+    g.bench_function("derivative", |b| {
+        b.iter(|| {
+            black_box(plant::derivative(
+                &coeffs,
+                &v,
+                &PlantOptions::default(),
+                2.5,
+                black_box(&x),
+                &[20.0, 0.1, -0.2, 0.05],
+                -300.0,
+                &ext,
+            ))
+        })
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("closed_loop");
+    g.throughput(Throughput::Elements(1));
+    let x0 = join(&x, &xc);
+    g.bench_function("rk4_step_s1_corrected", |b| {
+        let mut sys = ClosedLoop::new(&cfg, &pm);
+        b.iter(|| black_box(rk4_step(&mut sys, 1.234, black_box(&x0), 1e-4)))
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("flight");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(100_000));
+    g.bench_function("s1_corrected_10s", |b| {
+        b.iter(|| black_box(run_law(&cfg, &pm, &mut [])))
+    });
+    g.finish();
+
+    let sweep = SweepSpec::from_toml(
+        "base = \"S1\"\nruns = 1000\nseed = 1\n[[param]]\nkey = \"duration\"\ndist = { kind = \"uniform\", lo = 0.09, hi = 0.11 }\n[[param]]\nkey = \"disturbances.recoil[0].t0\"\ndist = { kind = \"uniform\", lo = 0.01, hi = 0.05 }\n[[param]]\nkey = \"events.payload[0].t\"\ndist = { kind = \"uniform\", lo = 0.02, hi = 0.04 }\n[[param]]\nkey = \"events.payload[1].t\"\ndist = { kind = \"uniform\", lo = 0.05, hi = 0.08 }\n",
+        "<bench>",
+    )
+    .unwrap();
+    let mut g = c.benchmark_group("sweep");
+    g.sample_size(10);
+    // 1,000 runs of ≈ 0.1 s at dt = 1e-4: ≈ 1e6 closed-loop steps.
+    g.throughput(Throughput::Elements(1_000_000));
+    g.bench_function("1000_runs_0.1s_all_cores", |b| {
+        b.iter_batched(
+            || tempfile::tempdir().unwrap(),
+            |dir| {
+                black_box(
+                    run_sweep(&sweep, dir.path(), &SweepOptions::default(), &|_, _| {}).unwrap(),
+                )
+            },
+            BatchSize::PerIteration,
+        )
+    });
+    g.finish();
+}
+
+criterion_group!(step, benches);
+criterion_main!(step);
