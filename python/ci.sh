@@ -10,8 +10,13 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-venv="${PMABC_VENV:-.venv-ci}"
+venv="$(realpath -m "${PMABC_VENV:-.venv-ci}")"
 start=$(date +%s)
+
+# crates/pmabc-py is its own Cargo workspace, so the main workspace's fmt and clippy skip it.
+echo "== python: cargo fmt and clippy of crates/pmabc-py"
+cargo fmt --manifest-path crates/pmabc-py/Cargo.toml -- --check
+cargo clippy -q --manifest-path crates/pmabc-py/Cargo.toml --all-targets -- -D warnings
 
 echo "== python: fresh venv in $venv"
 rm -rf "$venv"
@@ -19,12 +24,15 @@ python3 -m venv "$venv"
 py="$venv/bin/python"
 "$py" -m pip install -q --disable-pip-version-check maturin
 
-echo "== python: maturin build --release (crates/pmabc-py)"
-rm -rf "$venv/wheels"
-"$venv/bin/maturin" build --release -q -m crates/pmabc-py/Cargo.toml -o "$venv/wheels"
+echo "== python: maturin build --release (python/pyproject.toml -> crates/pmabc-py)"
+# Built from python/, where pyproject.toml names the crate (manifest-path) and the Python
+# package; `maturin build -m crates/pmabc-py/Cargo.toml` would ignore that pyproject.toml.
+wheels="$venv/wheels"
+rm -rf "$wheels"
+(cd python && "$venv/bin/maturin" build --release -q -o "$wheels")
 
 echo "== python: install the wheel with numpy, pytest, rotorpy, ray, pandas"
-"$py" -m pip install -q --disable-pip-version-check "$venv"/wheels/pmabc-*.whl numpy pytest rotorpy ray pandas
+"$py" -m pip install -q --disable-pip-version-check "$wheels"/pmabc-*.whl numpy pytest rotorpy ray pandas
 
 echo "== python: pytest python/tests"
 set +e

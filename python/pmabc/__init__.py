@@ -260,7 +260,10 @@ class Controller:
         self._native.set_saturated(bool(saturated))
 
     def update(
-        self, t: float, state: Sequence[float], reference: Mapping[str, RefValue]
+        self,
+        t: float,
+        state: Union[Sequence[float], np.ndarray],
+        reference: Mapping[str, RefValue],
     ) -> np.ndarray:
         """Advance to time ``t`` [s] and return the commands ``[U1, U2, U3, U4]``.
 

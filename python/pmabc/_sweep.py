@@ -103,6 +103,7 @@ def sweep(
         ScenarioError: the sweep or its base scenario was rejected.
     """
     text, origin = sweep_source(sweep)
+    _native.sweep_load(text, origin)  # reject a bad sweep before creating any directory
     out_dir = os.fspath(out) if out is not None else tempfile.mkdtemp(prefix="pmabc-sweep-")
     _native.sweep_run(text, origin, out_dir, jobs, runs, resume)
     return finish(read_runs(os.path.join(out_dir, "runs.csv")), out_dir)

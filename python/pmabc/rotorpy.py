@@ -36,9 +36,12 @@ gain c₂/I ≈ 560 s⁻¹ cannot run at RotorPy's 100 Hz with its 5 ms motor la
 (:func:`scaled_gains`) keeps the paper's structure and rescales by the vehicle:
 
 * attitude: c₂ (torque level, N·m·s/rad) = I_axis · ``rate_bandwidth`` (roll and pitch
-  40 s⁻¹, yaw 20 s⁻¹); c₁ kept (20 s⁻¹); adaptation rates γ scaled by I_axis/I_paper so that
-  an estimate moves by the same fraction of its true value per unit of signal; the DI
-  weights and the disturbance-estimator rates (already per unit of inertia) kept;
+  40 s⁻¹, yaw 20 s⁻¹); c₁ kept (20 s⁻¹); adaptation rates γ₁, γ₂ scaled by I_axis/I_paper so
+  that an estimate moves by the same fraction of its true value per unit of signal; γ₃ = 0
+  (β₃ is the rotor inertia I_m, which RotorPy does not have: adapted, its regressor Ω_Φθ̇
+  correlates with unmodelled effects and β̂₃ drifts to the projection boundary, which
+  destabilises the hover); the DI weights and the disturbance-estimator rates (already per
+  unit of inertia) kept;
 * altitude: c_z2 (force level) and the mass adaptation rate γ_z1 scaled by m/m_paper;
 * position: c_x1 = c_y1 = 2 s⁻¹ and c_x2 = c_y2 = 1 (Table 2's 0.48 and 5 put one pole at
   −49 s⁻¹, faster than the slowed attitude loop can follow, and the other at −0.7 s⁻¹);
@@ -47,6 +50,15 @@ gain c₂/I ≈ 560 s⁻¹ cannot run at RotorPy's 100 Hz with its 5 ms motor la
 
 ``gains="table2"`` keeps Table 2 as printed (for a vehicle and rate that can take it). Every
 gain can still be overridden by keyword (``roll={"c2": ...}``), as in :class:`pmabc.Controller`.
+
+Actuator limits: RotorPy clips each rotor's speed to [Ω_min, Ω_max] and a rotor cannot push
+down, so a wrench outside that range comes out distorted (wrong torques at the wrong
+thrust). The adapter therefore hands RotorPy the realisable wrench: thrust clipped to the
+rotors' range, body moments scaled down uniformly until every rotor thrust fits
+(:meth:`PMABCController.limit`), and tells the controller when it did
+(``set_saturated``). Without this, the paper's transients (the command filter asks for
+hundreds of rad/s² at the start) saturate the Hummingbird's rotors and the adaptation, which
+assumes its commands were applied, diverges.
 
 A mass change in flight: RotorPy's ``Multirotor`` caches its weight at construction, so
 change the mass with :func:`set_vehicle_mass`, which updates both ``mass`` and ``weight``.
@@ -256,11 +268,13 @@ class PMABCController:
         )
         return np.linalg.inv(f_to_tm)
 
-    def _limit(self, thrust: float, moment: np.ndarray) -> Tuple[float, np.ndarray, bool]:
+    def limit(self, thrust: float, moment: np.ndarray) -> Tuple[float, np.ndarray, bool]:
         """The wrench RotorPy's rotors can realise: thrust clipped to the rotors' range, then
         the body moments scaled down uniformly until every rotor thrust lies in
-        [k_eta Ω_min², k_eta Ω_max²]. Returns (thrust, moment, saturated)."""
-        assert self._tm_to_f is not None
+        [k_eta Ω_min², k_eta Ω_max²]. Returns (thrust, moment, saturated). Without the rotor
+        geometry in ``quad_params`` the wrench is returned unchanged."""
+        if self._tm_to_f is None:
+            return thrust, moment, False
         f_lo = self._k_eta * self._w_min**2
         f_hi = self._k_eta * self._w_max**2
         n = self._tm_to_f.shape[0]
@@ -326,7 +340,7 @@ class PMABCController:
         u = self.controller.update(t, meas, ref)
         thrust, moment = float(u[0]), np.array(u[1:4], dtype=float)
         if self._tm_to_f is not None:
-            thrust, moment, saturated = self._limit(thrust, moment)
+            thrust, moment, saturated = self.limit(thrust, moment)
             self.controller.set_saturated(saturated)
             f = self._tm_to_f @ np.concatenate(([thrust], moment))
             s = f / self._k_eta

@@ -13,16 +13,16 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 def _cli() -> Path:
-    """The `pmabc` binary: $PMABC_CLI, else one already built under the cargo target
-    directory (release preferred), else a fresh `cargo build -p pmabc-cli`."""
+    """The `pmabc` binary: $PMABC_CLI, else the newest one already built under the cargo
+    target directory (`cargo test` builds target/debug/pmabc), else a fresh
+    `cargo build -p pmabc-cli`."""
     env = os.environ.get("PMABC_CLI")
     if env:
         return Path(env)
     target = Path(os.environ.get("CARGO_TARGET_DIR", REPO / "target"))
-    for profile in ("release", "debug"):
-        p = target / profile / "pmabc"
-        if p.is_file():
-            return p
+    built = [p for p in (target / "release" / "pmabc", target / "debug" / "pmabc") if p.is_file()]
+    if built:
+        return max(built, key=lambda p: p.stat().st_mtime)
     cargo = shutil.which("cargo")
     if cargo is None:
         pytest.skip("no pmabc binary and no cargo to build one")

@@ -117,3 +117,23 @@ def test_returns_the_keys_rotorpy_reads() -> None:
     assert out["cmd_thrust"] == pytest.approx(quad_params["mass"] * 9.81)
     assert np.allclose(out["cmd_motor_speeds"], HOVER_SPEED)
     assert np.allclose(out["cmd_q"], [0, 0, 0, 1])
+
+
+def test_the_wrench_handed_to_rotorpy_is_realisable() -> None:
+    c = PMABCController(quad_params)
+    veh = Multirotor(quad_params, control_abstraction="cmd_ctbm")
+    f_hi = quad_params["k_eta"] * quad_params["rotor_speed_max"] ** 2
+    # a feasible wrench passes unchanged
+    t, m, sat = c.limit(5.0, np.array([0.05, -0.05, 0.01]))
+    assert (t, list(m), sat) == (5.0, [0.05, -0.05, 0.01], False)
+    # an infeasible one keeps its thrust and the direction of its moment, at the largest
+    # scale that every rotor can realise (one rotor at its bound)
+    big = np.array([2.0, -2.6, 0.1])
+    t, m, sat = c.limit(5.0, big)
+    f = veh.TM_to_f @ np.concatenate(([t], m))
+    assert sat and t == 5.0
+    assert np.allclose(m / np.linalg.norm(m), big / np.linalg.norm(big))
+    assert f.min() >= -1e-12 and f.max() <= f_hi + 1e-9
+    assert min(abs(f.min()), abs(f.max() - f_hi)) < 1e-9
+    # thrust beyond the rotors' range is clipped
+    assert c.limit(1e3, np.zeros(3))[0] == pytest.approx(4 * f_hi)

@@ -115,3 +115,11 @@ def test_the_gil_is_released_while_rust_runs() -> None:
     assert run > 0.05
     assert len(inside) > 100
     assert gaps.max() < 0.5 * run
+
+
+def test_the_readme_example_runs(repo: Path) -> None:
+    text = (repo / "README.md").read_text()
+    block = text.split("## Python", 1)[1].split("```python\n", 1)[1].split("```", 1)[0]
+    env: Dict[str, object] = {}
+    exec(compile(block, "README.md", "exec"), env)  # noqa: S102 - the repository's own README
+    assert list(env["u"]) == [pytest.approx(1.5 * 9.8), 0.0, 0.0, 0.0]  # type: ignore[call-overload]
