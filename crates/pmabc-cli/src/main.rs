@@ -6,6 +6,7 @@
 //! pmabc scenario print SCENARIO [--explicit] [overrides]
 //! pmabc scenario check SCENARIO [overrides]
 //! pmabc reproduce [--out DIR] [--presets LIST] [--dt S] [--quick] [--jobs N]
+//! pmabc sweep SWEEP.toml --out DIR [--jobs N] [--runs N] [--resume]
 //! ```
 //!
 //! `SCENARIO` is a TOML file or the name of a built-in (`S0`…`S4`, case-insensitive); an
@@ -24,6 +25,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 mod reproduce;
+mod sweep;
 
 /// Projection-modification robust adaptive backstepping (PMABC) quadcopter simulator.
 #[derive(Parser, Debug)]
@@ -50,6 +52,9 @@ enum Command {
     Scenario(ScenarioCommand),
     /// Reproduce the paper's simulation study: figures 3-11, claims.json and report.md in DIR.
     Reproduce(reproduce::ReproduceArgs),
+    /// Monte Carlo sweep over a base scenario: DIR/runs.csv (one row per run, appended as runs
+    /// finish) and DIR/summary.json.
+    Sweep(sweep::SweepArgs),
 }
 
 #[derive(Subcommand, Debug)]
@@ -176,6 +181,7 @@ fn controller_label(l: &Loaded) -> String {
 fn run(cli: Cli) -> Result<ExitCode, Failure> {
     match cli.command {
         Command::Reproduce(a) => reproduce::run(a),
+        Command::Sweep(a) => sweep::run(a),
         Command::Run {
             scenario,
             out,

@@ -113,9 +113,22 @@ pub struct SweepFile {
     /// Master seed (default 0).
     #[serde(default)]
     pub seed: u64,
+    /// Fixed overrides of the base scenario, applied before sampling (e.g. a finer `dt`).
+    #[serde(default)]
+    pub fixed: Vec<FixedSpec>,
     /// Randomised fields.
     #[serde(default)]
     pub param: Vec<ParamSpec>,
+}
+
+/// One fixed override of the base scenario.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FixedSpec {
+    /// Scenario key path.
+    pub key: String,
+    /// The value (any TOML value).
+    pub value: Value,
 }
 
 fn default_runs() -> u64 {
@@ -302,8 +315,19 @@ impl SweepSpec {
         if file.runs == 0 {
             return Err(invalid(origin, "runs = 0 is not allowed (must be >= 1)"));
         }
-        let sparse =
+        let mut sparse =
             Value::try_from(&base).map_err(|e| invalid(origin, format!("base scenario: {e}")))?;
+        for (n, f) in file.fixed.iter().enumerate() {
+            let key = format!("fixed[{n}] (key = {:?})", f.key);
+            let path = parse_path(&f.key)
+                .ok_or_else(|| invalid(origin, format!("{key}: not a key path like a.b[0].c")))?;
+            set(&mut sparse, &path, f.value.clone())
+                .map_err(|e| invalid(origin, format!("{key}: {e}")))?;
+        }
+        let base: Scenario = sparse
+            .clone()
+            .try_into()
+            .map_err(|e: toml::de::Error| invalid(origin, format!("fixed overrides: {e}")))?;
         let explicit = Value::try_from(base.explicit())
             .map_err(|e| invalid(origin, format!("base scenario: {e}")))?;
         let mut params = Vec::new();
@@ -358,9 +382,6 @@ impl SweepSpec {
                 base: base_val,
             });
         }
-        let cfg0 = base
-            .resolve()
-            .map_err(|e| invalid(origin, format!("base scenario: {e}")))?;
         let name = file.name.clone().unwrap_or_else(|| {
             Path::new(origin)
                 .file_stem()
@@ -369,19 +390,24 @@ impl SweepSpec {
                 .unwrap_or("sweep")
                 .to_string()
         });
-        let spec = Self {
+        let mut spec = Self {
             name,
-            n_mass: cfg0.disturbances.payload.len(),
-            n_recoil: cfg0.disturbances.recoil.len(),
+            n_mass: 0,
+            n_recoil: 0,
             file,
             base,
             sparse,
             params,
         };
         // Every key must exist and every sample must give a valid scenario: check run 0 now,
-        // so a typo fails before any run starts.
-        spec.config(0)
+        // so a typo fails before any run starts. (The base alone need not be valid: a fixed
+        // `duration` may only become consistent once the event times are sampled.) The event
+        // counts, which fix the CSV columns, are those of run 0; sampling never changes them.
+        let cfg0 = spec
+            .config(0)
             .map_err(|m| invalid(origin, format!("run 0: {m}")))?;
+        spec.n_mass = cfg0.disturbances.payload.len();
+        spec.n_recoil = cfg0.disturbances.recoil.len();
         Ok(spec)
     }
 

@@ -169,4 +169,6 @@ fn the_shipped_paper_sweep_loads_and_its_first_run_resolves() {
     assert_eq!(spec.runs(), 1000);
     let cfg = spec.config(3).unwrap();
     assert_eq!(cfg.disturbances.payload.len(), 2);
+    // The fixed override took effect.
+    assert_eq!(cfg.dt, 5e-5);
 }

@@ -1,0 +1,83 @@
+//! `pmabc sweep`: a Monte Carlo campaign over a base scenario on every core, streamed to
+//! `DIR/runs.csv` as runs finish, with `DIR/summary.json` at the end; `--resume` completes an
+//! interrupted sweep without redoing or duplicating any run.
+//!
+//! Exit codes: 0 the sweep ran (whatever the flights' outcomes: they are data); 1 an output
+//! could not be written; 2 invalid input.
+
+use crate::Failure;
+use anyhow::anyhow;
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use pmabc_sim::sweep::{run_sweep, SweepError, SweepOptions, SweepSpec};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `pmabc sweep`.
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    /// Sweep file (TOML): base scenario, runs, seed, [[param]] distributions.
+    sweep: PathBuf,
+    /// Output directory (created if needed).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Worker threads [default: every core].
+    #[arg(long, value_name = "N")]
+    jobs: Option<usize>,
+    /// Number of runs (overrides the file's `runs`).
+    #[arg(long, value_name = "N")]
+    runs: Option<u64>,
+    /// Keep the finished runs in DIR/runs.csv and run only the missing ones.
+    #[arg(long)]
+    resume: bool,
+}
+
+/// Run `pmabc sweep`.
+pub fn run(a: SweepArgs) -> Result<ExitCode, Failure> {
+    if a.jobs == Some(0) {
+        return Err(Failure::Input(
+            "--jobs 0 is not allowed (must be >= 1)".into(),
+        ));
+    }
+    if a.runs == Some(0) {
+        return Err(Failure::Input(
+            "--runs 0 is not allowed (must be >= 1)".into(),
+        ));
+    }
+    let text = std::fs::read_to_string(&a.sweep)
+        .map_err(|e| Failure::Input(format!("{}: {e}", a.sweep.display())))?;
+    let spec = SweepSpec::from_toml(&text, &a.sweep.to_string_lossy())
+        .map_err(|e| Failure::Input(e.to_string()))?;
+    let total = a.runs.unwrap_or(spec.runs());
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} runs  {per_sec}  ETA {eta}")
+            .expect("valid template"),
+    );
+    let opts = SweepOptions {
+        jobs: a.jobs,
+        runs: a.runs,
+        resume: a.resume,
+    };
+    let s = run_sweep(&spec, &a.out, &opts, &|d, _| bar.set_position(d)).map_err(|e| match e {
+        SweepError::Invalid { .. } => Failure::Input(e.to_string()),
+        SweepError::Io { .. } => Failure::Run(anyhow!(e)),
+    })?;
+    bar.finish_and_clear();
+    println!(
+        "{}: {} runs ({} resumed, {} run now) in {:.1} s; success rate {:.1} %; status {:?}",
+        s.name,
+        s.runs,
+        s.resumed,
+        s.executed,
+        s.wall_s,
+        100.0 * s.success_rate,
+        s.status
+    );
+    println!(
+        "wrote {} and {}",
+        a.out.join("runs.csv").display(),
+        a.out.join("summary.json").display()
+    );
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,101 @@
+//! `pmabc sweep` end to end: a sweep SIGKILLed mid-way and resumed gives exactly the rows of an
+//! uninterrupted sweep (none missing, none repeated), and `--jobs 1` equals `--jobs 2`.
+
+use std::path::Path;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+const SWEEP: &str = r#"
+base = "S1"
+runs = 24
+seed = 11
+[[fixed]]
+key = "duration"
+value = 0.6
+[[param]]
+key = "disturbances.recoil[0].severity"
+dist = { kind = "uniform", lo = 0.0, hi = 1.0 }
+[[param]]
+key = "events.payload[0].t"
+dist = { kind = "uniform", lo = 0.1, hi = 0.3 }
+[[param]]
+key = "events.payload[1].t"
+dist = { kind = "uniform", lo = 0.35, hi = 0.55 }
+[[param]]
+key = "controller.preset"
+dist = { kind = "choice", values = ["corrected", "practical", "abc"] }
+"#;
+
+fn pmabc(args: &[&str], dir: &Path) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_pmabc"))
+        .args(args)
+        .arg("--out")
+        .arg(dir)
+        .output()
+        .unwrap()
+}
+
+fn rows(dir: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(dir.join("runs.csv")).unwrap();
+    let mut r: Vec<String> = text.lines().skip(1).map(String::from).collect();
+    r.sort_by_key(|l| l.split(',').next().unwrap().parse::<u64>().unwrap());
+    r
+}
+
+#[test]
+fn killed_and_resumed_equals_uninterrupted_and_jobs_do_not_matter() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("s.toml");
+    std::fs::write(&file, SWEEP).unwrap();
+    let f = file.to_str().unwrap();
+    let full = tmp.path().join("full");
+    assert!(pmabc(&["sweep", f, "--jobs", "2"], &full).status.success());
+    let one = tmp.path().join("one");
+    assert!(pmabc(&["sweep", f, "--jobs", "1"], &one).status.success());
+    assert_eq!(rows(&full), rows(&one));
+    assert_eq!(rows(&full).len(), 24);
+
+    // Start, wait for a few finished rows, SIGKILL, resume.
+    let part = tmp.path().join("part");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pmabc"))
+        .args(["sweep", f, "--jobs", "1", "--out"])
+        .arg(&part)
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    loop {
+        let n = std::fs::read_to_string(part.join("runs.csv"))
+            .map(|t| t.lines().count())
+            .unwrap_or(0);
+        if n >= 4 || start.elapsed() > Duration::from_secs(60) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL on Unix
+    child.wait().unwrap();
+    let before = std::fs::read_to_string(part.join("runs.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert!(before >= 4, "the sweep wrote nothing before the kill");
+    let out = pmabc(&["sweep", f, "--jobs", "2", "--resume"], &part);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(rows(&part), rows(&full));
+    assert!(part.join("summary.json").exists());
+}
+
+#[test]
+fn bad_sweep_exits_2() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("bad.toml");
+    std::fs::write(&file, "base = \"S1\"\nruns = 3\n[[param]]\nkey = \"vehicle.m_o\"\ndist = { kind = \"uniform\", lo = 1.0, hi = 0.5 }\n").unwrap();
+    let out = pmabc(&["sweep", file.to_str().unwrap()], &tmp.path().join("o"));
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("lo < hi"));
+    assert!(!tmp.path().join("o").exists());
+}
