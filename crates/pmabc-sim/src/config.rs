@@ -202,6 +202,50 @@ pub enum IntegratorConfig {
     },
 }
 
+/// Default attitude limit [rad]: Remark 2 requires |φ|, |θ| < π/2; the Euler-rate model and
+/// Δ_z = C_θC_φ lose meaning well before, so 1.5 rad (86°) is where the spec stops.
+pub const ATTITUDE_LIMIT: f64 = 1.5;
+/// Default body-rate limit [rad/s] (RotorPy's over-spin limit).
+pub const RATE_LIMIT: f64 = 100.0;
+/// Default fly-away distance [m]: the tracking error beyond which a run counts as lost.
+pub const FLY_AWAY: f64 = 100.0;
+
+/// The health checks that stop a run (spec §2.10 step 11; the scenario's `[limits]`).
+///
+/// After every accepted step the runner checks the state against these limits, and at every
+/// step start the command; the first violation ends the run with a typed
+/// [`ExitStatus`](crate::runner::ExitStatus).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Limits {
+    /// Stop when |φ| or |θ| reaches this [rad]; in (0, π/2) (Remark 2). Default
+    /// [`ATTITUDE_LIMIT`].
+    pub attitude: f64,
+    /// Stop when |φ̇|, |θ̇| or |ψ̇| exceeds this [rad/s]; > 0. Default [`RATE_LIMIT`].
+    pub rate: f64,
+    /// Stop when the distance from the reference (from the start, horizontally, when the
+    /// attitude is commanded directly) exceeds this [m]; > 0. Default [`FLY_AWAY`].
+    pub fly_away: f64,
+    /// Stop when the commanded U₁ ≤ 0 (Remark 1). Off only for pure mathematical checks with
+    /// ideal actuators (the M10 altitude set-up commands U₁ < 0 for a few ms). Default true.
+    pub positive_thrust: bool,
+    /// Stop when a commanded rotor speed √(Ωᵢ²) from the inverse mixer exceeds this [rad/s]
+    /// (rotor over-spin; with `rotor_limited` actuators the rotor would be clamped at Ω_max).
+    /// `None` (default): not checked.
+    pub rotor_speed: Option<f64>,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self {
+            attitude: ATTITUDE_LIMIT,
+            rate: RATE_LIMIT,
+            fly_away: FLY_AWAY,
+            positive_thrust: true,
+            rotor_speed: None,
+        }
+    }
+}
+
 /// A complete, validated run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimConfig {
@@ -233,6 +277,8 @@ pub struct SimConfig {
     pub seed: u64,
     /// Initial plant state.
     pub initial_state: PlantState,
+    /// The health checks that stop the run.
+    pub limits: Limits,
 }
 
 impl SimConfig {

@@ -199,7 +199,8 @@ impl<W: Write> CsvLog<W> {
 
 impl<W: Write> Observer for CsvLog<W> {
     fn observe(&mut self, v: &StepView<'_>) {
-        if self.error.is_some() || !v.k.is_multiple_of(self.every) {
+        // The failing step of a stopped run is always logged.
+        if self.error.is_some() || !(v.k.is_multiple_of(self.every) || v.last) {
             return;
         }
         if let Err(e) = self.write_row(v) {
@@ -257,7 +258,7 @@ impl TraceRecorder {
 
 impl Observer for TraceRecorder {
     fn observe(&mut self, v: &StepView<'_>) {
-        if v.k.is_multiple_of(self.every) {
+        if v.k.is_multiple_of(self.every) || v.last {
             let mut row = Vec::with_capacity(COLUMNS.len());
             fill_row(&mut row, v, self.q);
             self.trace.rows.push(row);

@@ -183,6 +183,7 @@ pub fn altitude_check(cfg: &SimConfig) -> Result<(ExitStatus, LyapunovReport), S
         &mut [&mut mon],
         &Limits {
             positive_thrust: false,
+            ..acfg.limits
         },
     );
     Ok((r.status, mon.report))

@@ -12,18 +12,18 @@ use crate::disturbance::PayloadSchedule;
 use crate::integrate::{rk4_step_with_k1, Dopri5};
 use pmabc_core::control::settings::SettingsError;
 use pmabc_core::control::{
-    Backstepping, ControlLaw, CtrlState, Estimates, Measurement, Pmabc, Probe, Reference, RhsOut,
-    StatusFlags, Truth,
+    Backstepping, Command, ControlLaw, CtrlState, Estimates, Measurement, Pmabc, Probe, Reference,
+    RhsOut, StatusFlags, Truth,
 };
-use pmabc_core::model::{idx, PlantState, NX};
+use pmabc_core::model::{idx, Mixer, PlantState, NX};
 
-/// Attitude beyond which the run stops [rad]: Remark 2 requires |φ|, |θ| < π/2; the Euler-rate
-/// model and Δ_z = C_θC_φ lose meaning well before, so 1.5 rad (86°) is where the spec stops.
-pub const ATTITUDE_LIMIT: f64 = 1.5;
-/// Body-rate magnitude beyond which the run stops [rad/s] (RotorPy's over-spin limit).
-pub const RATE_LIMIT: f64 = 100.0;
-/// Tracking error beyond which the run counts as a fly-away [m].
-pub const FLY_AWAY: f64 = 100.0;
+pub use crate::config::{Limits, ATTITUDE_LIMIT, FLY_AWAY, RATE_LIMIT};
+
+/// Smallest Dormand–Prince substep, as a fraction of dt: a problem that needs smaller steps
+/// is too stiff for the explicit check integrator and stops with
+/// [`ExitStatus::IntegratorFailure`] instead of taking billions of substeps (and t + h must
+/// stay distinguishable from t up to the largest allowed t = 1e9·dt).
+pub const DOPRI_MIN_STEP: f64 = 1e-4;
 
 /// Names of the plant states, for messages and CSV headers.
 pub const STATE_NAMES: [&str; NX] = [
@@ -42,12 +42,14 @@ pub enum ExitStatus {
         /// Time [s].
         t: f64,
     },
-    /// |φ| or |θ| reached [`ATTITUDE_LIMIT`] (Remark 2).
+    /// |φ| or |θ| reached [`Limits::attitude`] (Remark 2).
     AttitudeLimit {
         /// `phi` or `theta`.
         var: &'static str,
         /// Value [rad].
         value: f64,
+        /// The limit [rad].
+        limit: f64,
         /// Time [s].
         t: f64,
     },
@@ -58,19 +60,34 @@ pub enum ExitStatus {
         /// Time [s].
         t: f64,
     },
-    /// A body rate exceeded [`RATE_LIMIT`].
+    /// A body rate exceeded [`Limits::rate`].
     OverSpin {
         /// `dphi`, `dtheta` or `dpsi`.
         var: &'static str,
         /// Value [rad/s].
         value: f64,
+        /// The limit [rad/s].
+        limit: f64,
         /// Time [s].
         t: f64,
     },
-    /// The tracking error exceeded [`FLY_AWAY`].
+    /// A commanded rotor speed exceeded [`Limits::rotor_speed`].
+    RotorOverSpin {
+        /// Rotor number, 1 to 4.
+        rotor: usize,
+        /// Commanded speed [rad/s].
+        omega: f64,
+        /// The limit [rad/s].
+        limit: f64,
+        /// Time [s].
+        t: f64,
+    },
+    /// The tracking error exceeded [`Limits::fly_away`].
     FlyAway {
         /// Distance [m].
         distance: f64,
+        /// The limit [m].
+        limit: f64,
         /// Time [s].
         t: f64,
     },
@@ -88,7 +105,7 @@ impl ExitStatus {
     }
 
     /// Short machine-readable kind: `ok`, `diverged`, `attitude_limit`, `thrust_nonpositive`,
-    /// `over_spin`, `fly_away`, `integrator_failure`.
+    /// `over_spin`, `rotor_over_spin`, `fly_away`, `integrator_failure`.
     pub fn kind(&self) -> &'static str {
         match self {
             ExitStatus::Ok => "ok",
@@ -96,6 +113,7 @@ impl ExitStatus {
             ExitStatus::AttitudeLimit { .. } => "attitude_limit",
             ExitStatus::ThrustNonPositive { .. } => "thrust_nonpositive",
             ExitStatus::OverSpin { .. } => "over_spin",
+            ExitStatus::RotorOverSpin { .. } => "rotor_over_spin",
             ExitStatus::FlyAway { .. } => "fly_away",
             ExitStatus::IntegratorFailure { .. } => "integrator_failure",
         }
@@ -109,6 +127,7 @@ impl ExitStatus {
             | ExitStatus::AttitudeLimit { t, .. }
             | ExitStatus::ThrustNonPositive { t, .. }
             | ExitStatus::OverSpin { t, .. }
+            | ExitStatus::RotorOverSpin { t, .. }
             | ExitStatus::FlyAway { t, .. }
             | ExitStatus::IntegratorFailure { t } => Some(t),
         }
@@ -122,25 +141,42 @@ impl std::fmt::Display for ExitStatus {
             ExitStatus::NonFinite { var, t } => {
                 write!(f, "diverged: non-finite {var} at t={t:.4} s")
             }
-            ExitStatus::AttitudeLimit { var, value, t } => {
-                write!(
-                    f,
-                    "attitude_limit: |{var}| = {:.4} rad >= {ATTITUDE_LIMIT} rad at t={t:.4} s",
-                    value.abs()
-                )
-            }
+            ExitStatus::AttitudeLimit {
+                var,
+                value,
+                limit,
+                t,
+            } => write!(
+                f,
+                "attitude_limit: |{var}| = {:.4} rad >= {limit} rad at t={t:.4} s",
+                value.abs()
+            ),
             ExitStatus::ThrustNonPositive { u1, t } => write!(
                 f,
                 "thrust_nonpositive: U1 = {u1:.4} N <= 0 at t={t:.4} s (Remark 1)"
             ),
-            ExitStatus::OverSpin { var, value, t } => write!(
+            ExitStatus::OverSpin {
+                var,
+                value,
+                limit,
+                t,
+            } => write!(
                 f,
-                "over_spin: |{var}| = {:.3} rad/s > {RATE_LIMIT} rad/s at t={t:.4} s",
+                "over_spin: |{var}| = {:.3} rad/s > {limit} rad/s at t={t:.4} s",
                 value.abs()
             ),
-            ExitStatus::FlyAway { distance, t } => write!(
+            ExitStatus::RotorOverSpin {
+                rotor,
+                omega,
+                limit,
+                t,
+            } => write!(
                 f,
-                "fly_away: tracking error {distance:.2} m > {FLY_AWAY} m at t={t:.4} s"
+                "rotor_over_spin: rotor {rotor} commanded {omega:.1} rad/s > {limit} rad/s at t={t:.4} s"
+            ),
+            ExitStatus::FlyAway { distance, limit, t } => write!(
+                f,
+                "fly_away: tracking error {distance:.2} m > {limit} m at t={t:.4} s"
             ),
             ExitStatus::IntegratorFailure { t } => {
                 write!(f, "integrator_failure: step size underflow at t={t:.4} s")
@@ -184,6 +220,9 @@ pub struct StepView<'a> {
     pub m_p: f64,
     /// The run's configuration.
     pub cfg: &'a SimConfig,
+    /// True for the failing step of a stopped run, the last one observed (logs keep it even
+    /// when it is not on their logging interval).
+    pub last: bool,
 }
 
 /// Something that watches a run step by step (metrics, logs).
@@ -271,7 +310,17 @@ pub fn step_count(cfg: &SimConfig) -> u64 {
     (cfg.duration / cfg.dt).round() as u64
 }
 
-fn check_state(x: &ClState, t: f64, reference: &Reference, x0: &PlantState) -> Option<ExitStatus> {
+/// The state checks after an accepted step at time `t`: non-finite values, then the attitude,
+/// body-rate and fly-away limits. The fly-away distance is measured from the position
+/// reference, or from the start `x0` horizontally when the attitude is commanded directly
+/// (then x, y drift by design, spec §4.1).
+pub fn check_state(
+    x: &ClState,
+    t: f64,
+    reference: &Reference,
+    x0: &PlantState,
+    limits: &Limits,
+) -> Option<ExitStatus> {
     if let Some(i) = x.iter().position(|v| !v.is_finite()) {
         let var = if i < NX {
             STATE_NAMES[i].to_string()
@@ -281,10 +330,11 @@ fn check_state(x: &ClState, t: f64, reference: &Reference, x0: &PlantState) -> O
         return Some(ExitStatus::NonFinite { var, t });
     }
     for (var, i) in [("phi", idx::PHI), ("theta", idx::THETA)] {
-        if x[i].abs() >= ATTITUDE_LIMIT {
+        if x[i].abs() >= limits.attitude {
             return Some(ExitStatus::AttitudeLimit {
                 var,
                 value: x[i],
+                limit: limits.attitude,
                 t,
             });
         }
@@ -294,42 +344,69 @@ fn check_state(x: &ClState, t: f64, reference: &Reference, x0: &PlantState) -> O
         ("dtheta", idx::DTHETA),
         ("dpsi", idx::DPSI),
     ] {
-        if x[i].abs() > RATE_LIMIT {
+        if x[i].abs() > limits.rate {
             return Some(ExitStatus::OverSpin {
                 var,
                 value: x[i],
+                limit: limits.rate,
                 t,
             });
         }
     }
-    // Horizontal error against the position reference, or against the start when the
-    // attitude is commanded directly (then x, y drift by design, spec §4.1).
     let (xr, yr) = match reference.xy {
         Some([rx, ry]) => (rx.r, ry.r),
         None => (x0[idx::X], x0[idx::Y]),
     };
+    // hypot: no overflow to inf for large but finite errors.
     let ez = x[idx::Z] - reference.z.r;
-    let d = ((x[idx::X] - xr).powi(2) + (x[idx::Y] - yr).powi(2) + ez * ez).sqrt();
-    if d > FLY_AWAY {
-        return Some(ExitStatus::FlyAway { distance: d, t });
+    let d = (x[idx::X] - xr).hypot(x[idx::Y] - yr).hypot(ez);
+    if d > limits.fly_away {
+        return Some(ExitStatus::FlyAway {
+            distance: d,
+            limit: limits.fly_away,
+            t,
+        });
     }
     None
 }
 
-/// Which health checks stop a run (spec §2.10 step 11; issue 7 makes them scenario fields).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Limits {
-    /// Stop when the commanded U₁ ≤ 0 (Remark 1). Off only for pure mathematical checks with
-    /// ideal actuators (the M10 altitude set-up commands U₁ < 0 for a few ms).
-    pub positive_thrust: bool,
-}
-
-impl Default for Limits {
-    fn default() -> Self {
-        Self {
-            positive_thrust: true,
+/// The command checks at a step start (time `t`): a non-finite command, U₁ ≤ 0 (when
+/// [`Limits::positive_thrust`]) and, with `mixer` given, a commanded rotor speed beyond
+/// [`Limits::rotor_speed`].
+pub fn check_command(
+    cmd: &Command,
+    t: f64,
+    limits: &Limits,
+    mixer: Option<&Mixer>,
+) -> Option<ExitStatus> {
+    const NAMES: [&str; 4] = ["u1", "u2", "u3", "u4"];
+    if let Some(i) = cmd.u.iter().position(|v| !v.is_finite()) {
+        return Some(ExitStatus::NonFinite {
+            var: NAMES[i].to_string(),
+            t,
+        });
+    }
+    if !cmd.omega_phi.is_finite() {
+        return Some(ExitStatus::NonFinite {
+            var: "omega_phi".to_string(),
+            t,
+        });
+    }
+    if limits.positive_thrust && cmd.u[0] <= 0.0 {
+        return Some(ExitStatus::ThrustNonPositive { u1: cmd.u[0], t });
+    }
+    if let (Some(limit), Some(m)) = (limits.rotor_speed, mixer) {
+        let w2 = m.inverse(&cmd.u);
+        if let Some(i) = w2.iter().position(|w| *w > limit * limit) {
+            return Some(ExitStatus::RotorOverSpin {
+                rotor: i + 1,
+                omega: w2[i].sqrt(),
+                limit,
+                t,
+            });
         }
     }
+    None
 }
 
 /// Run a configuration with a given law (generic, so benchmarks and tests avoid dispatch).
@@ -338,10 +415,10 @@ pub fn run_law<C: ControlLaw>(
     law: &C,
     observers: &mut [&mut dyn Observer],
 ) -> RunResult {
-    run_law_with(cfg, law, observers, &Limits::default())
+    run_law_with(cfg, law, observers, &cfg.limits)
 }
 
-/// [`run_law`] with explicit health-check limits.
+/// [`run_law`] with explicit health-check limits instead of the configuration's.
 pub fn run_law_with<C: ControlLaw>(
     cfg: &SimConfig,
     law: &C,
@@ -359,9 +436,15 @@ pub fn run_law_with<C: ControlLaw>(
     let mut cl = ClosedLoop::new(cfg, law);
     let mut x = join(&cfg.initial_state, &law.initial_state());
     let mut dopri = match cfg.integrator {
-        IntegratorConfig::Dopri5 { rtol, atol } => Some(Dopri5::new(rtol, atol, dt)),
+        IntegratorConfig::Dopri5 { rtol, atol } => Some(Dopri5 {
+            h_min: DOPRI_MIN_STEP * dt,
+            ..Dopri5::new(rtol, atol, dt)
+        }),
         IntegratorConfig::Rk4 => None,
     };
+    let mixer = limits
+        .rotor_speed
+        .map(|_| Mixer::new(&cfg.vehicle, cfg.omega_phi_def));
     let mut flags = StatusFlags::NONE;
     let mut status = ExitStatus::Ok;
     let mut k = 0u64;
@@ -370,7 +453,8 @@ pub fn run_law_with<C: ControlLaw>(
                    t: f64,
                    x: &ClState,
                    cap: &Capture,
-                   m_p: f64| {
+                   m_p: f64,
+                   last: bool| {
         if observers.is_empty() {
             return;
         }
@@ -388,6 +472,7 @@ pub fn run_law_with<C: ControlLaw>(
             truth: &truth,
             m_p,
             cfg,
+            last,
         };
         for o in observers.iter_mut() {
             o.observe(&v);
@@ -398,12 +483,13 @@ pub fn run_law_with<C: ControlLaw>(
         cl.m_p = schedule.mass_at_step(k);
         let (k1, cap) = cl.eval(t, &x);
         flags |= cap.flags;
-        observe(observers, k, t, &x, &cap, cl.m_p);
-        if limits.positive_thrust && cap.cmd.u[0].is_finite() && cap.cmd.u[0] <= 0.0 {
-            status = ExitStatus::ThrustNonPositive {
-                u1: cap.cmd.u[0],
-                t,
-            };
+        let bad = check_command(&cap.cmd, t, limits, mixer.as_ref());
+        // A non-finite command is not observed, so logs and metrics stay finite.
+        if !matches!(bad, Some(ExitStatus::NonFinite { .. })) {
+            observe(observers, k, t, &x, &cap, cl.m_p, bad.is_some());
+        }
+        if let Some(s) = bad {
+            status = s;
             break;
         }
         if k == n {
@@ -424,12 +510,20 @@ pub fn run_law_with<C: ControlLaw>(
         flags |= law.post_step(&mut c);
         next = join(&p, &c);
         k += 1;
-        if let Some(s) = check_state(&next, t1, &cfg.references.eval(t1), &cfg.initial_state) {
+        if let Some(s) = check_state(
+            &next,
+            t1,
+            &cfg.references.eval(t1),
+            &cfg.initial_state,
+            limits,
+        ) {
             // Observe the failing state as far as it is finite so the log shows the divergence.
             if s.time().is_some() && next.iter().all(|v| v.is_finite()) {
                 cl.m_p = schedule.mass_at_step(k);
                 let (_, cap) = cl.eval(t1, &next);
-                observe(observers, k, t1, &next, &cap, cl.m_p);
+                if cap.cmd.u.iter().all(|v| v.is_finite()) && cap.cmd.omega_phi.is_finite() {
+                    observe(observers, k, t1, &next, &cap, cl.m_p, true);
+                }
             }
             status = s;
             break;
@@ -451,3 +545,157 @@ pub fn run_law_with<C: ControlLaw>(
 
 /// Length of the closed-loop state, re-exported for users of [`StepView`].
 pub const CLOSED_LOOP_LEN: usize = N_CL;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pmabc_core::control::Ref3;
+    use pmabc_core::model::{OmegaPhiDef, VehicleParams};
+
+    fn level(z: f64) -> Reference {
+        Reference {
+            z: Ref3::hold(z),
+            phi: Ref3::hold(0.0),
+            theta: Ref3::hold(0.0),
+            psi: Ref3::hold(0.0),
+            xy: None,
+        }
+    }
+
+    fn state(i: usize, v: f64) -> ClState {
+        let mut x = [0.0; N_CL];
+        x[i] = v;
+        x
+    }
+
+    #[test]
+    fn state_limits_are_the_configured_ones_with_their_boundaries() {
+        let l = Limits {
+            attitude: 0.5,
+            rate: 3.0,
+            fly_away: 2.0,
+            ..Limits::default()
+        };
+        let (r, x0) = (level(0.0), [0.0; NX]);
+        let check = |x: &ClState| check_state(x, 1.0, &r, &x0, &l);
+        // Attitude: |value| >= limit stops (Remark 2 needs < π/2 strictly).
+        assert_eq!(check(&state(idx::THETA, 0.4999)), None);
+        assert!(matches!(
+            check(&state(idx::THETA, -0.5)),
+            Some(ExitStatus::AttitudeLimit {
+                var: "theta",
+                limit: 0.5,
+                ..
+            })
+        ));
+        // Rates: only beyond the limit.
+        assert_eq!(check(&state(idx::DPSI, 3.0)), None);
+        assert!(matches!(
+            check(&state(idx::DPSI, -3.01)),
+            Some(ExitStatus::OverSpin { var: "dpsi", .. })
+        ));
+        // Fly-away: 3-4-5 triangle in x and z, 5 m > 2 m; and a position reference moves
+        // the origin of the distance.
+        let mut x = state(idx::X, 3.0);
+        x[idx::Z] = 4.0;
+        match check(&x) {
+            Some(ExitStatus::FlyAway { distance, limit, t }) => {
+                assert_eq!((distance, limit, t), (5.0, 2.0, 1.0))
+            }
+            other => panic!("{other:?}"),
+        }
+        let mut near = level(4.0);
+        near.xy = Some([Ref3::hold(3.0), Ref3::hold(0.0)]);
+        assert_eq!(check_state(&x, 1.0, &near, &x0, &l), None);
+        // Non-finite beats everything and names the variable.
+        let mut x = state(idx::PHI, 1.4);
+        x[NX + 2] = f64::NAN;
+        assert_eq!(
+            check(&x),
+            Some(ExitStatus::NonFinite {
+                var: "controller state 2".into(),
+                t: 1.0
+            })
+        );
+    }
+
+    #[test]
+    fn command_checks_non_finite_thrust_and_rotor_speed() {
+        let p = VehicleParams::table1();
+        let m = Mixer::new(&p, OmegaPhiDef::NetSpinPlusZ);
+        let hover = Command {
+            u: [p.m_o * p.g, 0.0, 0.0, 0.0],
+            omega_phi: 0.0,
+        };
+        let l = Limits::default();
+        assert_eq!(check_command(&hover, 0.0, &l, Some(&m)), None);
+        let nan = Command {
+            u: [1.0, 0.0, f64::NAN, 0.0],
+            ..hover
+        };
+        assert_eq!(
+            check_command(&nan, 0.5, &l, None),
+            Some(ExitStatus::NonFinite {
+                var: "u3".into(),
+                t: 0.5
+            })
+        );
+        let zero = Command {
+            u: [0.0; 4],
+            ..hover
+        };
+        assert!(matches!(
+            check_command(&zero, 0.0, &l, None),
+            Some(ExitStatus::ThrustNonPositive { u1: 0.0, .. })
+        ));
+        let off = Limits {
+            positive_thrust: false,
+            ..l
+        };
+        assert_eq!(check_command(&zero, 0.0, &off, None), None);
+        // At hover every rotor turns at √(m g/(4k)); a limit just below that trips on rotor 1.
+        let w = (p.m_o * p.g / (4.0 * p.k)).sqrt();
+        let tight = Limits {
+            rotor_speed: Some(w * (1.0 - 1e-9)),
+            ..l
+        };
+        match check_command(&hover, 0.0, &tight, Some(&m)) {
+            Some(ExitStatus::RotorOverSpin { rotor, omega, .. }) => {
+                assert_eq!(rotor, 1);
+                assert!((omega - w).abs() <= 1e-9 * w, "{omega} vs {w}");
+            }
+            other => panic!("{other:?}"),
+        }
+        let loose = Limits {
+            rotor_speed: Some(w * (1.0 + 1e-9)),
+            ..l
+        };
+        assert_eq!(check_command(&hover, 0.0, &loose, Some(&m)), None);
+    }
+
+    #[test]
+    fn messages_name_the_variable_the_value_the_limit_and_the_time() {
+        let s = ExitStatus::AttitudeLimit {
+            var: "phi",
+            value: -1.2,
+            limit: 1.2,
+            t: 0.25,
+        };
+        assert_eq!(
+            s.to_string(),
+            "attitude_limit: |phi| = 1.2000 rad >= 1.2 rad at t=0.2500 s"
+        );
+        assert_eq!((s.kind(), s.time()), ("attitude_limit", Some(0.25)));
+        let s = ExitStatus::RotorOverSpin {
+            rotor: 3,
+            omega: 9100.0,
+            limit: 9077.0,
+            t: 0.04,
+        };
+        assert_eq!(
+            s.to_string(),
+            "rotor_over_spin: rotor 3 commanded 9100.0 rad/s > 9077 rad/s at t=0.0400 s"
+        );
+        assert_eq!(s.kind(), "rotor_over_spin");
+    }
+}

@@ -356,6 +356,19 @@ fn an_empty_file_is_the_documented_defaults() {
     );
     assert_eq!(c.disturbances, Disturbances::default());
     assert_eq!(c.references.z, Signal::Constant(0.0));
+    // [limits]: the spec's stop conditions (attitude 1.5 rad < π/2, rates 100 rad/s,
+    // fly-away 100 m, U₁ > 0), no rotor-speed check.
+    let l = c.limits;
+    assert_eq!(
+        (
+            l.attitude,
+            l.rate,
+            l.fly_away,
+            l.positive_thrust,
+            l.rotor_speed
+        ),
+        (1.5, 100.0, 100.0, true, None)
+    );
 }
 
 /// Every optional part of the schema at a non-default value.
@@ -367,6 +380,13 @@ dt = 2e-4
 integrator = { kind = "dopri5", rtol = 1e-7 }
 log_every = 5
 seed = 42
+
+[limits]
+attitude = 1.2
+rate = 50.0
+fly_away = 20.0
+positive_thrust = false
+rotor_speed = 900.0
 
 [vehicle]
 set = "plausible_k"

@@ -249,6 +249,37 @@ pub fn key_at(source: &str, offset: usize) -> Option<String> {
         .filter(|p| !p.is_empty())
 }
 
+/// The key path at `offset` read from the text alone, for sources that do not parse (a
+/// duplicate key, say): the bare key starting at `offset` (followed by `=`), under the last
+/// table header before it (`[a.b]`, or `[[a.b]]` with its index).
+pub fn key_from_text(source: &str, offset: usize) -> Option<String> {
+    let offset = floor_char_boundary(source, offset.min(source.len()));
+    let rest = &source[offset..];
+    let is_key = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '-';
+    let len = rest.find(|c: char| !is_key(c)).unwrap_or(rest.len());
+    if len == 0 || !rest[len..].trim_start_matches([' ', '\t']).starts_with('=') {
+        return None;
+    }
+    let key = &rest[..len];
+    let mut header: Option<String> = None;
+    let mut arrays: Vec<String> = Vec::new();
+    for line in source[..offset].lines() {
+        let l = line.trim();
+        if let Some(name) = l.strip_prefix("[[").and_then(|x| x.split("]]").next()) {
+            let name = name.trim().to_owned();
+            let i = arrays.iter().filter(|a| **a == name).count();
+            arrays.push(name.clone());
+            header = Some(format!("{name}[{i}]"));
+        } else if let Some(name) = l.strip_prefix('[').and_then(|x| x.split(']').next()) {
+            header = Some(name.trim().to_owned());
+        }
+    }
+    Some(match header {
+        Some(h) if !h.is_empty() => format!("{h}.{key}"),
+        _ => key.to_owned(),
+    })
+}
+
 fn contains(span: Option<Range<usize>>, offset: usize) -> bool {
     span.is_some_and(|s| s.start <= offset && offset < s.end.max(s.start + 1))
 }

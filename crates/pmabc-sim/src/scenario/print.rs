@@ -241,6 +241,7 @@ impl Scenario {
             true,
         );
 
+        self.print_limits(&mut o);
         self.print_vehicle(&mut o);
         self.print_plant(&mut o);
         self.print_initial(&mut o);
@@ -249,6 +250,52 @@ impl Scenario {
         self.print_references(&mut o);
         self.print_controller(&mut o);
         o.s
+    }
+
+    fn print_limits(&self, o: &mut Out) {
+        let l = &self.limits;
+        o.section(
+            "[limits]",
+            "Health checks that stop the run with a typed exit status (spec §2.10 step 11).",
+            true,
+        );
+        o.kv(
+            "attitude",
+            &fmt_f64(l.attitude),
+            "[rad] stop when |φ| or |θ| reaches this (in (0, π/2), Remark 2; spec: 1.5).",
+            true,
+        );
+        o.kv(
+            "rate",
+            &fmt_f64(l.rate),
+            "[rad/s] stop when |φ̇|, |θ̇| or |ψ̇| exceeds this (over-spin; > 0; default 100).",
+            true,
+        );
+        o.kv(
+            "fly_away",
+            &fmt_f64(l.fly_away),
+            "[m] stop when the tracking error exceeds this (> 0; default 100).",
+            true,
+        );
+        o.kv(
+            "positive_thrust",
+            &val(&l.positive_thrust),
+            "[bool] stop when the commanded U₁ <= 0 (Remark 1; default true).",
+            true,
+        );
+        let hover = {
+            let v = self.true_vehicle();
+            v.hover_rotor_speed(v.m_o)
+        };
+        o.kv(
+            "rotor_speed",
+            &fmt_f64(l.rotor_speed.unwrap_or_else(|| self.true_vehicle().omega_max)),
+            &format!(
+                "[rad/s] stop when a commanded rotor speed exceeds this (rotor over-spin; above the hover\n\
+                 speed, {hover:.0} rad/s without payload). Absent: not checked."
+            ),
+            l.rotor_speed.is_some(),
+        );
     }
 
     fn print_vehicle(&self, o: &mut Out) {
@@ -312,9 +359,9 @@ impl Scenario {
             ("vy", i.vy, "[m/s] ẏ"),
             ("z", i.z, "[m] z (z up)"),
             ("vz", i.vz, "[m/s] ż"),
-            ("phi", i.phi, "[rad] roll φ (|φ| < 1.5)"),
+            ("phi", i.phi, "[rad] roll φ (|φ| < limits.attitude)"),
             ("phi_dot", i.phi_dot, "[rad/s] roll rate φ̇"),
-            ("theta", i.theta, "[rad] pitch θ (|θ| < 1.5)"),
+            ("theta", i.theta, "[rad] pitch θ (|θ| < limits.attitude)"),
             ("theta_dot", i.theta_dot, "[rad/s] pitch rate θ̇"),
             ("psi", i.psi, "[rad] yaw ψ"),
             ("psi_dot", i.psi_dot, "[rad/s] yaw rate ψ̇"),

@@ -1,10 +1,10 @@
 //! Parsing, resolution (preset → overrides) and validation of scenarios.
 
-use super::error::{key_at, line_col, ScenarioError, ScenarioErrors};
+use super::error::{key_at, key_from_text, line_col, ScenarioError, ScenarioErrors};
 use super::schema::*;
 use crate::config::{
-    ControllerConfig, Disturbances, Injection, IntegratorConfig, PayloadEvent, QuinticStep, Recoil,
-    RecoilAxes, References, Signal, SimConfig, Sinusoid,
+    ControllerConfig, Disturbances, Injection, IntegratorConfig, Limits, PayloadEvent, QuinticStep,
+    Recoil, RecoilAxes, References, Signal, SimConfig, Sinusoid,
 };
 use pmabc_core::control::settings::SettingsError;
 use pmabc_core::control::{BacksteppingSettings, PmabcSettings, Preset};
@@ -17,9 +17,9 @@ pub const DT_MAX: f64 = 0.01;
 /// Largest allowed number of integration steps, duration/dt (a guard against typos that
 /// would run for days).
 pub const MAX_STEPS: f64 = 1e9;
-/// Largest allowed initial |φ|, |θ| [rad]: the runner's attitude-failure limit (spec §2.10),
-/// so that a run never starts already failed.
-pub use crate::runner::ATTITUDE_LIMIT;
+/// Default attitude limit [rad] (`limits.attitude`); the initial |φ|, |θ| must be below the
+/// scenario's limit, so that a run never starts already failed.
+pub use crate::config::ATTITUDE_LIMIT;
 
 /// Values given on the command line that replace the file's.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -89,9 +89,14 @@ pub fn load(text: &str, origin: &str, overrides: &Overrides) -> Result<Loaded, S
     })
 }
 
-/// Display a number the way the messages quote values (`-1`, `0.0001`, `NaN`).
+/// Display a number the way the messages quote values (`-1`, `0.0001`, `NaN`, `inf`), very
+/// large and very small magnitudes in exponent form (`1e200`, `1e-310`).
 fn num(v: f64) -> String {
-    format!("{v}")
+    if v.is_finite() && v != 0.0 && (v.abs() >= 1e15 || v.abs() < 1e-4) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
 }
 
 impl Scenario {
@@ -101,7 +106,7 @@ impl Scenario {
             let span = e.span();
             let key = span
                 .as_ref()
-                .and_then(|s| key_at(text, s.start))
+                .and_then(|s| key_at(text, s.start).or_else(|| key_from_text(text, s.start)))
                 .unwrap_or_default();
             let msg = e.message().trim_end().to_owned();
             let message = if key.is_empty() {
@@ -334,9 +339,14 @@ impl Scenario {
             &VehicleParams::from_set(self.vehicle.set.unwrap_or_default()),
             &mut errs,
         );
-        let initial_state = self.check_initial(&mut errs);
-        let disturbances = self.check_disturbances(&mut errs);
+        let limits = self.check_limits(&vehicle, &mut errs);
+        let initial_state = self.check_initial(&limits, &mut errs);
+        let disturbances = self.check_disturbances(&vehicle, &mut errs);
+        let n_before = errs.len();
         let references = self.check_references(&mut errs);
+        if errs.len() == n_before && initial_state.iter().all(|v| v.is_finite()) {
+            self.check_initial_distance(&initial_state, &references, &limits, &mut errs);
+        }
         let controller = self.check_controller(&mut errs);
         if !errs.is_empty() {
             return Err(ScenarioErrors::new(errs));
@@ -362,6 +372,7 @@ impl Scenario {
             log_every: self.log_every,
             seed: self.seed,
             initial_state,
+            limits,
         })
     }
 
@@ -424,7 +435,105 @@ impl Scenario {
         }
     }
 
-    fn check_initial(&self, errs: &mut Vec<ScenarioError>) -> PlantState {
+    /// The `[limits]` table. An invalid limit is reported and replaced by its default, so
+    /// that the checks depending on it (the initial state) do not report twice.
+    fn check_limits(&self, vehicle: &VehicleParams, errs: &mut Vec<ScenarioError>) -> Limits {
+        let l = &self.limits;
+        let d = Limits::default();
+        let mut out = Limits {
+            positive_thrust: l.positive_thrust,
+            ..d
+        };
+        let half_pi = std::f64::consts::FRAC_PI_2;
+        if l.attitude.is_finite() && l.attitude > 0.0 && l.attitude < half_pi {
+            out.attitude = l.attitude;
+        } else {
+            errs.push(ScenarioError::value(
+                "limits.attitude",
+                num(l.attitude),
+                "in (0, pi/2) rad: the model holds only for |phi|, |theta| < pi/2 (Remark 2)",
+            ));
+        }
+        for (key, v, slot) in [
+            ("limits.rate", l.rate, &mut out.rate),
+            ("limits.fly_away", l.fly_away, &mut out.fly_away),
+        ] {
+            if v.is_finite() && v > 0.0 {
+                *slot = v;
+            } else {
+                let unit = if key == "limits.rate" { "rad/s" } else { "m" };
+                errs.push(ScenarioError::value(
+                    key,
+                    num(v),
+                    format!("finite and > 0 {unit}"),
+                ));
+            }
+        }
+        if let Some(w) = l.rotor_speed {
+            // The hover speed with the heaviest payload of the run: below it the run would
+            // stop at once. Only meaningful for a valid vehicle (else reported already).
+            let m_p = self
+                .events
+                .payload
+                .iter()
+                .map(|p| p.mass)
+                .fold(self.events.payload_initial, f64::max);
+            let hover = vehicle.hover_rotor_speed(vehicle.m_o + m_p.max(0.0));
+            if !(w.is_finite() && w > 0.0) {
+                errs.push(ScenarioError::value(
+                    "limits.rotor_speed",
+                    num(w),
+                    "finite and > 0 rad/s, or absent for no check",
+                ));
+            } else if hover.is_finite() && w <= hover {
+                let with = if m_p > 0.0 {
+                    format!(" with the heaviest payload ({} kg)", num(m_p))
+                } else {
+                    String::new()
+                };
+                errs.push(ScenarioError::value(
+                    "limits.rotor_speed",
+                    num(w),
+                    format!(
+                        "> {hover:.1} rad/s, the hover rotor speed{with}, else the run stops at once"
+                    ),
+                ));
+            } else {
+                out.rotor_speed = Some(w);
+            }
+        }
+        out
+    }
+
+    /// The initial position must be within `limits.fly_away` of the reference at t = 0
+    /// (horizontally from the start when the attitude is commanded directly), else the run
+    /// would stop at once.
+    fn check_initial_distance(
+        &self,
+        x: &PlantState,
+        r: &References,
+        limits: &Limits,
+        errs: &mut Vec<ScenarioError>,
+    ) {
+        let r0 = r.eval(0.0);
+        let (ex, ey) = match r0.xy {
+            Some([rx, ry]) => (x[idx::X] - rx.r, x[idx::Y] - ry.r),
+            None => (0.0, 0.0),
+        };
+        let d = ex.hypot(ey).hypot(x[idx::Z] - r0.z.r);
+        if d.is_nan() || d > limits.fly_away {
+            errs.push(ScenarioError::new(
+                "initial",
+                format!(
+                    "initial: the initial position is {} m from the reference at t = 0, which is not allowed (must be <= limits.fly_away = {} m, else the run stops at once)",
+                    num(d),
+                    num(limits.fly_away)
+                ),
+            ));
+        }
+    }
+
+    fn check_initial(&self, limits: &Limits, errs: &mut Vec<ScenarioError>) -> PlantState {
         let i = &self.initial;
         let fields: [(&str, usize, f64); NX] = [
             ("x", idx::X, i.x),
@@ -445,11 +554,25 @@ impl Scenario {
             let key = format!("initial.{name}");
             if !v.is_finite() {
                 errs.push(ScenarioError::value(key, num(v), "finite"));
-            } else if (k == idx::PHI || k == idx::THETA) && v.abs() >= ATTITUDE_LIMIT {
+            } else if (k == idx::PHI || k == idx::THETA) && v.abs() >= limits.attitude {
                 errs.push(ScenarioError::value(
                     key,
                     num(v),
-                    format!("|value| < {ATTITUDE_LIMIT} rad, the runner's attitude-failure limit"),
+                    format!(
+                        "|value| < limits.attitude = {} rad, else the run stops at once",
+                        num(limits.attitude)
+                    ),
+                ));
+            } else if (k == idx::DPHI || k == idx::DTHETA || k == idx::DPSI)
+                && v.abs() > limits.rate
+            {
+                errs.push(ScenarioError::value(
+                    key,
+                    num(v),
+                    format!(
+                        "|value| <= limits.rate = {} rad/s, else the run stops at once",
+                        num(limits.rate)
+                    ),
                 ));
             }
             x[k] = v;
@@ -457,8 +580,13 @@ impl Scenario {
         x
     }
 
+    /// True when `t` is a valid event time, in [0, duration].
+    fn within(&self, t: f64) -> bool {
+        t.is_finite() && t >= 0.0 && (!self.duration.is_finite() || t <= self.duration)
+    }
+
     fn in_run(&self, key: String, t: f64, errs: &mut Vec<ScenarioError>) -> bool {
-        let ok = t.is_finite() && t >= 0.0 && (!self.duration.is_finite() || t <= self.duration);
+        let ok = self.within(t);
         if !ok {
             errs.push(ScenarioError::value(
                 key,
@@ -469,7 +597,11 @@ impl Scenario {
         ok
     }
 
-    fn check_disturbances(&self, errs: &mut Vec<ScenarioError>) -> Disturbances {
+    fn check_disturbances(
+        &self,
+        vehicle: &VehicleParams,
+        errs: &mut Vec<ScenarioError>,
+    ) -> Disturbances {
         let d = &self.disturbances;
         let sinusoid = d.sinusoid.as_ref().map(|s| {
             for (i, a) in s.amplitude.iter().enumerate() {
@@ -492,7 +624,12 @@ impl Scenario {
         let mut recoil = Vec::new();
         for (i, r) in d.recoil.iter().enumerate() {
             let p = format!("disturbances.recoil[{i}]");
-            if self.in_run(format!("{p}.t0"), r.t0, errs) && i > 0 && r.t0 < d.recoil[i - 1].t0 {
+            // Order is checked against the previous shot only when that one is valid itself.
+            if self.in_run(format!("{p}.t0"), r.t0, errs)
+                && i > 0
+                && self.within(d.recoil[i - 1].t0)
+                && r.t0 < d.recoil[i - 1].t0
+            {
                 errs.push(ScenarioError::value(
                     format!("{p}.t0"),
                     num(r.t0),
@@ -524,6 +661,21 @@ impl Scenario {
                     RecoilAxes::SingleGun { azimuth }
                 }
             };
+            // The pulse peak s_r·π·h_g·m_g·v_g/(2·T_r·I) must not overflow (a tiny width with
+            // a huge severity would); checked against the smaller of I_x, I_y.
+            let inertia = vehicle.ix.min(vehicle.iy);
+            let peak = r.severity * std::f64::consts::PI * vehicle.h_g * vehicle.m_g * vehicle.v_g
+                / (2.0 * r.width * inertia);
+            if r.width > 0.0 && r.severity >= 0.0 && inertia > 0.0 && !peak.is_finite() {
+                errs.push(ScenarioError::value(
+                    format!("{p}.width"),
+                    num(r.width),
+                    format!(
+                        "large enough that the pulse peak severity·pi·h_g·m_g·v_g/(2·width·I) stays finite (it is {})",
+                        num(peak)
+                    ),
+                ));
+            }
             recoil.push(Recoil {
                 t0: r.t0,
                 width: r.width,
@@ -569,7 +721,8 @@ impl Scenario {
         let mut payload = Vec::new();
         for (i, ev) in e.payload.iter().enumerate() {
             let p = format!("events.payload[{i}]");
-            if self.in_run(format!("{p}.t"), ev.t, errs) && i > 0 {
+            if self.in_run(format!("{p}.t"), ev.t, errs) && i > 0 && self.within(e.payload[i - 1].t)
+            {
                 let prev = &e.payload[i - 1];
                 if ev.t <= prev.t {
                     errs.push(ScenarioError::value(
@@ -674,11 +827,8 @@ impl Scenario {
         match c.kind {
             ControllerKind::Pmabc => {
                 let s = self.pmabc_settings();
-                if let Err(e) = s.validate() {
-                    if e.field != "model" || model_ok {
-                        errs.push(settings_error(e));
-                    }
-                }
+                let fallback = PmabcSettings::preset(self.preset(), model);
+                check_settings(&s, &fallback, model_ok, errs);
                 ControllerConfig::Pmabc(s)
             }
             ControllerKind::Backstepping => {
@@ -730,11 +880,8 @@ impl Scenario {
                 s.yaw = b.yaw;
                 s.altitude = b.altitude;
                 s.position = b.position;
-                if let Err(e) = s.validate() {
-                    if e.field != "model" || model_ok {
-                        errs.push(settings_error(e));
-                    }
-                }
+                let fallback = PmabcSettings::preset(Preset::Abc, b.model);
+                check_settings(&s, &fallback, model_ok, errs);
                 ControllerConfig::Backstepping(b)
             }
         }
@@ -747,6 +894,85 @@ fn finite(key: String, v: f64, errs: &mut Vec<ScenarioError>) -> bool {
         errs.push(ScenarioError::value(key, num(v), "finite"));
     }
     ok
+}
+
+/// Validate controller settings with `PmabcSettings::validate`, reporting every bad field:
+/// after each error the field (or, when `fallback` has no such field, for example a switch of
+/// another kind, its parent) is reset to its value in `fallback` and validation runs again.
+/// A `model` error is reported only when `report_model` (else it is the vehicle's own error,
+/// reported under `vehicle.`).
+fn check_settings(
+    s: &PmabcSettings,
+    fallback: &PmabcSettings,
+    report_model: bool,
+    errs: &mut Vec<ScenarioError>,
+) {
+    let mut s = *s;
+    let mut seen: Vec<&'static str> = Vec::new();
+    let Ok(from) = toml::Value::try_from(fallback) else {
+        return;
+    };
+    while let Err(e) = s.validate() {
+        if seen.contains(&e.field) || seen.len() > 64 {
+            break;
+        }
+        seen.push(e.field);
+        if e.field == "model" {
+            if report_model {
+                errs.push(settings_error(e));
+            }
+            // Any valid model lets the other fields be checked.
+            s.model = VehicleParams::table1();
+            continue;
+        }
+        errs.push(settings_error(e));
+        let Ok(mut v) = toml::Value::try_from(s) else {
+            break;
+        };
+        if !reset_path(&mut v, &from, e.field) {
+            break;
+        }
+        match v.try_into() {
+            Ok(next) => s = next,
+            Err(_) => break,
+        }
+    }
+}
+
+/// Replace the value at a dotted key path (`roll.gamma[1]`, `switches.set.beta1`) in `v` by
+/// the one at the same path in `from`, or the deepest parent path that `from` has.
+fn reset_path(v: &mut toml::Value, from: &toml::Value, path: &str) -> bool {
+    let mut segs: Vec<String> = Vec::new();
+    for part in path.split('.') {
+        let (name, rest) = part.split_once('[').unwrap_or((part, ""));
+        segs.push(name.to_owned());
+        for i in rest.split(['[', ']']).filter(|x| !x.is_empty()) {
+            segs.push(format!("[{i}]"));
+        }
+    }
+    fn get<'a>(v: &'a toml::Value, s: &str) -> Option<&'a toml::Value> {
+        match s.strip_prefix('[').and_then(|i| i.parse::<usize>().ok()) {
+            Some(i) => v.as_array()?.get(i),
+            None => v.get(s),
+        }
+    }
+    fn get_mut<'a>(v: &'a mut toml::Value, s: &str) -> Option<&'a mut toml::Value> {
+        match s.strip_prefix('[').and_then(|i| i.parse::<usize>().ok()) {
+            Some(i) => v.as_array_mut()?.get_mut(i),
+            None => v.get_mut(s),
+        }
+    }
+    for n in (1..=segs.len()).rev() {
+        let good = segs[..n].iter().try_fold(from, |node, s| get(node, s));
+        let slot = segs[..n]
+            .iter()
+            .try_fold(&mut *v, |node, s| get_mut(node, s));
+        if let (Some(good), Some(slot)) = (good, slot) {
+            *slot = good.clone();
+            return true;
+        }
+    }
+    false
 }
 
 fn settings_error(e: SettingsError) -> ScenarioError {
@@ -779,6 +1005,27 @@ fn signal(key: &str, s: &SignalSpec, errs: &mut Vec<ScenarioError>) -> Signal {
             ] {
                 finite(format!("{key}.{f}"), *v, errs);
             }
+            // The value offset ± amplitude and the derivatives amplitude·omega,
+            // amplitude·omega² reach the controller: none may overflow.
+            let all = [amplitude, omega, phase, offset]
+                .iter()
+                .all(|v| v.is_finite());
+            if all && !(offset.abs() + amplitude.abs()).is_finite() {
+                errs.push(ScenarioError::value(
+                    format!("{key}.amplitude"),
+                    num(*amplitude),
+                    "such that |offset| + |amplitude| is finite",
+                ));
+            } else if all && !(amplitude.abs() * omega * omega).is_finite() {
+                errs.push(ScenarioError::value(
+                    format!("{key}.omega"),
+                    num(*omega),
+                    format!(
+                        "such that the second derivative amplitude·omega² is finite (amplitude = {})",
+                        num(*amplitude)
+                    ),
+                ));
+            }
             Signal::Sine {
                 amplitude: *amplitude,
                 omega: *omega,
@@ -806,6 +1053,22 @@ fn signal(key: &str, s: &SignalSpec, errs: &mut Vec<ScenarioError>) -> Signal {
                         num(q.duration),
                         "finite and > 0 s",
                     ));
+                }
+                if ok && dur_ok {
+                    // Peak |ṙ| = 1.875·|Δ|/T and |r̈| = 5.774·|Δ|/T² must not overflow.
+                    let delta = (q.to - q.from).abs();
+                    let peak =
+                        (delta * 1.875 / q.duration).max(delta * 5.78 / q.duration / q.duration);
+                    if !peak.is_finite() {
+                        errs.push(ScenarioError::value(
+                            format!("{p}.duration"),
+                            num(q.duration),
+                            format!(
+                                "long enough that the move's peak rate and acceleration stay finite (|to - from| = {})",
+                                num(delta)
+                            ),
+                        ));
+                    }
                 }
                 if i > 0 && ok && dur_ok {
                     let prev = &steps[i - 1];

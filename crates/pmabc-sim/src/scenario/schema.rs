@@ -104,6 +104,8 @@ pub struct Scenario {
     pub log_every: u64,
     /// Master seed of any randomness [1] (default 0).
     pub seed: u64,
+    /// The health checks that stop the run (spec §2.10 step 11).
+    pub limits: LimitsSpec,
     /// The true vehicle.
     pub vehicle: VehicleSpec,
     /// Plant options.
@@ -130,6 +132,7 @@ impl Default for Scenario {
             integrator: IntegratorSpec::default(),
             log_every: 10,
             seed: 0,
+            limits: LimitsSpec::default(),
             vehicle: VehicleSpec::default(),
             plant: PlantSpec::default(),
             initial: InitialSpec::default(),
@@ -137,6 +140,40 @@ impl Default for Scenario {
             events: EventSpec::default(),
             references: ReferenceSpec::default(),
             controller: ControllerSpec::default(),
+        }
+    }
+}
+
+/// The health checks that stop a run: the runner checks every accepted step (state limits)
+/// and every step start (the command) and ends the run with a typed exit status.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LimitsSpec {
+    /// Attitude limit [rad]: stop when |φ| or |θ| reaches it. In (0, π/2) (Remark 2);
+    /// default 1.5, the spec's.
+    pub attitude: f64,
+    /// Body-rate limit [rad/s]: stop when |φ̇|, |θ̇| or |ψ̇| exceeds it (over-spin). > 0;
+    /// default 100.
+    pub rate: f64,
+    /// Fly-away distance [m]: stop when the tracking error exceeds it. > 0; default 100.
+    pub fly_away: f64,
+    /// Stop when the commanded U₁ ≤ 0 (Remark 1; default true).
+    pub positive_thrust: bool,
+    /// Rotor over-spin limit [rad/s]: stop when a commanded rotor speed (inverse mixer)
+    /// exceeds it. Absent: not checked. Must be above the hover speed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rotor_speed: Option<f64>,
+}
+
+impl Default for LimitsSpec {
+    fn default() -> Self {
+        let l = crate::config::Limits::default();
+        Self {
+            attitude: l.attitude,
+            rate: l.rate,
+            fly_away: l.fly_away,
+            positive_thrust: l.positive_thrust,
+            rotor_speed: l.rotor_speed,
         }
     }
 }
