@@ -34,9 +34,9 @@ rm -rf "$wheels"
 echo "== python: install the wheel with numpy, pytest, rotorpy, ray, pandas"
 "$py" -m pip install -q --disable-pip-version-check "$wheels"/pmabc-*.whl numpy pytest rotorpy ray pandas
 
-echo "== python: pytest python/tests"
+echo "== python: pytest python/tests and the docstring examples of the installed package"
 set +e
-"$py" -m pytest python/tests -q -s -p no:cacheprovider
+"$py" -m pytest python/tests -q -s -p no:cacheprovider --doctest-modules --pyargs pmabc
 rc=$?
 set -e
 if [ "$rc" -eq 5 ]; then
