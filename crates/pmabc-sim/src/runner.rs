@@ -148,12 +148,13 @@ impl std::fmt::Display for ExitStatus {
                 t,
             } => write!(
                 f,
-                "attitude_limit: |{var}| = {:.4} rad >= {limit} rad at t={t:.4} s",
-                value.abs()
+                "attitude_limit: |{var}| = {} rad >= {limit} rad at t={t:.4} s",
+                fixed(value.abs(), 4)
             ),
             ExitStatus::ThrustNonPositive { u1, t } => write!(
                 f,
-                "thrust_nonpositive: U1 = {u1:.4} N <= 0 at t={t:.4} s (Remark 1)"
+                "thrust_nonpositive: U1 = {} N <= 0 at t={t:.4} s (Remark 1)",
+                fixed(*u1, 4)
             ),
             ExitStatus::OverSpin {
                 var,
@@ -162,8 +163,8 @@ impl std::fmt::Display for ExitStatus {
                 t,
             } => write!(
                 f,
-                "over_spin: |{var}| = {:.3} rad/s > {limit} rad/s at t={t:.4} s",
-                value.abs()
+                "over_spin: |{var}| = {} rad/s > {limit} rad/s at t={t:.4} s",
+                fixed(value.abs(), 3)
             ),
             ExitStatus::RotorOverSpin {
                 rotor,
@@ -172,16 +173,27 @@ impl std::fmt::Display for ExitStatus {
                 t,
             } => write!(
                 f,
-                "rotor_over_spin: rotor {rotor} commanded {omega:.1} rad/s > {limit} rad/s at t={t:.4} s"
+                "rotor_over_spin: rotor {rotor} commanded {} rad/s > {limit} rad/s at t={t:.4} s",
+                fixed(*omega, 1)
             ),
             ExitStatus::FlyAway { distance, limit, t } => write!(
                 f,
-                "fly_away: tracking error {distance:.2} m > {limit} m at t={t:.4} s"
+                "fly_away: tracking error {} m > {limit} m at t={t:.4} s",
+                fixed(*distance, 2)
             ),
             ExitStatus::IntegratorFailure { t } => {
                 write!(f, "integrator_failure: step size underflow at t={t:.4} s")
             }
         }
+    }
+}
+
+/// `v` with `digits` decimals, or in exponent form beyond 1e6 (a diverged value stays short).
+fn fixed(v: f64, digits: usize) -> String {
+    if v.abs() >= 1e6 {
+        format!("{v:.digits$e}")
+    } else {
+        format!("{v:.digits$}")
     }
 }
 
@@ -409,6 +421,56 @@ pub fn check_command(
     None
 }
 
+/// The first non-finite number among what observers are shown besides the state: the
+/// estimates and their true values, the applied command, the disturbances and the references.
+pub fn non_finite_output(
+    cap: &Capture,
+    est: &Estimates,
+    truth: &Estimates,
+) -> Option<&'static str> {
+    let r = &cap.reference;
+    let bad =
+        |q: &pmabc_core::control::Ref3| !(q.r.is_finite() && q.rd.is_finite() && q.rdd.is_finite());
+    if [r.z, r.phi, r.theta, r.psi].iter().any(bad)
+        || r.xy.iter().flatten().any(bad)
+        || cap.att_ref.iter().any(bad)
+    {
+        return Some("reference");
+    }
+    let groups: [(&'static str, &[f64]); 26] = [
+        ("u_applied", &cap.u_applied),
+        ("disturbance force", &cap.ext.force),
+        ("disturbance torque", &cap.ext.torque),
+        ("disturbance rho", &cap.ext.rho),
+        ("disturbance recoil", &cap.ext.recoil),
+        ("beta_phi_hat", &est.beta_phi),
+        ("beta_theta_hat", &est.beta_theta),
+        ("beta_psi_hat", &est.beta_psi),
+        ("rho_hat", &est.rho),
+        ("chi_hat", &est.chi),
+        ("d_hat", &est.d),
+        ("beta_z2_hat", std::slice::from_ref(&est.beta_z2)),
+        ("m_p_hat", std::slice::from_ref(&est.m_p)),
+        ("mass_hat", std::slice::from_ref(&est.mass)),
+        ("f", &est.f),
+        ("f_mass", std::slice::from_ref(&est.f_mass)),
+        ("beta_phi", &truth.beta_phi),
+        ("beta_theta", &truth.beta_theta),
+        ("beta_psi", &truth.beta_psi),
+        ("rho", &truth.rho),
+        ("chi", &truth.chi),
+        ("d", &truth.d),
+        ("beta_z2", std::slice::from_ref(&truth.beta_z2)),
+        ("m_p", std::slice::from_ref(&truth.m_p)),
+        ("mass", std::slice::from_ref(&truth.mass)),
+        ("f (truth)", &truth.f),
+    ];
+    groups
+        .iter()
+        .find(|(_, v)| v.iter().any(|x| !x.is_finite()))
+        .map(|(name, _)| *name)
+}
+
 /// Run a configuration with a given law (generic, so benchmarks and tests avoid dispatch).
 pub fn run_law<C: ControlLaw>(
     cfg: &SimConfig,
@@ -456,12 +518,16 @@ pub fn run_law_with<C: ControlLaw>(
                    m_p: f64,
                    last: bool| {
         if observers.is_empty() {
-            return;
+            return None;
         }
         let (p, c) = split(x);
         let meas = Measurement { x: p };
         let est = law.estimates(&meas, &c);
         let truth = law.expected(&meas, &Truth::from_vehicle(&cfg.vehicle, m_p));
+        // Observers (logs, metrics) only ever see finite numbers.
+        if let Some(var) = non_finite_output(cap, &est, &truth) {
+            return Some(var);
+        }
         let v = StepView {
             k,
             t,
@@ -477,6 +543,7 @@ pub fn run_law_with<C: ControlLaw>(
         for o in observers.iter_mut() {
             o.observe(&v);
         }
+        None
     };
     loop {
         let t = k as f64 * dt;
@@ -486,7 +553,13 @@ pub fn run_law_with<C: ControlLaw>(
         let bad = check_command(&cap.cmd, t, limits, mixer.as_ref());
         // A non-finite command is not observed, so logs and metrics stay finite.
         if !matches!(bad, Some(ExitStatus::NonFinite { .. })) {
-            observe(observers, k, t, &x, &cap, cl.m_p, bad.is_some());
+            if let Some(var) = observe(observers, k, t, &x, &cap, cl.m_p, bad.is_some()) {
+                status = ExitStatus::NonFinite {
+                    var: var.to_string(),
+                    t,
+                };
+                break;
+            }
         }
         if let Some(s) = bad {
             status = s;
@@ -522,7 +595,8 @@ pub fn run_law_with<C: ControlLaw>(
                 cl.m_p = schedule.mass_at_step(k);
                 let (_, cap) = cl.eval(t1, &next);
                 if cap.cmd.u.iter().all(|v| v.is_finite()) && cap.cmd.omega_phi.is_finite() {
-                    observe(observers, k, t1, &next, &cap, cl.m_p, true);
+                    // Not observed when an output would not be finite; the status stands.
+                    let _ = observe(observers, k, t1, &next, &cap, cl.m_p, true);
                 }
             }
             status = s;
@@ -697,5 +771,16 @@ mod tests {
             "rotor_over_spin: rotor 3 commanded 9100.0 rad/s > 9077 rad/s at t=0.0400 s"
         );
         assert_eq!(s.kind(), "rotor_over_spin");
+        // A diverged value is shown in exponent form, not as 65 digits.
+        let s = ExitStatus::AttitudeLimit {
+            var: "phi",
+            value: 2.0713560562339602e64,
+            limit: 1.5,
+            t: 1e-4,
+        };
+        assert_eq!(
+            s.to_string(),
+            "attitude_limit: |phi| = 2.0714e64 rad >= 1.5 rad at t=0.0001 s"
+        );
     }
 }

@@ -177,6 +177,24 @@ fn a_shorter_duration_drops_the_later_events_with_a_note() {
         "{:?}",
         l.notes
     );
+    // A long schedule is summarised, not listed event by event.
+    let many: String = (1..=5)
+        .map(|i| format!("[[events.payload]]\nt = {i}.0\nmass = {}.0\n", i % 2))
+        .collect();
+    let l = load(
+        &many,
+        "f",
+        &Overrides {
+            duration: Some(1.5),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(l.config.disturbances.payload.len(), 1);
+    assert_eq!(
+        l.notes,
+        ["--duration 1.5: dropped 4 of events.payload (events.payload[1] to [4], t = 2 to 5 s), after the end of the run"]
+    );
     // A file that itself puts an event after its end is still an error.
     assert!(load(
         "duration = 1.0\n[[events.payload]]\nt = 2.0\nmass = 1.0\n",

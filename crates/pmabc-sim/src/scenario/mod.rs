@@ -43,7 +43,7 @@ mod tagged;
 
 pub use error::{ScenarioError, ScenarioErrors};
 pub use print::{fmt_f64, fmt_value, PrintStyle};
-pub use resolve::{load, Loaded, Overrides, ATTITUDE_LIMIT, DT_MAX, MAX_STEPS};
+pub use resolve::{load, Loaded, Overrides, ATTITUDE_LIMIT, DT_MAX, MAX_STEPS, REFERENCE_MAX};
 pub use schema::Scenario;
 
 /// A built-in scenario: an embedded TOML file (`crates/pmabc-sim/scenarios/`).

@@ -14,6 +14,10 @@ use pmabc_core::model::{
 
 /// Largest allowed step dt [s].
 pub const DT_MAX: f64 = 0.01;
+/// Largest magnitude of a reference value or of its first two derivatives: the controller's
+/// input range (its finiteness contract, `pmabc-core/tests/controller_contracts.rs`, covers
+/// references within ±1e6).
+pub const REFERENCE_MAX: f64 = 1e6;
 /// Largest allowed number of integration steps, duration/dt (a guard against typos that
 /// would run for days).
 pub const MAX_STEPS: f64 = 1e9;
@@ -167,36 +171,50 @@ impl Scenario {
             // A shorter run simply ends before the later events: drop them (with a note)
             // rather than rejecting the file, whose own events are checked strictly.
             if d.is_finite() && d > 0.0 {
+                // (list, time key, times) of every kind of event.
+                let kinds: [(&str, &str, Vec<f64>); 3] = [
+                    (
+                        "events.payload",
+                        "t",
+                        self.events.payload.iter().map(|p| p.t).collect(),
+                    ),
+                    (
+                        "disturbances.recoil",
+                        "t0",
+                        self.disturbances.recoil.iter().map(|r| r.t0).collect(),
+                    ),
+                    (
+                        "disturbances.injection",
+                        "t_start",
+                        self.disturbances
+                            .injection
+                            .iter()
+                            .map(|j| j.t_start)
+                            .collect(),
+                    ),
+                ];
                 let mut dropped = Vec::new();
-                for (i, p) in self
-                    .events
-                    .payload
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, p)| p.t > d)
-                {
-                    dropped.push(format!("events.payload[{i}] (t = {} s)", num(p.t)));
-                }
-                for (i, r) in self
-                    .disturbances
-                    .recoil
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, r)| r.t0 > d)
-                {
-                    dropped.push(format!("disturbances.recoil[{i}] (t0 = {} s)", num(r.t0)));
-                }
-                for (i, j) in self
-                    .disturbances
-                    .injection
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, j)| j.t_start > d)
-                {
-                    dropped.push(format!(
-                        "disturbances.injection[{i}] (t_start = {} s)",
-                        num(j.t_start)
-                    ));
+                for (list, key, times) in &kinds {
+                    let late: Vec<(usize, f64)> = times
+                        .iter()
+                        .copied()
+                        .enumerate()
+                        .filter(|(_, t)| *t > d)
+                        .collect();
+                    match late.as_slice() {
+                        [] => {}
+                        // A long schedule is summarised rather than listed.
+                        [(i, t), .., (j, u)] if late.len() > 3 => dropped.push(format!(
+                            "{} of {list} ({list}[{i}] to [{j}], {key} = {} to {} s)",
+                            late.len(),
+                            num(*t),
+                            num(*u)
+                        )),
+                        _ => dropped.extend(
+                            late.iter()
+                                .map(|(i, t)| format!("{list}[{i}] ({key} = {} s)", num(*t))),
+                        ),
+                    }
                 }
                 self.events.payload.retain(|p| p.t <= d);
                 self.disturbances.recoil.retain(|r| r.t0 <= d);
@@ -988,7 +1006,13 @@ fn settings_error(e: SettingsError) -> ScenarioError {
 fn signal(key: &str, s: &SignalSpec, errs: &mut Vec<ScenarioError>) -> Signal {
     match s {
         SignalSpec::Constant { value } => {
-            finite(format!("{key}.value"), *value, errs);
+            if finite(format!("{key}.value"), *value, errs) && value.abs() > REFERENCE_MAX {
+                errs.push(ScenarioError::value(
+                    format!("{key}.value"),
+                    num(*value),
+                    format!("within ±{REFERENCE_MAX:e}, the controller's input range"),
+                ));
+            }
             Signal::Constant(*value)
         }
         SignalSpec::Sine {
@@ -1006,23 +1030,28 @@ fn signal(key: &str, s: &SignalSpec, errs: &mut Vec<ScenarioError>) -> Signal {
                 finite(format!("{key}.{f}"), *v, errs);
             }
             // The value offset ± amplitude and the derivatives amplitude·omega,
-            // amplitude·omega² reach the controller: none may overflow.
+            // amplitude·omega² reach the controller: all within its input range.
             let all = [amplitude, omega, phase, offset]
                 .iter()
                 .all(|v| v.is_finite());
-            if all && !(offset.abs() + amplitude.abs()).is_finite() {
+            let (a, w) = (amplitude.abs(), omega.abs());
+            if all && offset.abs() + a > REFERENCE_MAX {
                 errs.push(ScenarioError::value(
                     format!("{key}.amplitude"),
                     num(*amplitude),
-                    "such that |offset| + |amplitude| is finite",
+                    format!(
+                        "such that |offset| + |amplitude| <= {REFERENCE_MAX:e}, the controller's input range (offset = {})",
+                        num(*offset)
+                    ),
                 ));
-            } else if all && !(amplitude.abs() * omega * omega).is_finite() {
+            } else if all && (a * w > REFERENCE_MAX || a * w * w > REFERENCE_MAX) {
                 errs.push(ScenarioError::value(
                     format!("{key}.omega"),
                     num(*omega),
                     format!(
-                        "such that the second derivative amplitude·omega² is finite (amplitude = {})",
-                        num(*amplitude)
+                        "such that the derivatives amplitude·omega = {} and amplitude·omega² = {} are <= {REFERENCE_MAX:e}, the controller's input range",
+                        num(a * w),
+                        num(a * w * w)
                     ),
                 ));
             }
@@ -1054,18 +1083,30 @@ fn signal(key: &str, s: &SignalSpec, errs: &mut Vec<ScenarioError>) -> Signal {
                         "finite and > 0 s",
                     ));
                 }
+                if ok {
+                    for (f, v) in [("from", q.from), ("to", q.to)] {
+                        if v.abs() > REFERENCE_MAX {
+                            errs.push(ScenarioError::value(
+                                format!("{p}.{f}"),
+                                num(v),
+                                format!("within ±{REFERENCE_MAX:e}, the controller's input range"),
+                            ));
+                        }
+                    }
+                }
                 if ok && dur_ok {
-                    // Peak |ṙ| = 1.875·|Δ|/T and |r̈| = 5.774·|Δ|/T² must not overflow.
+                    // Peak |ṙ| = 1.875·|Δ|/T and |r̈| = (10/√3)·|Δ|/T² (spec §4.6's quintic).
                     let delta = (q.to - q.from).abs();
-                    let peak =
-                        (delta * 1.875 / q.duration).max(delta * 5.78 / q.duration / q.duration);
-                    if !peak.is_finite() {
+                    let rate = delta * 1.875 / q.duration;
+                    let accel = delta * (10.0 / 3f64.sqrt()) / q.duration / q.duration;
+                    if rate > REFERENCE_MAX || accel > REFERENCE_MAX || !accel.is_finite() {
                         errs.push(ScenarioError::value(
                             format!("{p}.duration"),
                             num(q.duration),
                             format!(
-                                "long enough that the move's peak rate and acceleration stay finite (|to - from| = {})",
-                                num(delta)
+                                "long enough that the peak rate 1.875·|to - from|/duration = {} and acceleration 5.77·|to - from|/duration² = {} are <= {REFERENCE_MAX:e}, the controller's input range",
+                                num(rate),
+                                num(accel)
                             ),
                         ));
                     }
