@@ -55,6 +55,16 @@ impl Signal {
 }
 
 impl References {
+    /// Only the position references z_d and (x_d, y_d) at time `t` [s] (the attitude fields
+    /// are left at 0): what the runner's fly-away check needs, without the attitude sines.
+    pub fn eval_position(&self, t: f64) -> Reference {
+        Reference {
+            z: self.z.eval(t),
+            xy: self.position.as_ref().map(|[x, y]| [x.eval(t), y.eval(t)]),
+            ..Default::default()
+        }
+    }
+
     /// The controller's reference at time `t` [s].
     pub fn eval(&self, t: f64) -> Reference {
         Reference {

@@ -586,7 +586,7 @@ pub fn run_law_with<C: ControlLaw>(
         if let Some(s) = check_state(
             &next,
             t1,
-            &cfg.references.eval(t1),
+            &cfg.references.eval_position(t1),
             &cfg.initial_state,
             limits,
         ) {
