@@ -6,7 +6,7 @@
 //! stage. After each accepted step the controller's post-step hook runs (discrete
 //! re-projection, spec §2.4) and the new state is checked (spec §2.10 step 11).
 
-use crate::closed_loop::{join, split, Capture, ClState, ClosedLoop, N_CL};
+use crate::closed_loop::{join, split, Capture, ClState, ClosedLoop};
 use crate::config::{ControllerConfig, IntegratorConfig, SimConfig};
 use crate::disturbance::PayloadSchedule;
 use crate::integrate::{rk4_step_with_k1, Dopri5};
@@ -616,9 +616,6 @@ pub fn run_law_with<C: ControlLaw>(
     }
     result
 }
-
-/// Length of the closed-loop state, re-exported for users of [`StepView`].
-pub const CLOSED_LOOP_LEN: usize = N_CL;
 
 #[cfg(test)]
 mod tests {
