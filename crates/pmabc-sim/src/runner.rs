@@ -634,7 +634,7 @@ mod tests {
     }
 
     fn state(i: usize, v: f64) -> ClState {
-        let mut x = [0.0; N_CL];
+        let mut x = [0.0; crate::closed_loop::N_CL];
         x[i] = v;
         x
     }
