@@ -732,3 +732,104 @@ fn projection_sets_follow_spec_2_4() {
         }
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// Fire-control hold (issue 7, docs/errata.md N6)
+// ---------------------------------------------------------------------------------------
+
+/// A plant probe whose flight stack asks for a hold.
+struct Holding(PlantProbe);
+
+impl Probe for Holding {
+    fn respond(
+        &mut self,
+        cmd: &pmabc_core::control::Command,
+    ) -> pmabc_core::control::PlantResponse {
+        self.0.respond(cmd)
+    }
+    fn truth(&self) -> Option<pmabc_core::control::Truth> {
+        self.0.truth()
+    }
+    fn hold_adaptation(&self) -> bool {
+        true
+    }
+}
+
+#[test]
+fn a_hold_request_stops_the_parameter_laws_and_nothing_else() {
+    // GIVEN a state away from equilibrium (tracking errors on every axis, so every update
+    // law moves) and every preset.
+    let p = VehicleParams::table1();
+    let x: PlantState = [
+        0.1, 0.2, -0.1, 0.1, 1.8, -0.3, 0.05, 0.4, -0.04, -0.3, 0.2, 0.1,
+    ];
+    let r = Reference {
+        z: Ref3::hold(2.0),
+        phi: Ref3 {
+            r: 0.1,
+            rd: 0.2,
+            rdd: -0.1,
+        },
+        theta: Ref3 {
+            r: -0.1,
+            rd: 0.1,
+            rdd: 0.3,
+        },
+        psi: Ref3::hold(0.3),
+        xy: None,
+    };
+    for preset in Preset::ALL {
+        let law = Pmabc::new(PmabcSettings::preset(preset, p)).unwrap();
+        let mut xc = law.initial_state();
+        xc[BETA_PHI] = 0.5 * p.ix;
+        xc[BETA_THETA] = 0.5 * p.iy;
+        xc[BETA_Z2] = 0.3;
+        let free = law.rhs(
+            1.0,
+            &Measurement { x },
+            &xc,
+            &r,
+            &mut PlantProbe::new(p, 0.5, x),
+        );
+        let held = law.rhs(
+            1.0,
+            &Measurement { x },
+            &xc,
+            &r,
+            &mut Holding(PlantProbe::new(p, 0.5, x)),
+        );
+        // THEN the command is the same (a hold changes what is learnt, not what is flown),
+        assert_eq!(held.cmd, free.cmd, "{preset:?}");
+        // the parameter derivatives are exactly zero while they were not without the hold,
+        let params: Vec<usize> = (BETA_PHI..BETA_PHI + 3)
+            .chain(BETA_THETA..BETA_THETA + 3)
+            .chain(BETA_PSI..BETA_PSI + 2)
+            .chain([BETA_Z2])
+            .collect();
+        assert!(
+            params
+                .iter()
+                .all(|&i| free.dxc[i] != 0.0 || i == BETA_PSI + 1),
+            "{preset:?}: a parameter does not adapt here, so the hold would prove nothing"
+        );
+        for &i in &params {
+            assert_eq!(held.dxc[i], 0.0, "{preset:?}: dxc[{i}]");
+        }
+        // and every other state (ϱ̂, χ̂, d̂, filters) moves exactly as without it.
+        for i in (0..NC).filter(|i| !params.contains(i)) {
+            assert_eq!(
+                held.dxc[i].to_bits(),
+                free.dxc[i].to_bits(),
+                "{preset:?}: dxc[{i}]"
+            );
+        }
+        assert!(
+            held.flags.contains(StatusFlags::ADAPTATION_HELD),
+            "{preset:?}"
+        );
+        assert!(
+            !free.flags.contains(StatusFlags::ADAPTATION_HELD),
+            "{preset:?}"
+        );
+    }
+}

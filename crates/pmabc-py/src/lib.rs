@@ -312,6 +312,7 @@ impl Controller {
         }
         let mut probe = FlightProbe {
             saturated: self.saturated,
+            ..FlightProbe::default()
         };
         let out = self
             .ctl

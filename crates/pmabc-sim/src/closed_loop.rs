@@ -74,6 +74,7 @@ struct SimProbe<'a> {
     m_p: f64,
     x: &'a PlantState,
     ext: &'a ExternalInputs,
+    hold: bool,
     out: Option<(PlantState, [f64; 4], bool)>,
 }
 
@@ -99,6 +100,9 @@ impl Probe for SimProbe<'_> {
     fn truth(&self) -> Option<Truth> {
         Some(Truth::from_vehicle(self.vehicle, self.m_p))
     }
+    fn hold_adaptation(&self) -> bool {
+        self.hold
+    }
 }
 
 /// The closed-loop system for one control law.
@@ -111,6 +115,9 @@ pub struct ClosedLoop<'a, C: ControlLaw> {
     mixer: Mixer,
     /// Payload mass held over the current step [kg] (set by the runner at each step start).
     pub m_p: f64,
+    /// Whether the fire control asks to hold the estimates over the current step (set by the
+    /// runner at each step start, like `m_p`).
+    pub hold: bool,
 }
 
 impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
@@ -122,6 +129,7 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             coeffs: cfg.vehicle.coeffs(),
             mixer: Mixer::new(&cfg.vehicle, cfg.omega_phi_def),
             m_p: cfg.disturbances.payload_initial,
+            hold: false,
         }
     }
 
@@ -140,6 +148,7 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             m_p: self.m_p,
             x: &p,
             ext: &ext,
+            hold: self.hold,
             out: None,
         };
         let out = self

@@ -124,6 +124,11 @@ pub struct Disturbances {
     pub payload_initial: f64,
     /// User force/torque injections.
     pub injections: Vec<Injection>,
+    /// Fire-control hold [s]: when given, the flight stack, which fires the gun itself, asks
+    /// the controller to hold its parameter estimates from each shot's start until this long
+    /// after the pulse ends ([`pmabc_core::control::Probe::hold_adaptation`]; docs/errata.md
+    /// N6). Absent: no hold (the paper).
+    pub fire_hold: Option<f64>,
     /// User disturbance models (library API; not expressible in scenario files).
     pub custom: CustomDisturbances,
 }

@@ -109,6 +109,48 @@ impl PayloadSchedule {
     }
 }
 
+/// The fire-control hold windows `[t_r, t_r + T_r + hold]` of every shot, merged where they
+/// overlap and walked with a cursor, since the runner asks at increasing step times only.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct HoldSchedule {
+    windows: Vec<(f64, f64)>,
+    next: usize,
+}
+
+impl HoldSchedule {
+    /// The windows of a run's shots (none when `fire_hold` is absent).
+    pub fn new(d: &Disturbances) -> Self {
+        let Some(hold) = d.fire_hold else {
+            return Self::default();
+        };
+        let mut w: Vec<(f64, f64)> = d
+            .recoil
+            .iter()
+            .map(|r| (r.t0, r.t0 + r.width + hold))
+            .collect();
+        w.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut windows: Vec<(f64, f64)> = Vec::with_capacity(w.len());
+        for (a, b) in w {
+            match windows.last_mut() {
+                Some(last) if a <= last.1 => last.1 = last.1.max(b),
+                _ => windows.push((a, b)),
+            }
+        }
+        Self { windows, next: 0 }
+    }
+
+    /// Whether the estimates are held during the step starting at `t` [s]; `t` must not
+    /// decrease from one call to the next.
+    pub fn held_at(&mut self, t: f64) -> bool {
+        while self.next < self.windows.len() && self.windows[self.next].1 < t {
+            self.next += 1;
+        }
+        self.windows
+            .get(self.next)
+            .is_some_and(|&(a, b)| a <= t && t <= b)
+    }
+}
+
 impl Disturbances {
     /// Everything acting on the plant at stage time `t` [s] in plant state `x`.
     pub fn external(&self, v: &VehicleParams, x: &PlantState, t: f64) -> ExternalInputs {
@@ -151,6 +193,40 @@ impl Disturbances {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn shot(t0: f64, width: f64) -> Recoil {
+        Recoil {
+            t0,
+            width,
+            severity: 1.0,
+            axes: RecoilAxes::Both,
+            translational: false,
+        }
+    }
+
+    #[test]
+    fn hold_windows_cover_each_shot_and_its_settle_time_and_merge_overlaps() {
+        // GIVEN shots at 1 s and 5 s (10 ms pulses) and one at 1.2 s whose window overlaps
+        // the first, listed out of order, with a 0.3 s hold.
+        let d = Disturbances {
+            recoil: vec![shot(5.0, 0.01), shot(1.0, 0.01), shot(1.2, 0.01)],
+            fire_hold: Some(0.3),
+            ..Default::default()
+        };
+        let mut h = HoldSchedule::new(&d);
+        // THEN the windows are [1, 1.51] (merged) and [5, 5.31], closed at both ends.
+        let expect = |t: f64| (1.0..=1.51).contains(&t) || (5.0..=5.31).contains(&t);
+        for k in 0..70_000u64 {
+            let t = k as f64 * 1e-4;
+            assert_eq!(h.held_at(t), expect(t), "t = {t}");
+        }
+        // Without `fire_hold` nothing is ever held.
+        let mut none = HoldSchedule::new(&Disturbances {
+            fire_hold: None,
+            ..d
+        });
+        assert!(!(0..100).any(|k| none.held_at(k as f64 * 0.1)));
+    }
 
     #[test]
     fn recoil_impulse_is_severity_times_delta_omega() {

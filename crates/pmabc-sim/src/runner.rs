@@ -8,7 +8,7 @@
 
 use crate::closed_loop::{join, split, Capture, ClState, ClosedLoop};
 use crate::config::{ControllerConfig, IntegratorConfig, SimConfig};
-use crate::disturbance::PayloadSchedule;
+use crate::disturbance::{HoldSchedule, PayloadSchedule};
 use crate::integrate::{rk4_step_with_k1, Dopri5};
 use pmabc_core::control::settings::SettingsError;
 use pmabc_core::control::{
@@ -495,6 +495,7 @@ pub fn run_law_with<C: ControlLaw>(
         &cfg.disturbances.payload,
         dt,
     );
+    let mut holds = HoldSchedule::new(&cfg.disturbances);
     let mut cl = ClosedLoop::new(cfg, law);
     let mut x = join(&cfg.initial_state, &law.initial_state());
     let mut dopri = match cfg.integrator {
@@ -548,6 +549,7 @@ pub fn run_law_with<C: ControlLaw>(
     loop {
         let t = k as f64 * dt;
         cl.m_p = schedule.mass_at_step(k);
+        cl.hold = holds.held_at(t);
         let (k1, cap) = cl.eval(t, &x);
         flags |= cap.flags;
         let bad = check_command(&cap.cmd, t, limits, mixer.as_ref());
@@ -593,6 +595,7 @@ pub fn run_law_with<C: ControlLaw>(
             // Observe the failing state as far as it is finite so the log shows the divergence.
             if s.time().is_some() && next.iter().all(|v| v.is_finite()) {
                 cl.m_p = schedule.mass_at_step(k);
+                cl.hold = holds.held_at(t1);
                 let (_, cap) = cl.eval(t1, &next);
                 if cap.cmd.u.iter().all(|v| v.is_finite()) && cap.cmd.omega_phi.is_finite() {
                     // Not observed when an output would not be finite; the status stands.

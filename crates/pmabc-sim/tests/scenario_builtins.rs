@@ -98,6 +98,7 @@ fn s1_is_the_default_study_of_spec_4_1() {
             ],
             payload_initial: 0.0,
             injections: vec![],
+            fire_hold: None,
             custom: Default::default(),
         }
     );

@@ -145,14 +145,24 @@ pub trait Probe {
     fn respond(&mut self, cmd: &Command) -> PlantResponse;
     /// The truth at this instant, if this probe has it.
     fn truth(&self) -> Option<Truth>;
+    /// Whether the flight stack asks the law to hold its parameter estimates at this instant
+    /// (e.g. while its own gun fires: an impulsive torque that is not in the model would
+    /// otherwise be learnt as a parameter error; issue 7, docs/errata.md N6). Disturbance
+    /// estimators keep running. Default: never.
+    fn hold_adaptation(&self) -> bool {
+        false
+    }
 }
 
-/// The probe of flight code: no truth, no plant accelerations, and a saturation flag that the
-/// caller may set from its actuator feedback.
+/// The probe of flight code: no truth, no plant accelerations, a saturation flag that the
+/// caller may set from its actuator feedback, and a hold request it may set around the events
+/// it commands itself (a shot).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FlightProbe {
     /// Whether the actuators currently saturate.
     pub saturated: bool,
+    /// Whether the parameter estimates are to be held (see [`Probe::hold_adaptation`]).
+    pub hold_adaptation: bool,
 }
 
 impl Probe for FlightProbe {
@@ -164,6 +174,9 @@ impl Probe for FlightProbe {
     }
     fn truth(&self) -> Option<Truth> {
         None
+    }
+    fn hold_adaptation(&self) -> bool {
+        self.hold_adaptation
     }
 }
 
@@ -285,6 +298,12 @@ impl<C: ControlLaw> Discrete<C> {
     /// Tell the law whether the actuators saturate (for adaptation freeze, spec §6.6).
     pub fn set_saturated(&mut self, saturated: bool) {
         self.probe.saturated = saturated;
+    }
+
+    /// Ask the law to hold its parameter estimates (e.g. from the trigger pull until the
+    /// recoil transient has settled; [`Probe::hold_adaptation`]) or release them.
+    pub fn set_hold_adaptation(&mut self, hold: bool) {
+        self.probe.hold_adaptation = hold;
     }
 
     /// One control period of length `dt` [s]: evaluate the law at the current state, apply

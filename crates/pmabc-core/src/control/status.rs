@@ -28,8 +28,11 @@ impl StatusFlags {
     /// An oracle sign or acceleration was configured but no truth was supplied; the term was
     /// disabled.
     pub const ORACLE_MISSING: Self = Self(1 << 8);
+    /// The parameter estimates were held at the flight stack's request (a shot being fired,
+    /// [`crate::control::Probe::hold_adaptation`]); the disturbance estimators kept running.
+    pub const ADAPTATION_HELD: Self = Self(1 << 9);
 
-    const NAMES: [(Self, &'static str); 9] = [
+    const NAMES: [(Self, &'static str); 10] = [
         (Self::PROJECTION_ACTIVE, "projection_active"),
         (Self::REPROJECTED, "reprojected"),
         (Self::SATURATED, "saturated"),
@@ -39,6 +42,7 @@ impl StatusFlags {
         (Self::NONFINITE_INPUT, "nonfinite_input"),
         (Self::NONFINITE_OUTPUT, "nonfinite_output"),
         (Self::ORACLE_MISSING, "oracle_missing"),
+        (Self::ADAPTATION_HELD, "adaptation_held"),
     ];
 
     /// True when every flag of `other` is set.

@@ -493,6 +493,12 @@ impl Scenario {
             "[kg] payload mass at t = 0 (>= 0).",
             true,
         );
+        o.kv(
+            "fire_hold",
+            &fmt_f64(e.fire_hold.unwrap_or(0.3)),
+            "[s] fire-control hold (>= 0): the parameter estimates are held from each shot's start until this long after its pulse ends (docs/errata.md N6). Absent: no hold.",
+            e.fire_hold.is_some(),
+        );
         let evs: Vec<(PayloadSpec, bool)> = if e.payload.is_empty() {
             vec![(PayloadSpec { t: 2.0, mass: 1.0 }, false)]
         } else {

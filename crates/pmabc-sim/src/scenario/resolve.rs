@@ -736,6 +736,15 @@ impl Scenario {
                 "finite and >= 0 kg",
             ));
         }
+        if let Some(h) = e.fire_hold {
+            if !(h.is_finite() && h >= 0.0) {
+                errs.push(ScenarioError::value(
+                    "events.fire_hold",
+                    num(h),
+                    "finite and >= 0 s, or absent for no hold",
+                ));
+            }
+        }
         let mut payload = Vec::new();
         for (i, ev) in e.payload.iter().enumerate() {
             let p = format!("events.payload[{i}]");
@@ -786,6 +795,7 @@ impl Scenario {
             payload,
             payload_initial: e.payload_initial,
             injections,
+            fire_hold: e.fire_hold,
             custom: Default::default(),
         }
     }

@@ -412,6 +412,11 @@ pub struct EventSpec {
     /// Payload changes, strictly increasing in `t`.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub payload: Vec<PayloadSpec>,
+    /// Fire-control hold [s] (>= 0): the flight stack asks the controller to hold its
+    /// parameter estimates from each shot's start until this long after the pulse ends.
+    /// Absent: no hold (the paper; docs/errata.md N6).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fire_hold: Option<f64>,
 }
 
 /// From step round(t/dt) on, the payload mass is `mass` (spec §4.4).
