@@ -756,7 +756,7 @@ impl Probe for Holding {
 }
 
 #[test]
-fn a_hold_request_stops_the_parameter_laws_and_nothing_else() {
+fn a_hold_request_freezes_every_adaptive_estimate_and_nothing_else() {
     // GIVEN a state away from equilibrium (tracking errors on every axis, so every update
     // law moves) and every preset.
     let p = VehicleParams::table1();
@@ -778,6 +778,8 @@ fn a_hold_request_stops_the_parameter_laws_and_nothing_else() {
         psi: Ref3::hold(0.3),
         xy: None,
     };
+    // The adaptive estimates (spec §6.6's freeze set); the rest are filters.
+    let adaptive: Vec<usize> = (BETA_PHI..=D_HAT + 2).collect();
     for preset in Preset::ALL {
         let law = Pmabc::new(PmabcSettings::preset(preset, p)).unwrap();
         let mut xc = law.initial_state();
@@ -800,23 +802,19 @@ fn a_hold_request_stops_the_parameter_laws_and_nothing_else() {
         );
         // THEN the command is the same (a hold changes what is learnt, not what is flown),
         assert_eq!(held.cmd, free.cmd, "{preset:?}");
-        // the parameter derivatives are exactly zero while they were not without the hold,
-        let params: Vec<usize> = (BETA_PHI..BETA_PHI + 3)
+        // every β̂ moved without the hold (else the hold would prove nothing here) …
+        let params = (BETA_PHI..BETA_PHI + 3)
             .chain(BETA_THETA..BETA_THETA + 3)
-            .chain(BETA_PSI..BETA_PSI + 2)
-            .chain([BETA_Z2])
-            .collect();
-        assert!(
-            params
-                .iter()
-                .all(|&i| free.dxc[i] != 0.0 || i == BETA_PSI + 1),
-            "{preset:?}: a parameter does not adapt here, so the hold would prove nothing"
-        );
-        for &i in &params {
+            .chain([BETA_PSI, BETA_Z2]);
+        for i in params {
+            assert_ne!(free.dxc[i], 0.0, "{preset:?}: dxc[{i}] does not move");
+        }
+        // … and with it every adaptive derivative is exactly zero,
+        for &i in &adaptive {
             assert_eq!(held.dxc[i], 0.0, "{preset:?}: dxc[{i}]");
         }
-        // and every other state (ϱ̂, χ̂, d̂, filters) moves exactly as without it.
-        for i in (0..NC).filter(|i| !params.contains(i)) {
+        // while every filter state moves exactly as without it.
+        for i in (0..NC).filter(|i| !adaptive.contains(i)) {
             assert_eq!(
                 held.dxc[i].to_bits(),
                 free.dxc[i].to_bits(),

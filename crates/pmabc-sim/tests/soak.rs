@@ -8,13 +8,15 @@
 //! `cargo test --release -p pmabc-sim --test soak -- --ignored --nocapture`;
 //! `PMABC_SOAK_SCENARIO=file.toml` flies another one-hour file through the same checks.
 //!
-//! Result when written (issue 7): bounded (every state quantity flat from window to window),
-//! M8 at every step (max f = 0), but the no-drift check **fails** on β̂_θ1: its error envelope
-//! grows from 6.3e-3 (the first window) to 1.19e-2 (the last), by +21, +31, +10, +5 and +2.5 %
-//! per window, towards the projection radius β_M = 1.28e-2. The recoil shots drive it: the
-//! same file without them keeps every envelope flat (β̂_θ1 within 1.9e-4 of I_y, and every
-//! estimate at its true value to 5 digits at the end), while without the payload events it
-//! drifts alike.
+//! Result (issue 7, `corrected`, 583 s wall on a loaded 2-core machine): passes. Bounded
+//! (every state quantity flat from window to window), M8 at every step (max f = 0), and flat
+//! envelopes: β̂_θ1 within 3.63e-4 (first window) … 3.70e-4 (last) of I_y, β̂_φ1 within
+//! 1.72e-4, every estimate at its true value to 3 digits at the end; `practical` alike
+//! (PMABC_SOAK_SCENARIO with preset = "practical": β̂_θ1 4.52e-4 → 4.52e-4). This needs the
+//! file's `events.fire_hold = 0.3`, the flight stack's hold of the adaptive estimates around
+//! each shot (docs/errata.md N6). Without it the check fails on β̂_θ1, whose error envelope
+//! grows from 6.3e-3 to 1.19e-2 towards the projection radius β_M = 1.28e-2: the recoil
+//! pulses wind ϱ̂ up and its unwinding drags β̂₁ along the unidentifiable β₁ϱ direction.
 
 // Index loops mirror the estimate and state subscripts.
 #![allow(clippy::needless_range_loop)]

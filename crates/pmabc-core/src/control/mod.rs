@@ -145,10 +145,12 @@ pub trait Probe {
     fn respond(&mut self, cmd: &Command) -> PlantResponse;
     /// The truth at this instant, if this probe has it.
     fn truth(&self) -> Option<Truth>;
-    /// Whether the flight stack asks the law to hold its parameter estimates at this instant
-    /// (e.g. while its own gun fires: an impulsive torque that is not in the model would
-    /// otherwise be learnt as a parameter error; issue 7, docs/errata.md N6). Disturbance
-    /// estimators keep running. Default: never.
+    /// Whether the flight stack asks the law to hold its adaptive estimates at this instant
+    /// (e.g. from the trigger pull of its own gun until the recoil transient has settled: an
+    /// impulsive torque that is not in the model would otherwise be learnt as a parameter
+    /// error; issue 7, docs/errata.md N6). The held set is the one frozen under saturation
+    /// (spec §6.6): every β̂, ϱ̂, χ̂, d̂ and the mass estimate; filters keep running.
+    /// Default: never.
     fn hold_adaptation(&self) -> bool {
         false
     }
@@ -161,7 +163,7 @@ pub trait Probe {
 pub struct FlightProbe {
     /// Whether the actuators currently saturate.
     pub saturated: bool,
-    /// Whether the parameter estimates are to be held (see [`Probe::hold_adaptation`]).
+    /// Whether the adaptive estimates are to be held (see [`Probe::hold_adaptation`]).
     pub hold_adaptation: bool,
 }
 
@@ -300,7 +302,7 @@ impl<C: ControlLaw> Discrete<C> {
         self.probe.saturated = saturated;
     }
 
-    /// Ask the law to hold its parameter estimates (e.g. from the trigger pull until the
+    /// Ask the law to hold its adaptive estimates (e.g. from the trigger pull until the
     /// recoil transient has settled; [`Probe::hold_adaptation`]) or release them.
     pub fn set_hold_adaptation(&mut self, hold: bool) {
         self.probe.hold_adaptation = hold;

@@ -460,13 +460,15 @@ impl ControlLaw for Pmabc {
         let (bd_z, w_dot, yf_dot, f_z) = self.alt.adapt(&a_in, &a_law, accel[3], m_truth);
         flags |= f_r | f_p | f_y | f_z;
 
-        let freeze = resp.saturated && s.freeze_on_saturation;
-        flags.set_if(freeze, StatusFlags::ADAPTATION_FROZEN);
-        // A hold request (a shot, docs/errata.md N6) stops the parameter laws only: β̂ are
-        // constants of the vehicle that an impulsive unmodelled torque must not move, while
-        // ϱ̂, χ̂ and d̂ exist to follow disturbances and keep running.
-        let hold = !freeze && probe.hold_adaptation();
+        let saturated = resp.saturated && s.freeze_on_saturation;
+        flags.set_if(saturated, StatusFlags::ADAPTATION_FROZEN);
+        // A hold request (a shot, docs/errata.md N6) freezes the same set as saturation: the
+        // β̂ and also ϱ̂, χ̂, d̂. Holding β̂ alone is not enough: ϱ̂ winds up on the impulse,
+        // and as only the product β₁ϱ is identifiable (spec §6.5) its unwinding drags β̂₁
+        // along with it (the one-hour soak drifts alike with a β̂-only hold).
+        let hold = probe.hold_adaptation();
         flags.set_if(hold, StatusFlags::ADAPTATION_HELD);
+        let freeze = saturated || hold;
         if !freeze {
             dxc[BETA_PHI..BETA_PHI + 3].copy_from_slice(&bd_r);
             dxc[RHO_PHI] = dr_r.rho;
@@ -480,12 +482,6 @@ impl ControlLaw for Pmabc {
             dxc[D_HAT] = dr_r.d;
             dxc[D_HAT + 1] = dr_p.d;
             dxc[D_HAT + 2] = dr_y.d;
-            if hold {
-                dxc[BETA_PHI..BETA_PHI + 3].fill(0.0);
-                dxc[BETA_THETA..BETA_THETA + 3].fill(0.0);
-                dxc[BETA_PSI..BETA_PSI + 2].fill(0.0);
-                dxc[BETA_Z2] = 0.0;
-            }
         }
         dxc[MASS_W] = w_dot;
         dxc[MASS_YF] = yf_dot;

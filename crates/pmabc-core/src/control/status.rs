@@ -28,8 +28,8 @@ impl StatusFlags {
     /// An oracle sign or acceleration was configured but no truth was supplied; the term was
     /// disabled.
     pub const ORACLE_MISSING: Self = Self(1 << 8);
-    /// The parameter estimates were held at the flight stack's request (a shot being fired,
-    /// [`crate::control::Probe::hold_adaptation`]); the disturbance estimators kept running.
+    /// The adaptive estimates were held at the flight stack's request (a shot being fired,
+    /// [`crate::control::Probe::hold_adaptation`]).
     pub const ADAPTATION_HELD: Self = Self(1 << 9);
 
     const NAMES: [(Self, &'static str); 10] = [
