@@ -74,11 +74,14 @@ struct SimProbe<'a> {
     m_p: f64,
     x: &'a PlantState,
     ext: &'a ExternalInputs,
+    /// The held command of sample-and-hold mode: the plant gets it whatever the law asks.
+    held: Option<Command>,
     out: Option<(PlantState, [f64; 4], bool)>,
 }
 
 impl Probe for SimProbe<'_> {
     fn respond(&mut self, cmd: &Command) -> PlantResponse {
+        let cmd = self.held.as_ref().unwrap_or(cmd);
         let a = self.actuator.apply(self.mixer, &cmd.u);
         let d = plant::derivative(
             self.coeffs,
@@ -111,6 +114,25 @@ pub struct ClosedLoop<'a, C: ControlLaw> {
     mixer: Mixer,
     /// Payload mass held over the current step [kg] (set by the runner at each step start).
     pub m_p: f64,
+    /// Wind and sensor values held over the current step (set by the runner at each step
+    /// start; all `None` without wind and sensors).
+    pub env: Environment,
+}
+
+/// What the runner holds over one step for the wind and sensor models (crate::wind,
+/// crate::sensors), next to the payload mass.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Environment {
+    /// Wind velocity w [m/s] (inertial) held over the step; the drag uses each stage's v − w.
+    pub wind: Option<[f64; 3]>,
+    /// Measurement offset (noise + bias) added to each stage's true state for the controller.
+    pub offset: Option<PlantState>,
+    /// A held measurement the controller sees at every stage instead of the state (latency,
+    /// sample-and-hold).
+    pub measured: Option<PlantState>,
+    /// A held command the plant gets at every stage instead of the controller's (zero-order
+    /// hold of sample-and-hold mode); the controller's state still integrates at every stage.
+    pub command: Option<Command>,
 }
 
 impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
@@ -122,6 +144,7 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             coeffs: cfg.vehicle.coeffs(),
             mixer: Mixer::new(&cfg.vehicle, cfg.omega_phi_def),
             m_p: cfg.disturbances.payload_initial,
+            env: Environment::default(),
         }
     }
 
@@ -129,7 +152,25 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
     pub fn eval(&self, t: f64, x: &ClState) -> (ClState, Capture) {
         let (p, c) = split(x);
         let reference = self.cfg.references.eval(t);
-        let ext = self.cfg.disturbances.external(&self.cfg.vehicle, &p, t);
+        let mut ext = self.cfg.disturbances.external(&self.cfg.vehicle, &p, t);
+        if let (Some(w), Some(model)) = (&self.env.wind, &self.cfg.wind) {
+            let (f, tq) = model.force_torque(&p, w);
+            for i in 0..3 {
+                ext.force[i] += f[i];
+                ext.torque[i] += tq[i];
+            }
+        }
+        let meas = match (&self.env.measured, &self.env.offset) {
+            (Some(m), _) => *m,
+            (None, Some(o)) => {
+                let mut m = p;
+                for i in 0..NX {
+                    m[i] += o[i];
+                }
+                m
+            }
+            (None, None) => p,
+        };
         let mut probe = SimProbe {
             coeffs: &self.coeffs,
             vehicle: &self.cfg.vehicle,
@@ -140,11 +181,12 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             m_p: self.m_p,
             x: &p,
             ext: &ext,
+            held: self.env.command,
             out: None,
         };
-        let out = self
+        let mut out = self
             .law
-            .rhs(t, &Measurement { x: p }, &c, &reference, &mut probe);
+            .rhs(t, &Measurement { x: meas }, &c, &reference, &mut probe);
         // Every law calls `respond` exactly once; if one did not, the plant still sees the
         // command (applied here) so the loop stays closed.
         let (pd, u_applied, saturated) = match probe.out {
@@ -154,6 +196,10 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
                 probe.out.unwrap_or(([0.0; NX], out.cmd.u, false))
             }
         };
+        if let Some(h) = self.env.command {
+            // Zero-order hold: what flies (and is logged and checked) is the held command.
+            out.cmd = h;
+        }
         let cap = Capture {
             cmd: out.cmd,
             u_applied,

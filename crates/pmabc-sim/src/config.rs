@@ -279,6 +279,11 @@ pub struct SimConfig {
     pub initial_state: PlantState,
     /// The health checks that stop the run.
     pub limits: Limits,
+    /// Wind acting on the vehicle ([`crate::wind`]); `None`: still air, no cost.
+    pub wind: Option<crate::wind::Wind>,
+    /// Sensor noise, latency and sample-and-hold ([`crate::sensors`]); `None`: the controller
+    /// measures the true state in continuous time.
+    pub sensors: Option<crate::sensors::SensorConfig>,
 }
 
 impl SimConfig {

@@ -20,5 +20,7 @@ pub mod output;
 pub mod reference;
 pub mod runner;
 pub mod scenario;
+pub mod sensors;
 pub mod study;
 pub mod sweep;
+pub mod wind;

@@ -507,6 +507,14 @@ pub fn run_law_with<C: ControlLaw>(
     let mixer = limits
         .rotor_speed
         .map(|_| Mixer::new(&cfg.vehicle, cfg.omega_phi_def));
+    let mut wind = cfg
+        .wind
+        .as_ref()
+        .map(|w| crate::wind::WindState::new(w, dt, cfg.seed));
+    let mut sensors = cfg
+        .sensors
+        .as_ref()
+        .map(|s| crate::sensors::Sensors::new(s, dt, cfg.seed));
     let mut flags = StatusFlags::NONE;
     let mut status = ExitStatus::Ok;
     let mut k = 0u64;
@@ -548,7 +556,19 @@ pub fn run_law_with<C: ControlLaw>(
     loop {
         let t = k as f64 * dt;
         cl.m_p = schedule.mass_at_step(k);
+        // Wind and sensors advance once per step and are held over its stages (crate::wind,
+        // crate::sensors); in sample-and-hold mode the command of a sample step is latched.
+        if let Some(w) = wind.as_mut() {
+            cl.env.wind = Some(w.advance(t));
+        }
+        let latch = match sensors.as_mut() {
+            Some(s) => s.begin_step(k, &split(&x).0, &mut cl.env),
+            None => false,
+        };
         let (k1, cap) = cl.eval(t, &x);
+        if latch {
+            cl.env.command = Some(cap.cmd);
+        }
         flags |= cap.flags;
         let bad = check_command(&cap.cmd, t, limits, mixer.as_ref());
         // A non-finite command is not observed, so logs and metrics stay finite.

@@ -35,6 +35,7 @@
 //! assert_eq!(err.errors[0].message, "vehicle.m_o = -1 is not allowed (must be finite and > 0)");
 //! ```
 
+pub mod env;
 pub mod error;
 mod print;
 mod resolve;

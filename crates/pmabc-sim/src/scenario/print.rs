@@ -249,6 +249,7 @@ impl Scenario {
         self.print_events(&mut o);
         self.print_references(&mut o);
         self.print_controller(&mut o);
+        o.s.push_str(&self.sensors_toml());
         o.s
     }
 
@@ -482,6 +483,7 @@ impl Scenario {
                 on,
             );
         }
+        o.s.push_str(&self.wind_toml());
     }
 
     fn print_events(&self, o: &mut Out) {

@@ -366,6 +366,8 @@ impl Scenario {
             self.check_initial_distance(&initial_state, &references, &limits, &mut errs);
         }
         let controller = self.check_controller(&mut errs);
+        let wind = self.check_wind(&mut errs);
+        let sensors = self.check_sensors(&controller, &mut errs);
         if !errs.is_empty() {
             return Err(ScenarioErrors::new(errs));
         }
@@ -391,6 +393,8 @@ impl Scenario {
             seed: self.seed,
             initial_state,
             limits,
+            wind,
+            sensors,
         })
     }
 

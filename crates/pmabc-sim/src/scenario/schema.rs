@@ -120,6 +120,9 @@ pub struct Scenario {
     pub references: ReferenceSpec,
     /// The controller.
     pub controller: ControllerSpec,
+    /// Sensor noise, latency and controller rate ([`super::env`]); absent: the true state.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensors: Option<super::env::SensorSpec>,
 }
 
 impl Default for Scenario {
@@ -140,6 +143,7 @@ impl Default for Scenario {
             events: EventSpec::default(),
             references: ReferenceSpec::default(),
             controller: ControllerSpec::default(),
+            sensors: None,
         }
     }
 }
@@ -321,6 +325,9 @@ pub struct DisturbanceSpec {
     /// User force/torque windows.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub injection: Vec<InjectionSpec>,
+    /// Wind and drag ([`super::env`]); absent: still air.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wind: Option<super::env::WindSpec>,
 }
 
 /// Eq. (45): ϱᵢ(t) = aᵢ·sin(ω t + phase), added to φ̈, θ̈, ψ̈.
