@@ -1,0 +1,207 @@
+//! Sensors: noise and bias statistics, latency, sample-and-hold, the oracle check and a noisy
+//! closed-loop run with the practical preset.
+
+use pmabc_core::control::Preset;
+use pmabc_core::model::idx;
+use pmabc_sim::config::SimConfig;
+use pmabc_sim::runner::{run, Observer, StepView};
+use pmabc_sim::scenario::{load, Overrides};
+use pmabc_sim::sensors::{Channel, SensorConfig, Sensors};
+
+fn attitude_only(ch: Channel) -> SensorConfig {
+    SensorConfig {
+        groups: [
+            Channel::default(),
+            Channel::default(),
+            ch,
+            Channel::default(),
+        ],
+        ..Default::default()
+    }
+}
+
+#[test]
+fn white_noise_has_the_configured_standard_deviation() {
+    let cfg = attitude_only(Channel {
+        noise: 0.01,
+        ..Default::default()
+    });
+    let mut s = Sensors::new(&cfg, 1e-3, 3);
+    let n = 100_000;
+    let (mut sum, mut sum2) = (0.0, 0.0);
+    for _ in 0..n {
+        let y = s.measure(&[0.0; 12]);
+        // Only the attitude group is touched.
+        assert_eq!(y[idx::X], 0.0);
+        assert_eq!(y[idx::DPHI], 0.0);
+        sum += y[idx::THETA];
+        sum2 += y[idx::THETA] * y[idx::THETA];
+    }
+    let mean = sum / n as f64;
+    let sd = (sum2 / n as f64 - mean * mean).sqrt();
+    // The sample sd of n Gaussians has relative sd 1/√(2n) = 0.22 %; tolerance 4 of those.
+    let tol = 4.0 / (2.0 * n as f64).sqrt();
+    assert!((sd / 0.01 - 1.0).abs() < tol, "{sd}");
+    assert!(mean.abs() < 4.0 * 0.01 / (n as f64).sqrt(), "{mean}");
+}
+
+#[test]
+fn bias_random_walk_variance_grows_as_sigma_b_squared_t() {
+    // An ensemble of m independent walks (one per seed), sampled every 1 ms from b₀ = 0.5:
+    // E b(t) = b₀ and Var b(t) = σ_b² t. The sample variance of m Gaussians has relative sd
+    // √(2/m) = 3.2 % for m = 2000; tolerance 4 of those.
+    let sigma_b = 0.2;
+    let cfg = attitude_only(Channel {
+        bias_walk: sigma_b,
+        bias: 0.5,
+        ..Default::default()
+    });
+    let m = 2000;
+    let checks = [250usize, 1000];
+    let mut acc = [[0.0f64; 2]; 2];
+    for seed in 0..m {
+        let mut s = Sensors::new(&cfg, 1e-3, seed);
+        for k in 1..=1000 {
+            s.measure(&[0.0; 12]);
+            for (c, &at) in checks.iter().enumerate() {
+                if k == at {
+                    let b = s.bias()[idx::PHI];
+                    acc[c][0] += b;
+                    acc[c][1] += b * b;
+                }
+            }
+        }
+    }
+    for (c, &at) in checks.iter().enumerate() {
+        let t = at as f64 * 1e-3;
+        let mean = acc[c][0] / m as f64;
+        let var = acc[c][1] / m as f64 - mean * mean;
+        let expect = sigma_b * sigma_b * t;
+        assert!(
+            (var / expect - 1.0).abs() < 4.0 * (2.0 / m as f64).sqrt(),
+            "t = {t}: {var} vs {expect}"
+        );
+        assert!((mean - 0.5).abs() < 4.0 * expect.sqrt() / (m as f64).sqrt());
+    }
+}
+
+#[test]
+fn latency_delays_the_measurement_by_exactly_n_samples() {
+    for n in [0usize, 1, 3] {
+        let cfg = SensorConfig {
+            latency: n,
+            ..Default::default()
+        };
+        let mut s = Sensors::new(&cfg, 1e-3, 0);
+        for j in 0..10usize {
+            let mut x = [0.0; 12];
+            x[idx::Z] = j as f64;
+            let y = s.measure(&x);
+            // Sample j sees sample j − N (sample 0 before N samples exist).
+            assert_eq!(y[idx::Z], j.saturating_sub(n) as f64, "N = {n}, j = {j}");
+        }
+    }
+}
+
+fn s1_with(extra: &str, preset: Option<Preset>, duration: f64) -> Result<SimConfig, String> {
+    let src = pmabc_sim::scenario::builtin("S1").unwrap().source;
+    let text = format!("{src}\n{extra}");
+    let o = Overrides {
+        duration: Some(duration),
+        preset,
+        ..Default::default()
+    };
+    load(&text, "test", &o)
+        .map(|l| l.config)
+        .map_err(|e| e.to_string())
+}
+
+/// Records the applied command, the attitude errors and the true state at every step.
+#[derive(Default)]
+struct Trace {
+    u: Vec<[f64; 4]>,
+    err2: f64,
+    n: usize,
+    max_abs: f64,
+}
+
+impl Observer for Trace {
+    fn observe(&mut self, v: &StepView<'_>) {
+        self.u.push(v.cap.cmd.u);
+        let e = [
+            v.x[idx::PHI] - v.cap.att_ref[0].r,
+            v.x[idx::THETA] - v.cap.att_ref[1].r,
+            v.x[idx::PSI] - v.cap.att_ref[2].r,
+        ];
+        self.err2 += e.iter().map(|x| x * x).sum::<f64>();
+        self.n += 1;
+        self.max_abs = v.x.iter().fold(self.max_abs, |m, x| m.max(x.abs()));
+    }
+}
+
+fn traced(cfg: &SimConfig) -> (pmabc_sim::runner::RunResult, Trace) {
+    let mut t = Trace::default();
+    let r = {
+        let mut o: [&mut dyn Observer; 1] = [&mut t];
+        run(cfg, &mut o).unwrap()
+    };
+    (r, t)
+}
+
+#[test]
+fn sample_and_hold_holds_the_command_over_each_period() {
+    // 1 kHz controller on dt = 0.1 ms: M = 10 steps per sample, no noise.
+    let cfg = s1_with("[sensors]\nrate_hz = 1000.0\n", None, 0.2).unwrap();
+    let (r, t) = traced(&cfg);
+    assert!(r.status.is_ok(), "{}", r.status);
+    let mut changes = 0;
+    for k in 1..t.u.len() {
+        if k % 10 == 0 {
+            changes += usize::from(t.u[k] != t.u[k - 1]);
+        } else {
+            assert_eq!(t.u[k], t.u[k - 1], "step {k} is inside a hold period");
+        }
+    }
+    // The references move, so (nearly) every sample brings a new command.
+    assert!(changes >= 190, "{changes}");
+}
+
+#[test]
+fn the_oracle_acceleration_is_refused_with_noisy_sensors() {
+    let e = s1_with("[sensors]\nrate = { noise = 0.01 }\n", None, 1.0).unwrap_err();
+    assert!(
+        e.contains("controller.switches.accel") && e.contains("dirty_derivative"),
+        "{e}"
+    );
+    // The dirty derivative (practical) is accepted; so is the oracle without noise (latency).
+    s1_with(
+        "[sensors]\nrate = { noise = 0.01 }\n",
+        Some(Preset::Practical),
+        1.0,
+    )
+    .unwrap();
+    s1_with("[sensors]\nlatency = 2\n", None, 1.0).unwrap();
+}
+
+#[test]
+fn a_noisy_s1_with_practical_and_the_dirty_derivative_stays_bounded() {
+    // Gyro 0.005 rad/s and attitude 1 mrad white noise, a 0.001 rad/s/√s gyro bias walk,
+    // position 1 cm, velocity 1 cm/s: the order of a MEMS IMU with an estimator behind it.
+    let sensors = "[sensors]\nposition = { noise = 0.01 }\nvelocity = { noise = 0.01 }\nattitude = { noise = 0.001 }\nrate = { noise = 0.005, bias_walk = 0.001 }\n";
+    let noisy = s1_with(sensors, Some(Preset::Practical), 3.0).unwrap();
+    let clean = s1_with("", Some(Preset::Practical), 3.0).unwrap();
+    let (rn, tn) = traced(&noisy);
+    let (rc, tc) = traced(&clean);
+    assert!(rn.status.is_ok(), "{}", rn.status);
+    assert!(rc.status.is_ok(), "{}", rc.status);
+    let rms = |t: &Trace| (t.err2 / (3 * t.n) as f64).sqrt();
+    let (a, b) = (rms(&tn), rms(&tc));
+    eprintln!("attitude RMS over 3 s: noisy {a:.5} rad, clean {b:.5} rad");
+    assert!(tn.max_abs.is_finite() && tn.max_abs < 10.0);
+    // The noise does reach the controller (the commands differ from the clean run's).
+    assert_ne!(tn.u[100], tc.u[100]);
+
+    // Bounded tracking: the RMS error stays far below the 0.2 rad amplitude of the attitude
+    // references (no loss of the loop).
+    assert!(a < 0.05, "{a}");
+}
