@@ -143,7 +143,7 @@ impl Sensors {
     /// module docs).
     pub fn begin_step(&mut self, k: u64, x: &PlantState, env: &mut Environment) -> bool {
         if self.cfg.rate_hz.is_some() {
-            if k % self.every != 0 {
+            if !k.is_multiple_of(self.every) {
                 return false;
             }
             env.command = None;

@@ -1,6 +1,8 @@
 //! Wind: Dryden turbulence statistics (variance and autocorrelation against MIL-F-8785C's
 //! spectra over a long seeded run), reproducibility, the exact deterministic components and
 //! the drag force through the closed loop.
+// Index loops mirror the u, v, w subscripts.
+#![allow(clippy::needless_range_loop)]
 
 use pmabc_core::model::idx;
 use pmabc_sim::closed_loop::ClosedLoop;
@@ -196,7 +198,7 @@ fn linear_drag_at_rest_is_d_times_w_and_zero_moving_with_the_air() {
     let air = [2.0, -1.0, 0.5];
     let rest = [0.0; 12];
     let (f, tq) = w.force_torque(&rest, &air);
-    assert_eq!(f, [0.3 * 2.0, 0.4 * -1.0, 0.5 * 0.5]);
+    assert_eq!(f, [0.6, -0.4, 0.25]);
     assert_eq!(tq, [0.0; 3]);
     let mut drift = [0.0; 12];
     drift[idx::VX] = air[0];
@@ -251,7 +253,7 @@ fn the_drag_reaches_the_plant_through_the_closed_loop() {
     cl.env.wind = Some([2.0, -1.0, 0.0]);
     let x = pmabc_sim::closed_loop::join(&cfg.initial_state, &law_init(&law));
     let (d, cap) = cl.eval(0.0, &x);
-    assert_eq!(cap.ext.force, [0.3 * 2.0, 0.3 * -1.0, 0.0]);
+    assert_eq!(cap.ext.force, [0.6, -0.3, 0.0]);
     // ẍ = F/m at rest and level (no thrust component along x): 0.6 N / 1.5 kg.
     assert!((d[idx::VX] - 0.6 / 1.5).abs() < 1e-15, "{}", d[idx::VX]);
 }
