@@ -5,12 +5,12 @@
 //!
 //! * a **mean** (constant vector);
 //! * a **sinusoid** `A·sin(ω t + phase)` (amplitude vector);
-//! * **discrete gusts** of the "1 − cosine" shape of MIL-F-8785C §3.7.4 / MIL-HDBK-1797
-//!   §4.9.1 (discrete gust model): `w(τ) = (A/2)(1 − cos(2π τ/T))` for `τ = t − t_start` in
+//! * **discrete gusts** of the "1 − cosine" shape of the MIL-F-8785C / MIL-HDBK-1797 discrete
+//!   gust model: `w(τ) = (A/2)(1 − cos(2π τ/T))` for `τ = t − t_start` in
 //!   `[0, T]`, zero outside (the handbook writes it over the distance `d_m`, `τ = x/V`, with
 //!   `T = 2 d_m / V`; here the duration `T` is given directly);
-//! * **Dryden turbulence**, MIL-F-8785C §3.7.2.1 (Dryden form) with the low-altitude scales of
-//!   §3.7.3 (h < 1000 ft):
+//! * **Dryden turbulence**, MIL-F-8785C (Dryden form of the random turbulence) with its
+//!   low-altitude intensities and scales (h < 1000 ft):
 //!   `σ_w = 0.1 W₂₀`, `σ_u/σ_w = σ_v/σ_w = 1/(0.177 + 0.000823 h)^0.4`,
 //!   `L_w = h`, `L_u = L_v = h/(0.177 + 0.000823 h)^1.2` with h in ft (converted here), or
 //!   explicit σ's and L's in SI. With airspeed V the forming filters are
@@ -92,7 +92,7 @@ pub struct WindSine {
     pub phase: f64,
 }
 
-/// A discrete "1 − cosine" gust (MIL-F-8785C §3.7.4, MIL-HDBK-1797 discrete gust).
+/// A discrete "1 − cosine" gust (MIL-F-8785C / MIL-HDBK-1797 discrete gust).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gust {
     /// Start time [s].
@@ -127,7 +127,7 @@ pub struct Dryden {
 }
 
 impl Dryden {
-    /// MIL-F-8785C low-altitude model (§3.7.3, h < 1000 ft): W₂₀ [m/s] the wind speed at 20 ft,
+    /// MIL-F-8785C low-altitude model (h < 1000 ft): W₂₀ [m/s] the wind speed at 20 ft,
     /// `altitude` [m], `airspeed` [m/s]. σ_w = 0.1 W₂₀; σ_u = σ_v = σ_w/(0.177 + 0.000823 h)^0.4;
     /// L_w = h; L_u = L_v = h/(0.177 + 0.000823 h)^1.2 (h in ft inside the brackets).
     pub fn low_altitude(w20: f64, altitude: f64, airspeed: f64) -> Self {
@@ -456,14 +456,18 @@ mod tests {
 
     #[test]
     fn low_altitude_scales_at_100_ft() {
-        // h = 100 ft: base = 0.177 + 0.0823 = 0.2593; σ_u/σ_w = 0.2593^−0.4 = 1.7158…;
-        // L_u = 100/0.2593^1.2 ft = 505.1 ft (hand computation with ln 0.2593 = −1.34979).
+        // h = 100 ft: base = 0.177 + 0.0823 = 0.2593, ln 0.2593 = −1.34977; so
+        // σ_u/σ_w = e^{0.4·1.34977} = 1.71585 and L_u = 100 ft·e^{1.2·1.34977} = 505.17 ft
+        // = 153.976 m (hand computation to six digits).
         let d = Dryden::low_altitude(10.0, 100.0 * FT, 5.0);
         assert!((d.sigma[2] - 1.0).abs() < 1e-15);
-        let ratio = (-0.4 * (-1.349_79_f64)).exp();
-        assert!((d.sigma[0] - ratio).abs() < 1e-5, "{}", d.sigma[0]);
-        let l = 100.0 * (1.2 * 1.349_79_f64).exp() * FT;
-        assert!((d.length[0] - l).abs() < 1e-3, "{} {l}", d.length[0]);
+        assert!((d.sigma[0] / 1.71585 - 1.0).abs() < 1e-5, "{}", d.sigma[0]);
+        assert_eq!(d.sigma[1], d.sigma[0]);
+        assert!(
+            (d.length[0] / 153.976 - 1.0).abs() < 1e-5,
+            "{}",
+            d.length[0]
+        );
         assert!((d.length[2] - 30.48).abs() < 1e-12);
     }
 }

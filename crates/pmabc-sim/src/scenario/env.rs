@@ -524,7 +524,7 @@ impl Scenario {
             o.sub(g_on, |o| {
                 o.section(
                     "[[disturbances.wind.gust]]",
-                    "A 1 − cosine gust (A/2)(1 − cos(2π(t − t_start)/duration)) (MIL-F-8785C §3.7.4).",
+                    "A 1 − cosine gust (A/2)(1 − cos(2π(t − t_start)/duration)) (MIL-F-8785C discrete gust).",
                 );
                 o.kv("t_start", &fmt(g.t_start), "[s] start time.");
                 o.kv("duration", &fmt(g.duration), "[s] duration (> 0).");
