@@ -26,7 +26,7 @@
 //!   position loop) every preset returns a finite command, Ω_Φ, dxc and attitude reference,
 //!   with either a truthful plant probe or the flight probe — and computes it, rather than
 //!   falling back to the safe hover command (no intermediate can overflow at ±1e6). 10,000
-//!   cases × 6 laws × 2 probes; ≈ 1.5 s.
+//!   cases × (6 PMABC laws + the PID and SE(3) baselines on two vehicles) × 2 probes.
 //! * **Discrete wrapper.** `Discrete::update` never stores a non-finite state, for extreme
 //!   inputs and any dt (tiny, huge, 0, negative, NaN, ∞), and holds the state on a non-finite
 //!   measurement.
@@ -45,7 +45,8 @@ use pmabc_core::control::settings::*;
 use pmabc_core::control::state::*;
 use pmabc_core::control::{
     Backstepping, BacksteppingSettings, ControlLaw, CtrlState, Discrete, FlightProbe, Measurement,
-    Pmabc, PmabcSettings, Preset, Probe, Ref3, Reference, StatusFlags,
+    Pid, PidSettings, Pmabc, PmabcSettings, Preset, Probe, Ref3, Reference, Se3, Se3Settings,
+    StatusFlags,
 };
 use pmabc_core::model::plant::thrust_direction;
 use pmabc_core::model::{OmegaPhiDef, OmegaPhiEval, PlantState, QDef, VehicleParams, YAccelSign};
@@ -468,8 +469,8 @@ fn all_finite(v: &[f64]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
-fn check_finite<P: Probe>(
-    law: &Pmabc,
+fn check_finite<L: ControlLaw, P: Probe>(
+    law: &L,
     x: &PlantState,
     xc: &CtrlState,
     r: &Reference,
@@ -507,7 +508,30 @@ proptest! {
             check_finite(law, &x, &xc, &r, t, &mut PlantProbe::new(p, 1.0, x))?;
             check_finite(law, &x, &xc, &r, t, &mut FlightProbe::default())?;
         }
+        // The classical baselines (PID cascade, SE(3)), on the Table 1 vehicle and on an
+        // asymmetric one.
+        for (pid, se3) in baselines() {
+            check_finite(pid, &x, &xc, &r, t, &mut PlantProbe::new(p, 1.0, x))?;
+            check_finite(pid, &x, &xc, &r, t, &mut FlightProbe::default())?;
+            check_finite(se3, &x, &xc, &r, t, &mut PlantProbe::new(p, 1.0, x))?;
+            check_finite(se3, &x, &xc, &r, t, &mut FlightProbe::default())?;
+        }
     }
+}
+
+fn baselines() -> &'static Vec<(Pid, Se3)> {
+    static LAWS: OnceLock<Vec<(Pid, Se3)>> = OnceLock::new();
+    LAWS.get_or_init(|| {
+        [VehicleParams::table1(), asymmetric()]
+            .into_iter()
+            .map(|p| {
+                (
+                    Pid::new(PidSettings::with_model(p)).unwrap(),
+                    Se3::new(Se3Settings::with_model(p)).unwrap(),
+                )
+            })
+            .collect()
+    })
 }
 
 #[test]
