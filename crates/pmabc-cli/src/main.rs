@@ -1,7 +1,8 @@
 //! `pmabc`: run the paper's quadcopter scenarios and inspect scenario files.
 //!
 //! ```text
-//! pmabc run SCENARIO --out DIR [--preset NAME] [--dt S] [--duration S] [--log-every N]
+//! pmabc run SCENARIO --out DIR [--controller pmabc|pid|se3] [--preset NAME] [--dt S]
+//!           [--duration S] [--log-every N]
 //! pmabc scenario list
 //! pmabc scenario print SCENARIO [--explicit] [overrides]
 //! pmabc scenario check SCENARIO [overrides]
@@ -20,6 +21,7 @@ use clap::{Args, Parser, Subcommand};
 use pmabc_core::control::Preset;
 use pmabc_sim::config::ControllerConfig;
 use pmabc_sim::output::{run_to_dir, OutputError};
+use pmabc_sim::scenario::schema::ControllerKind;
 use pmabc_sim::scenario::{builtin, builtin_names, load, Loaded, Overrides, PrintStyle, BUILTINS};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -88,6 +90,11 @@ struct OverrideArgs {
     /// the plant's ÿ sign that follows the preset, unless the file sets plant.y_accel.
     #[arg(long, value_name = "NAME", value_parser = parse_preset)]
     preset: Option<Preset>,
+    /// Control law: pmabc, pid (PX4-style cascade) or se3 (Lee 2010). Replaces the file's
+    /// controller.kind; the file's settings for another kind are dropped (with a note),
+    /// controller.model is kept. --preset applies to pmabc only.
+    #[arg(long, value_name = "KIND", value_parser = parse_controller)]
+    controller: Option<ControllerKind>,
     /// Integration step [s], in (0, 0.01].
     #[arg(long, value_name = "S")]
     dt: Option<f64>,
@@ -103,6 +110,7 @@ impl OverrideArgs {
     fn overrides(&self) -> Overrides {
         Overrides {
             preset: self.preset,
+            controller: self.controller,
             dt: self.dt,
             duration: self.duration,
             log_every: self.log_every,
@@ -115,6 +123,17 @@ fn parse_preset(s: &str) -> Result<Preset, String> {
         let names: Vec<&str> = Preset::ALL.iter().map(|p| p.name()).collect();
         format!("unknown preset `{s}` (allowed: {})", names.join(", "))
     })
+}
+
+fn parse_controller(s: &str) -> Result<ControllerKind, String> {
+    match s.to_ascii_lowercase().as_str() {
+        "pmabc" => Ok(ControllerKind::Pmabc),
+        "pid" => Ok(ControllerKind::Pid),
+        "se3" => Ok(ControllerKind::Se3),
+        _ => Err(format!(
+            "unknown controller `{s}` (allowed: pmabc, pid, se3)"
+        )),
+    }
 }
 
 /// Why the command failed, which decides the exit code.
@@ -170,11 +189,13 @@ fn load_scenario(arg: &str, o: &OverrideArgs) -> Result<Loaded, Failure> {
     Ok(loaded)
 }
 
-/// `pmabc/<preset>` or `backstepping`.
+/// `pmabc/<preset>`, `backstepping`, `pid` or `se3`.
 fn controller_label(l: &Loaded) -> String {
     match &l.config.controller {
         ControllerConfig::Pmabc(_) => format!("pmabc/{}", l.scenario.preset().name()),
         ControllerConfig::Backstepping(_) => "backstepping".to_owned(),
+        ControllerConfig::Pid(_) => "pid".to_owned(),
+        ControllerConfig::Se3(_) => "se3".to_owned(),
     }
 }
 

@@ -129,6 +129,7 @@ fn simulate<'py>(
 ) -> PyResult<SimOut<'py>> {
     let overrides = Overrides {
         preset: preset.map(parse_preset).transpose()?,
+        controller: None,
         dt,
         duration,
         log_every,

@@ -4,7 +4,7 @@
 //! [`SimConfig`]; the runner never sees presets, overrides or file syntax. Everything here
 //! is plain data with SI units.
 
-use pmabc_core::control::{BacksteppingSettings, PmabcSettings};
+use pmabc_core::control::{BacksteppingSettings, PidSettings, PmabcSettings, Se3Settings};
 use pmabc_core::model::{ActuatorModel, OmegaPhiDef, PlantOptions, PlantState, VehicleParams};
 
 /// Sinusoidal angular-acceleration disturbance, eq. (45): ϱᵢ(t) = aᵢ·sin(ω t + phase).
@@ -186,6 +186,22 @@ pub enum ControllerConfig {
     Pmabc(PmabcSettings),
     /// Non-adaptive backstepping with a nominal model.
     Backstepping(BacksteppingSettings),
+    /// Cascaded PID as in PX4 (a classical baseline).
+    Pid(PidSettings),
+    /// Geometric tracking on SE(3), Lee et al. 2010 (a classical baseline).
+    Se3(Se3Settings),
+}
+
+impl ControllerConfig {
+    /// The controller's nominal model of the vehicle.
+    pub fn model(&self) -> VehicleParams {
+        match self {
+            ControllerConfig::Pmabc(s) => s.model,
+            ControllerConfig::Backstepping(s) => s.model,
+            ControllerConfig::Pid(s) => s.model,
+            ControllerConfig::Se3(s) => s.model,
+        }
+    }
 }
 
 /// Integration scheme (spec §4.7).
@@ -287,16 +303,15 @@ impl SimConfig {
         match &self.controller {
             ControllerConfig::Pmabc(s) => s.model.q(s.q_def),
             ControllerConfig::Backstepping(s) => s.model.q(pmabc_core::model::QDef::Eq3),
+            ControllerConfig::Pid(s) => s.model.q(pmabc_core::model::QDef::Eq3),
+            ControllerConfig::Se3(s) => s.model.q(pmabc_core::model::QDef::Eq3),
         }
     }
 
     /// The same run under another PMABC preset, with the preset's plant ÿ sign (what
     /// `pmabc run NAME --preset P` does). The controller's model is kept.
     pub fn with_preset(mut self, preset: pmabc_core::control::Preset) -> Self {
-        let model = match &self.controller {
-            ControllerConfig::Pmabc(s) => s.model,
-            ControllerConfig::Backstepping(s) => s.model,
-        };
+        let model = self.controller.model();
         self.controller = ControllerConfig::Pmabc(PmabcSettings::preset(preset, model));
         self.plant.y_accel = preset.plant_y_accel();
         self

@@ -149,7 +149,7 @@ impl ControlLaw for WithInitialMass {
 fn pmabc_settings(cfg: &SimConfig) -> Result<pmabc_core::control::PmabcSettings, SettingsError> {
     match cfg.controller {
         ControllerConfig::Pmabc(s) => Ok(s),
-        ControllerConfig::Backstepping(_) => Err(SettingsError {
+        _ => Err(SettingsError {
             field: "controller",
             value: f64::NAN,
             allowed: "the Lyapunov checks need a PMABC controller",

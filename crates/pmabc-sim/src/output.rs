@@ -72,7 +72,7 @@ impl RunSummary {
 }
 
 /// A short description of the controller of a configuration: `pmabc/<preset>` when the
-/// switches are exactly a preset's, `pmabc/custom` otherwise, or `backstepping`.
+/// switches are exactly a preset's, `pmabc/custom` otherwise, `backstepping`, `pid` or `se3`.
 pub fn controller_label(cfg: &SimConfig) -> String {
     match &cfg.controller {
         ControllerConfig::Pmabc(s) => {
@@ -83,6 +83,8 @@ pub fn controller_label(cfg: &SimConfig) -> String {
             format!("pmabc/{name}")
         }
         ControllerConfig::Backstepping(_) => "backstepping".to_string(),
+        ControllerConfig::Pid(_) => "pid".to_string(),
+        ControllerConfig::Se3(_) => "se3".to_string(),
     }
 }
 

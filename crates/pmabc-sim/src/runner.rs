@@ -12,8 +12,8 @@ use crate::disturbance::PayloadSchedule;
 use crate::integrate::{rk4_step_with_k1, Dopri5};
 use pmabc_core::control::settings::SettingsError;
 use pmabc_core::control::{
-    Backstepping, Command, ControlLaw, CtrlState, Estimates, Measurement, Pmabc, Probe, Reference,
-    RhsOut, StatusFlags, Truth,
+    Backstepping, Command, ControlLaw, CtrlState, Estimates, Measurement, Pid, Pmabc, Probe,
+    Reference, RhsOut, Se3, StatusFlags, Truth,
 };
 use pmabc_core::model::{idx, Mixer, PlantState, NX};
 
@@ -254,6 +254,10 @@ pub enum AnyLaw {
     Pmabc(Pmabc),
     /// Non-adaptive backstepping.
     Backstepping(Backstepping),
+    /// Cascaded PID (PX4 structure).
+    Pid(Pid),
+    /// Geometric tracking on SE(3).
+    Se3(Se3),
 }
 
 impl AnyLaw {
@@ -262,6 +266,8 @@ impl AnyLaw {
         Ok(match &cfg.controller {
             ControllerConfig::Pmabc(s) => AnyLaw::Pmabc(Pmabc::new(*s)?),
             ControllerConfig::Backstepping(s) => AnyLaw::Backstepping(Backstepping::new(*s)?),
+            ControllerConfig::Pid(s) => AnyLaw::Pid(Pid::new(*s)?),
+            ControllerConfig::Se3(s) => AnyLaw::Se3(Se3::new(*s)?),
         })
     }
 }
@@ -271,6 +277,8 @@ impl ControlLaw for AnyLaw {
         match self {
             AnyLaw::Pmabc(l) => l.initial_state(),
             AnyLaw::Backstepping(l) => l.initial_state(),
+            AnyLaw::Pid(l) => l.initial_state(),
+            AnyLaw::Se3(l) => l.initial_state(),
         }
     }
     fn rhs<P: Probe>(
@@ -284,24 +292,32 @@ impl ControlLaw for AnyLaw {
         match self {
             AnyLaw::Pmabc(l) => l.rhs(t, meas, xc, r, probe),
             AnyLaw::Backstepping(l) => l.rhs(t, meas, xc, r, probe),
+            AnyLaw::Pid(l) => l.rhs(t, meas, xc, r, probe),
+            AnyLaw::Se3(l) => l.rhs(t, meas, xc, r, probe),
         }
     }
     fn post_step(&self, xc: &mut CtrlState) -> StatusFlags {
         match self {
             AnyLaw::Pmabc(l) => l.post_step(xc),
             AnyLaw::Backstepping(l) => l.post_step(xc),
+            AnyLaw::Pid(l) => l.post_step(xc),
+            AnyLaw::Se3(l) => l.post_step(xc),
         }
     }
     fn estimates(&self, meas: &Measurement, xc: &CtrlState) -> Estimates {
         match self {
             AnyLaw::Pmabc(l) => l.estimates(meas, xc),
             AnyLaw::Backstepping(l) => l.estimates(meas, xc),
+            AnyLaw::Pid(l) => l.estimates(meas, xc),
+            AnyLaw::Se3(l) => l.estimates(meas, xc),
         }
     }
     fn expected(&self, meas: &Measurement, truth: &Truth) -> Estimates {
         match self {
             AnyLaw::Pmabc(l) => l.expected(meas, truth),
             AnyLaw::Backstepping(l) => l.expected(meas, truth),
+            AnyLaw::Pid(l) => l.expected(meas, truth),
+            AnyLaw::Se3(l) => l.expected(meas, truth),
         }
     }
 }
@@ -314,6 +330,8 @@ pub fn run(
     Ok(match AnyLaw::build(cfg)? {
         AnyLaw::Pmabc(l) => run_law(cfg, &l, observers),
         AnyLaw::Backstepping(l) => run_law(cfg, &l, observers),
+        AnyLaw::Pid(l) => run_law(cfg, &l, observers),
+        AnyLaw::Se3(l) => run_law(cfg, &l, observers),
     })
 }
 

@@ -53,7 +53,7 @@ fn every_builtin_parses_resolves_and_validates() {
         cfg.vehicle.validate().unwrap();
         match &cfg.controller {
             ControllerConfig::Pmabc(p) => p.validate().unwrap(),
-            ControllerConfig::Backstepping(_) => panic!("{}: built-ins fly PMABC", b.name),
+            _ => panic!("{}: built-ins fly PMABC", b.name),
         }
     }
 }

@@ -188,6 +188,14 @@ impl PidSettings {
     /// Check every field: gains ≥ 0 (P gains and limits > 0), tilt in (0, π/2),
     /// 0 < thrust_min < thrust_max, and a valid model.
     pub fn validate(&self) -> Result<(), SettingsError> {
+        // The model first: the defaults are derived from it.
+        if self.model.validate().is_err() {
+            return Err(SettingsError {
+                field: "model",
+                value: f64::NAN,
+                allowed: "a valid vehicle model",
+            });
+        }
         for (field, v) in [
             ("pid.pos_p_xy", self.pos_p_xy),
             ("pid.pos_p_z", self.pos_p_z),
@@ -237,13 +245,6 @@ impl PidSettings {
                 field: "pid.thrust_max",
                 value: self.thrust_max,
                 allowed: "finite and > pid.thrust_min",
-            });
-        }
-        if self.model.validate().is_err() {
-            return Err(SettingsError {
-                field: "model",
-                value: f64::NAN,
-                allowed: "a valid vehicle model",
             });
         }
         Ok(())

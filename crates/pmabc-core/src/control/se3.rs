@@ -124,12 +124,7 @@ impl Se3Settings {
 
     /// Every gain finite and > 0, and a valid model.
     pub fn validate(&self) -> Result<(), SettingsError> {
-        positive("se3.k_x", self.k_x)?;
-        positive("se3.k_v", self.k_v)?;
-        positive("se3.k_r", self.k_r)?;
-        positive("se3.k_omega", self.k_omega)?;
-        positive("se3.filter_wn", self.filter_wn)?;
-        positive("se3.filter_zeta", self.filter_zeta)?;
+        // The model first: the defaults are derived from it.
         if self.model.validate().is_err() {
             return Err(SettingsError {
                 field: "model",
@@ -137,6 +132,12 @@ impl Se3Settings {
                 allowed: "a valid vehicle model",
             });
         }
+        positive("se3.k_x", self.k_x)?;
+        positive("se3.k_v", self.k_v)?;
+        positive("se3.k_r", self.k_r)?;
+        positive("se3.k_omega", self.k_omega)?;
+        positive("se3.filter_wn", self.filter_wn)?;
+        positive("se3.filter_zeta", self.filter_zeta)?;
         Ok(())
     }
 }

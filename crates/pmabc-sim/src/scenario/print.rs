@@ -566,12 +566,41 @@ impl Scenario {
             "kind",
             &val(&c.kind),
             "Control law: \"pmabc\" (the paper's controller under a preset, including the abc baseline)\n\
-             | \"backstepping\" (non-adaptive, with the nominal model).",
+             | \"backstepping\" (non-adaptive, with the nominal model)\n\
+             | \"pid\" (PX4-style cascade, gains in [controller.pid]) | \"se3\" (Lee 2010, gains in [controller.se3]).",
             true,
         );
         let pm = c.kind == ControllerKind::Pmabc;
         let keep_all = |_: &str| true;
-        if pm {
+        if c.kind == ControllerKind::Pid {
+            o.doc("preset, prior_scale, m_p_max, q_def, switches and the PMABC gain tables are pmabc only.");
+            o.section(
+                "[controller.pid]",
+                "PID gains (PX4 defaults scaled to controller.model; pmabc_core::control::pid).",
+                true,
+            );
+            o.overrides(
+                PidGainOverrides::FIELDS,
+                &c.pid,
+                &self.pid_settings(),
+                keep_all,
+                true,
+            );
+        } else if c.kind == ControllerKind::Se3 {
+            o.doc("preset, prior_scale, m_p_max, q_def, switches and the PMABC gain tables are pmabc only.");
+            o.section(
+                "[controller.se3]",
+                "SE(3) gains (Lee 2010, per unit mass and inertia; pmabc_core::control::se3).",
+                true,
+            );
+            o.overrides(
+                Se3GainOverrides::FIELDS,
+                &c.se3,
+                &self.se3_settings(),
+                keep_all,
+                true,
+            );
+        } else if pm {
             let s = self.pmabc_settings();
             o.kv(
                 "preset",

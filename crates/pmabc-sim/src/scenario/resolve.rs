@@ -7,7 +7,7 @@ use crate::config::{
     Recoil, RecoilAxes, References, Signal, SimConfig, Sinusoid,
 };
 use pmabc_core::control::settings::SettingsError;
-use pmabc_core::control::{BacksteppingSettings, PmabcSettings, Preset};
+use pmabc_core::control::{BacksteppingSettings, PidSettings, PmabcSettings, Preset, Se3Settings};
 use pmabc_core::model::{
     idx, OmegaPhiDef, PlantOptions, PlantState, VehicleParams, YAccelSign, NX,
 };
@@ -31,6 +31,9 @@ pub struct Overrides {
     /// Replaces `controller.preset` (PMABC only) and, unless the file sets `plant.y_accel`,
     /// the ÿ sign that follows the preset.
     pub preset: Option<Preset>,
+    /// Replaces `controller.kind` (`--controller pmabc|pid|se3`). When the kind changes, the
+    /// file's settings of the old kind are dropped (with a note); `controller.model` is kept.
+    pub controller: Option<ControllerKind>,
     /// Replaces `dt` [s].
     pub dt: Option<f64>,
     /// Replaces `duration` [s].
@@ -43,6 +46,9 @@ impl Overrides {
     /// The key paths these overrides replace, with the flag that set each.
     pub fn keys(&self) -> Vec<(&'static str, &'static str)> {
         let mut v = Vec::new();
+        if self.controller.is_some() {
+            v.push(("controller.kind", "--controller"));
+        }
         if self.preset.is_some() {
             v.push(("controller.preset", "--preset"));
         }
@@ -132,6 +138,9 @@ impl Scenario {
     /// does not apply (a `--preset` for a non-PMABC controller).
     pub fn apply_overrides(&mut self, o: &Overrides) -> Result<Vec<String>, ScenarioErrors> {
         let mut notes = Vec::new();
+        if let Some(k) = o.controller {
+            self.override_controller_kind(k, o.preset, &mut notes)?;
+        }
         if let Some(p) = o.preset {
             if self.controller.kind != ControllerKind::Pmabc {
                 return Err(ScenarioError::new(
@@ -253,8 +262,88 @@ impl Scenario {
     pub fn plant_y_accel(&self) -> YAccelSign {
         self.plant.y_accel.unwrap_or(match self.controller.kind {
             ControllerKind::Pmabc => self.preset().plant_y_accel(),
-            ControllerKind::Backstepping => YAccelSign::Standard,
+            ControllerKind::Backstepping | ControllerKind::Pid | ControllerKind::Se3 => {
+                YAccelSign::Standard
+            }
         })
+    }
+
+    /// `--controller K`: switch the kind; the file's settings of another kind do not apply
+    /// and are dropped (with a note), `controller.model` is kept. `--preset` selects a PMABC
+    /// preset, so it is an error with any other kind.
+    fn override_controller_kind(
+        &mut self,
+        k: ControllerKind,
+        preset: Option<Preset>,
+        notes: &mut Vec<String>,
+    ) -> Result<(), ScenarioErrors> {
+        if let (Some(p), true) = (preset, k != ControllerKind::Pmabc) {
+            return Err(ScenarioError::new(
+                "controller.preset",
+                format!(
+                    "--preset {} selects a PMABC preset and cannot be combined with --controller {} (drop --preset, or use --controller pmabc)",
+                    p.name(),
+                    k.name()
+                ),
+            )
+            .into());
+        }
+        if k == self.controller.kind {
+            return Ok(());
+        }
+        let c = &self.controller;
+        let mut dropped: Vec<String> = Vec::new();
+        for (key, given) in [
+            ("preset", c.preset.is_some()),
+            ("prior_scale", c.prior_scale.is_some()),
+            ("m_p_max", c.m_p_max.is_some()),
+            ("q_def", c.q_def.is_some()),
+            ("switches", !c.switches.is_empty()),
+            ("roll", !c.roll.is_empty()),
+            ("pitch", !c.pitch.is_empty()),
+            ("yaw", !c.yaw.is_empty()),
+            ("altitude", !c.altitude.is_empty()),
+            ("position", !c.position.is_empty()),
+            ("pid", !c.pid.is_empty()),
+            ("se3", !c.se3.is_empty()),
+        ] {
+            if given {
+                dropped.push(format!("controller.{key}"));
+            }
+        }
+        if !dropped.is_empty() {
+            notes.push(format!(
+                "--controller {}: the file's settings for controller.kind = \"{}\" ({}) do not apply and are dropped; controller.model is kept",
+                k.name(),
+                c.kind.name(),
+                dropped.join(", ")
+            ));
+        }
+        self.controller = ControllerSpec {
+            kind: k,
+            model: self.controller.model.clone(),
+            ..Default::default()
+        };
+        Ok(())
+    }
+
+    /// PID settings: the defaults scaled to the controller model with `[controller.pid]`
+    /// applied (not validated).
+    pub fn pid_settings(&self) -> PidSettings {
+        let mut s = PidSettings::with_model(self.controller_model());
+        self.controller.pid.apply_to(&mut s);
+        s.omega_phi_def = self.plant.omega_phi_def;
+        s
+    }
+
+    /// SE(3) settings: Lee 2010's gains with `[controller.se3]` applied (not validated); the
+    /// thrust direction follows the plant's ÿ sign.
+    pub fn se3_settings(&self) -> Se3Settings {
+        let mut s = Se3Settings::with_model(self.controller_model());
+        self.controller.se3.apply_to(&mut s);
+        s.omega_phi_def = self.plant.omega_phi_def;
+        s.y_accel = self.plant_y_accel();
+        s
     }
 
     /// PMABC settings: the preset with the overrides applied (not validated).
@@ -340,6 +429,16 @@ impl Scenario {
                 };
                 c.position = PositionGainOverrides::full(&b.position);
                 c.model = VehicleSpec::full(&b.model);
+            }
+            ControllerKind::Pid => {
+                let p = self.pid_settings();
+                c.pid = PidGainOverrides::full(&p);
+                c.model = VehicleSpec::full(&p.model);
+            }
+            ControllerKind::Se3 => {
+                let p = self.se3_settings();
+                c.se3 = Se3GainOverrides::full(&p);
+                c.model = VehicleSpec::full(&p.model);
             }
         }
         s
@@ -842,7 +941,78 @@ impl Scenario {
         errs.extend(model_errs.into_iter().filter(|e| {
             c.model.set.is_some() || own.iter().any(|f| e.key == format!("controller.model.{f}"))
         }));
+        for (key, kind, given) in [
+            ("pid", ControllerKind::Pid, c.pid.given()),
+            ("se3", ControllerKind::Se3, c.se3.given()),
+        ] {
+            if c.kind != kind {
+                for f in given {
+                    errs.push(ScenarioError::new(
+                        format!("controller.{key}.{f}"),
+                        format!(
+                            "controller.{key}.{f} is only valid for controller.kind = \"{key}\" (this scenario has controller.kind = \"{}\"; remove it)",
+                            c.kind.name()
+                        ),
+                    ));
+                }
+            }
+        }
+        if matches!(c.kind, ControllerKind::Pid | ControllerKind::Se3) {
+            let kind = c.kind.name();
+            let mut only = |key: String| {
+                errs.push(ScenarioError::new(
+                    format!("controller.{key}"),
+                    format!(
+                        "controller.{key} is not used by controller.kind = \"{kind}\" (its gains are in [controller.{kind}]; remove it)"
+                    ),
+                ))
+            };
+            for (key, given) in [
+                ("preset", c.preset.is_some()),
+                ("prior_scale", c.prior_scale.is_some()),
+                ("m_p_max", c.m_p_max.is_some()),
+                ("q_def", c.q_def.is_some()),
+            ] {
+                if given {
+                    only(key.to_owned());
+                }
+            }
+            for (table, given) in [
+                ("switches", c.switches.given()),
+                ("roll", c.roll.given()),
+                ("pitch", c.pitch.given()),
+                ("yaw", c.yaw.given()),
+                ("altitude", c.altitude.given()),
+                ("position", c.position.given()),
+            ] {
+                for f in given {
+                    only(format!("{table}.{f}"));
+                }
+            }
+        }
         match c.kind {
+            ControllerKind::Pid => {
+                if self.plant_y_accel() != YAccelSign::Standard {
+                    errs.push(ScenarioError::new(
+                        "plant.y_accel",
+                        "plant.y_accel = \"paper\" is not supported with controller.kind = \"pid\" \
+                         (its thrust-to-attitude inversion assumes the physical thrust direction R·e3, erratum E1)",
+                    ));
+                }
+                let s = self.pid_settings();
+                let fallback = PidSettings::with_model(model);
+                check_baseline(&s, &fallback, PidSettings::validate, "pid.", model_ok, errs);
+                ControllerConfig::Pid(s)
+            }
+            ControllerKind::Se3 => {
+                let s = self.se3_settings();
+                let fallback = Se3Settings {
+                    y_accel: s.y_accel,
+                    ..Se3Settings::with_model(model)
+                };
+                check_baseline(&s, &fallback, Se3Settings::validate, "se3.", model_ok, errs);
+                ControllerConfig::Se3(s)
+            }
             ControllerKind::Pmabc => {
                 let s = self.pmabc_settings();
                 let fallback = PmabcSettings::preset(self.preset(), model);
@@ -948,6 +1118,47 @@ fn check_settings(
             break;
         };
         if !reset_path(&mut v, &from, e.field) {
+            break;
+        }
+        match v.try_into() {
+            Ok(next) => s = next,
+            Err(_) => break,
+        }
+    }
+}
+
+/// Validate a baseline's settings (`PidSettings`, `Se3Settings`) and report every bad field,
+/// like [`check_settings`]: after each error the field is reset to `fallback`'s value and
+/// validation runs again. The settings' error paths start with `prefix` (`"pid."`), which
+/// is the key below `controller.` in the file.
+fn check_baseline<S>(
+    s: &S,
+    fallback: &S,
+    validate: fn(&S) -> Result<(), SettingsError>,
+    prefix: &str,
+    report_model: bool,
+    errs: &mut Vec<ScenarioError>,
+) where
+    S: Copy + serde::Serialize + serde::de::DeserializeOwned,
+{
+    let mut s = *s;
+    let mut seen: Vec<&'static str> = Vec::new();
+    let Ok(from) = toml::Value::try_from(fallback) else {
+        return;
+    };
+    while let Err(e) = validate(&s) {
+        if seen.contains(&e.field) || seen.len() > 64 {
+            break;
+        }
+        seen.push(e.field);
+        if e.field != "model" || report_model {
+            errs.push(settings_error(e));
+        }
+        let path = e.field.strip_prefix(prefix).unwrap_or(e.field);
+        let Ok(mut v) = toml::Value::try_from(s) else {
+            break;
+        };
+        if !reset_path(&mut v, &from, path) {
             break;
         }
         match v.try_into() {

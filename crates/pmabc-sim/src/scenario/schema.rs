@@ -15,7 +15,7 @@ use pmabc_core::control::settings::{
     DiForm, DistEstLaw, MassBounds, MassLaw, PitchGyroSign, PositionGains, PositionToAngle,
     ProjectionMode, ProjectionSet, SignSource, Switches,
 };
-use pmabc_core::control::Preset;
+use pmabc_core::control::{PidSettings, Preset, Se3Settings};
 use pmabc_core::model::{
     ActuatorModel, OmegaPhiDef, OmegaPhiEval, ParamSet, QDef, VehicleParams, YAccelSign,
 };
@@ -533,6 +533,10 @@ pub enum ControllerKind {
     Pmabc,
     /// Non-adaptive backstepping with a nominal model.
     Backstepping,
+    /// Cascaded PID as in PX4 (gains in `[controller.pid]`).
+    Pid,
+    /// Geometric tracking on SE(3), Lee et al. 2010 (gains in `[controller.se3]`).
+    Se3,
 }
 
 impl ControllerKind {
@@ -541,6 +545,8 @@ impl ControllerKind {
         match self {
             ControllerKind::Pmabc => "pmabc",
             ControllerKind::Backstepping => "backstepping",
+            ControllerKind::Pid => "pid",
+            ControllerKind::Se3 => "se3",
         }
     }
 }
@@ -662,14 +668,85 @@ overrides! {
     }
 }
 
+overrides! {
+    /// Overrides of the PID baseline's gains (`pmabc_core::control::pid`; defaults are PX4's,
+    /// scaled to `controller.model`).
+    pub struct PidGainOverrides => PidSettings {
+        /// [1/s] horizontal position gain (PX4 MPC_XY_P: 0.95).
+        pos_p_xy: f64,
+        /// [1/s] vertical position gain (PX4 MPC_Z_P: 1).
+        pos_p_z: f64,
+        /// [1/s] horizontal velocity P gain (PX4 MPC_XY_VEL_P_ACC: 1.8).
+        vel_p_xy: f64,
+        /// [1/s²] horizontal velocity I gain (PX4 MPC_XY_VEL_I_ACC: 0.4).
+        vel_i_xy: f64,
+        /// [1/s] vertical velocity P gain (PX4 MPC_Z_VEL_P_ACC: 4).
+        vel_p_z: f64,
+        /// [1/s²] vertical velocity I gain (PX4 MPC_Z_VEL_I_ACC: 2).
+        vel_i_z: f64,
+        /// [m/s²] horizontal acceleration limit (PX4 MPC_ACC_HOR_MAX: 5).
+        acc_xy_max: f64,
+        /// [rad] tilt limit, in (0, π/2) (PX4 MPC_TILTMAX_AIR: 45°).
+        tilt_max: f64,
+        /// [N] lowest collective thrust (default 0.1·m_o·g).
+        thrust_min: f64,
+        /// [N] highest collective thrust (default 4kΩ_max² of the model).
+        thrust_max: f64,
+        /// [1/s] roll/pitch attitude gain (PX4 MC_ROLL_P: 6.5).
+        att_p: f64,
+        /// [1/s] yaw attitude gain (PX4 MC_YAW_P: 2.8).
+        att_p_yaw: f64,
+        /// [rad/s] roll/pitch rate set-point limit (PX4 MC_ROLLRATE_MAX: 220°/s).
+        rate_max: f64,
+        /// [rad/s] yaw rate set-point limit (PX4 MC_YAWRATE_MAX: 200°/s).
+        rate_max_yaw: f64,
+        /// [1/s] roll/pitch rate P gain (ζ = 1 with att_p: 26).
+        rate_p: f64,
+        /// [1/s²] roll/pitch rate I gain (PX4 I/P ratio: 34.667).
+        rate_i: f64,
+        /// [1] roll/pitch rate D gain on the measured rate (PX4 D/P ratio: 0.52).
+        rate_d: f64,
+        /// [1/s] yaw rate P gain (ζ = 1 with att_p_yaw: 11.2).
+        rate_p_yaw: f64,
+        /// [1/s²] yaw rate I gain (PX4 I/P ratio: 5.6).
+        rate_i_yaw: f64,
+        /// [1] yaw rate D gain (PX4 MC_YAWRATE_D: 0).
+        rate_d_yaw: f64,
+        /// [rad/s²] limit of the rate integral's contribution (PX4 MC_RR_INT_LIM: 0.3 of full torque).
+        rate_int_lim: f64,
+        /// [s] time constant of the derivative low-pass (PX4 IMU_DGYRO_CUTOFF 30 Hz: 0.0053052).
+        tau_d: f64,
+    }
+}
+
+overrides! {
+    /// Overrides of the SE(3) baseline's gains (`pmabc_core::control::se3`; defaults are
+    /// Lee 2010's, per unit mass and inertia).
+    pub struct Se3GainOverrides => Se3Settings {
+        /// [1/s²] position gain per unit mass k_x/m (Lee 2010: 16).
+        k_x: f64,
+        /// [1/s] velocity gain per unit mass k_v/m (Lee 2010: 5.6).
+        k_v: f64,
+        /// [1/s²] attitude gain per unit inertia k_R/J (Lee 2010: 8.81/0.082 = 107.44).
+        k_r: f64,
+        /// [1/s] angular-rate gain per unit inertia k_Ω/J (Lee 2010: 2.54/0.082 = 30.976).
+        k_omega: f64,
+        /// [rad/s] desired-attitude command-filter natural frequency (spec §2.9: 50).
+        filter_wn: f64,
+        /// [1] desired-attitude command-filter damping ratio (spec §2.9: 1).
+        filter_zeta: f64,
+    }
+}
+
 /// The controller: a kind, a preset (PMABC only) and optional overrides.
 ///
 /// With `kind = "backstepping"` only the gains that law uses may be given (`c1`, `c2` of the
-/// attitude channels, `c_z1`, `c_z2`, the position gains) plus `model`.
+/// attitude channels, `c_z1`, `c_z2`, the position gains) plus `model`. With `kind = "pid"`
+/// or `"se3"` only `[controller.pid]` / `[controller.se3]` and `model` may be given.
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerSpec {
-    /// Control law: "pmabc" (default) | "backstepping".
+    /// Control law: "pmabc" (default) | "backstepping" | "pid" | "se3".
     pub kind: ControllerKind,
     /// Preset of spec §8 (pmabc only): "literal" | "faithful" | "corrected" (default) | "practical" | "abc".
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -701,6 +778,12 @@ pub struct ControllerSpec {
     /// Position gain overrides.
     #[serde(skip_serializing_if = "PositionGainOverrides::is_empty")]
     pub position: PositionGainOverrides,
+    /// PID gain overrides (`kind = "pid"` only).
+    #[serde(skip_serializing_if = "PidGainOverrides::is_empty")]
+    pub pid: PidGainOverrides,
+    /// SE(3) gain overrides (`kind = "se3"` only).
+    #[serde(skip_serializing_if = "Se3GainOverrides::is_empty")]
+    pub se3: Se3GainOverrides,
     /// The controller's nominal model of the vehicle; absent fields: the true vehicle.
     #[serde(skip_serializing_if = "VehicleSpec::is_empty")]
     pub model: VehicleSpec,
