@@ -27,27 +27,21 @@ use pmabc_sim::config::SimConfig;
 use pmabc_sim::runner::{run, Observer, StepView};
 use pmabc_sim::scenario::Scenario;
 
-/// One sample every `every` steps: t, plant state, command, controller state.
+/// Every step: t, plant state, command, controller state.
 #[derive(Default)]
 struct Trace {
-    every: u64,
     t: Vec<f64>,
     x: Vec<[f64; 12]>,
     u: Vec<[f64; 4]>,
     xc: Vec<[f64; NC]>,
-    att_ref: Vec<[f64; 3]>,
 }
 
 impl Observer for Trace {
     fn observe(&mut self, v: &StepView<'_>) {
-        if v.k % self.every == 0 || v.last {
-            self.t.push(v.t);
-            self.x.push(*v.x);
-            self.u.push(v.cap.cmd.u);
-            self.xc.push(*v.xc);
-            self.att_ref
-                .push([v.cap.att_ref[0].r, v.cap.att_ref[1].r, v.cap.att_ref[2].r]);
-        }
+        self.t.push(v.t);
+        self.x.push(*v.x);
+        self.u.push(v.cap.cmd.u);
+        self.xc.push(*v.xc);
     }
 }
 
@@ -62,10 +56,7 @@ fn config(kind: &str, body: &str) -> SimConfig {
 }
 
 fn trace(cfg: &SimConfig) -> Trace {
-    let mut tr = Trace {
-        every: 1,
-        ..Default::default()
-    };
+    let mut tr = Trace::default();
     let r = {
         let mut o: [&mut dyn Observer; 1] = [&mut tr];
         run(cfg, &mut o).unwrap()
