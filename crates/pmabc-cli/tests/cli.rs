@@ -49,6 +49,30 @@ const BAD_RUNS: &[(&str, Option<&str>, &[&str], &str)] = &[
         "--preset abc is only valid for controller.kind = \"pmabc\"",
     ),
     (
+        "--preset with --controller pid",
+        None,
+        &["S2", "--controller", "pid", "--preset", "abc"],
+        "--preset abc selects a PMABC preset and cannot be combined with --controller pid",
+    ),
+    (
+        "unknown controller",
+        None,
+        &["S2", "--controller", "lqr"],
+        "unknown controller `lqr` (allowed: pmabc, pid, se3)",
+    ),
+    (
+        "bad PID gain",
+        Some("[controller]\nkind = \"pid\"\n[controller.pid]\nrate_p = -1.0\n"),
+        &["case.toml"],
+        "case.toml:4:10: controller.pid.rate_p = -1 is not allowed (must be finite and > 0)",
+    ),
+    (
+        "PMABC gains with kind = \"se3\"",
+        Some("[controller]\nkind = \"se3\"\n[controller.roll]\nc1 = 2.0\n"),
+        &["case.toml"],
+        "case.toml:4:6: controller.roll.c1 is not used by controller.kind = \"se3\"",
+    ),
+    (
         "--dt out of range",
         None,
         &["S1", "--dt", "0.5"],
@@ -164,6 +188,98 @@ fn printed_scenarios_are_accepted_unchanged_and_resolve_alike() {
             );
         }
     }
+}
+
+#[test]
+fn controller_flag_selects_the_baselines_and_printed_files_run_bit_identically() {
+    // `pmabc run S2 --controller K` flies K (the label says so), and the printed scenario
+    // (inherited and explicit) runs to the same bytes as the flag. 0.3 s keeps it quick.
+    let dir = tempfile::tempdir().unwrap();
+    for kind in ["pid", "se3"] {
+        let direct = pmabc(
+            &[
+                "run",
+                "S2",
+                "--controller",
+                kind,
+                "--duration",
+                "0.3",
+                "--out",
+                "direct",
+            ],
+            dir.path(),
+        );
+        assert_eq!(direct.status.code(), Some(0), "{}", text(&direct.stderr));
+        assert!(
+            text(&direct.stdout).contains(&format!("S2: ok ({kind}),")),
+            "{}",
+            text(&direct.stdout)
+        );
+        assert!(
+            text(&direct.stderr).contains("note: --controller"),
+            "the dropped preset is noted: {}",
+            text(&direct.stderr)
+        );
+        let want = std::fs::read(dir.path().join("direct/timeseries.csv")).unwrap();
+        for extra in [&[][..], &["--explicit"][..]] {
+            let mut argv = vec!["scenario", "print", "S2", "--controller", kind];
+            argv.extend_from_slice(extra);
+            let o = pmabc(&argv, dir.path());
+            assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+            let printed = text(&o.stdout);
+            assert!(
+                printed.contains(&format!("\nkind = \"{kind}\"\n")),
+                "{printed}"
+            );
+            assert!(
+                printed.contains(&format!("\n[controller.{kind}]\n")),
+                "{printed}"
+            );
+            let file = dir.path().join(format!("{kind}.toml"));
+            std::fs::write(&file, &o.stdout).unwrap();
+            let run = pmabc(
+                &[
+                    "run",
+                    file.to_str().unwrap(),
+                    "--duration",
+                    "0.3",
+                    "--out",
+                    "printed",
+                ],
+                dir.path(),
+            );
+            assert_eq!(run.status.code(), Some(0), "{}", text(&run.stderr));
+            let got = std::fs::read(dir.path().join("printed/timeseries.csv")).unwrap();
+            assert!(
+                got == want,
+                "{kind} {extra:?}: printed file runs differently"
+            );
+        }
+    }
+    // --controller pmabc on a pid file switches back (and --preset then applies).
+    std::fs::write(
+        dir.path().join("pid.toml"),
+        "[controller]\nkind = \"pid\"\n[controller.pid]\nrate_p = 20.0\n",
+    )
+    .unwrap();
+    let o = pmabc(
+        &[
+            "scenario",
+            "check",
+            "pid.toml",
+            "--controller",
+            "pmabc",
+            "--preset",
+            "abc",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stdout).contains("(pmabc/abc,"),
+        "{}",
+        text(&o.stdout)
+    );
 }
 
 #[test]
