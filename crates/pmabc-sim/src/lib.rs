@@ -10,6 +10,7 @@
 
 pub mod claims;
 pub mod closed_loop;
+pub mod compare;
 pub mod config;
 pub mod disturbance;
 pub mod integrate;

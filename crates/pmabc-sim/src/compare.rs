@@ -1,0 +1,326 @@
+//! Beyond the paper: PMABC against the controllers users fly today, on the same scenarios.
+//!
+//! [`compare`] runs every (scenario, [`Contender`]) pair in parallel (rayon) and measures, per
+//! run, at every integration step:
+//!
+//! * **position RMS** [m]: √(mean ‖e_p‖²) over the whole run, with e_p = p − p_d in 3-D when
+//!   the scenario has position references, else e_p = z − z_d only (with the attitude
+//!   commanded directly, x and y drift by design, spec §4.1);
+//! * **attitude RMS** [rad]: √(mean (e_φ² + e_θ² + e_ψ²)) against the attitude references
+//!   each law tracks (the references themselves, or the law's own command from the position
+//!   loop), ψ error wrapped to (−π, π];
+//! * **max position error within 1 s after each payload event** [m]
+//!   ([`PAYLOAD_WINDOW`]; an event less than 1 s before the end gets the part that was flown);
+//! * **success**: the run completed (exit status `ok`) and ‖e_p‖ stayed below
+//!   [`SUCCESS_ERROR`] = 1 m at every step. 1 m is a tenth of the default fly-away limit
+//!   (100 m) and about twice the F450-class frame's diameter: beyond it a real flight would
+//!   be called lost even though the simulation carries on;
+//! * **control effort**: RMS of U₁ [N] and RMS of ‖(U₂, U₃, U₄)‖ [N·m] (two numbers, since
+//!   thrust and torques have different units; ∫ΣUᵢ²dt would add newtons to newton-metres).
+//!
+//! The contenders are applied to the scenario files exactly as `pmabc run NAME --controller
+//! K [--preset P]` does ([`Overrides`]), so the results are reproducible from the CLI.
+
+use crate::config::SimConfig;
+use crate::runner::{run, ExitStatus, Observer, StepView};
+use crate::scenario::schema::ControllerKind;
+use crate::scenario::{Overrides, Scenario, ScenarioErrors};
+use pmabc_core::control::settings::SettingsError;
+use pmabc_core::control::Preset;
+use rayon::prelude::*;
+
+/// Window after a payload event in which the maximum position error is taken [s].
+pub const PAYLOAD_WINDOW: f64 = 1.0;
+/// Largest position error of a successful run [m] (see the module docs).
+pub const SUCCESS_ERROR: f64 = 1.0;
+
+/// A controller in the comparison.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Contender {
+    /// PMABC under the `practical` preset (flyable: no oracle).
+    PmabcPractical,
+    /// The paper's ABC baseline (PMABC under the `abc` preset).
+    PmabcAbc,
+    /// Cascaded PID as in PX4.
+    Pid,
+    /// Geometric tracking on SE(3) (Lee 2010).
+    Se3,
+}
+
+impl Contender {
+    /// All four, in table order.
+    pub const ALL: [Contender; 4] = [
+        Contender::PmabcPractical,
+        Contender::PmabcAbc,
+        Contender::Pid,
+        Contender::Se3,
+    ];
+
+    /// Label in tables: `pmabc/practical`, `pmabc/abc`, `pid`, `se3`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Contender::PmabcPractical => "pmabc/practical",
+            Contender::PmabcAbc => "pmabc/abc",
+            Contender::Pid => "pid",
+            Contender::Se3 => "se3",
+        }
+    }
+
+    /// The command-line overrides that select this controller.
+    pub fn overrides(self) -> Overrides {
+        let (controller, preset) = match self {
+            Contender::PmabcPractical => (ControllerKind::Pmabc, Some(Preset::Practical)),
+            Contender::PmabcAbc => (ControllerKind::Pmabc, Some(Preset::Abc)),
+            Contender::Pid => (ControllerKind::Pid, None),
+            Contender::Se3 => (ControllerKind::Se3, None),
+        };
+        Overrides {
+            controller: Some(controller),
+            preset,
+            ..Default::default()
+        }
+    }
+}
+
+/// The maximum position error after one payload event.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PayloadResponse {
+    /// Event time [s].
+    pub t: f64,
+    /// Largest ‖e_p‖ on [t, t + 1 s] [m].
+    pub max_error: f64,
+}
+
+/// The measurements of one run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ComparisonRow {
+    /// Scenario name.
+    pub scenario: String,
+    /// Controller.
+    pub contender: Contender,
+    /// Why the run ended.
+    pub status: ExitStatus,
+    /// Position RMS [m].
+    pub pos_rms: f64,
+    /// Largest position error over the run [m].
+    pub pos_max: f64,
+    /// Attitude RMS [rad].
+    pub att_rms: f64,
+    /// One entry per payload event inside the run.
+    pub payload: Vec<PayloadResponse>,
+    /// Completed, and ‖e_p‖ < [`SUCCESS_ERROR`] throughout.
+    pub success: bool,
+    /// RMS of U₁ [N].
+    pub thrust_rms: f64,
+    /// RMS of ‖(U₂, U₃, U₄)‖ [N·m].
+    pub torque_rms: f64,
+}
+
+/// The results of a comparison, one row per (scenario, contender), scenarios outermost.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct ComparisonTable {
+    /// The rows.
+    pub rows: Vec<ComparisonRow>,
+}
+
+/// Why a comparison could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum CompareError {
+    /// A scenario did not resolve under a contender's overrides.
+    #[error("{scenario} with {contender}: {source}")]
+    Scenario {
+        /// Scenario name.
+        scenario: String,
+        /// Contender label.
+        contender: &'static str,
+        /// The errors.
+        source: ScenarioErrors,
+    },
+    /// A law rejected its settings.
+    #[error("{scenario} with {contender}: {error}")]
+    Settings {
+        /// Scenario name.
+        scenario: String,
+        /// Contender label.
+        contender: &'static str,
+        /// The error.
+        error: SettingsError,
+    },
+}
+
+#[derive(Default)]
+struct Acc {
+    events: Vec<f64>,
+    pos2: f64,
+    pos_max: f64,
+    att2: f64,
+    u1_2: f64,
+    tau2: f64,
+    n: u64,
+    payload: Vec<f64>,
+}
+
+fn wrap_pi(a: f64) -> f64 {
+    let r =
+        (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
+    if r.is_finite() {
+        r
+    } else {
+        0.0
+    }
+}
+
+impl Observer for Acc {
+    fn observe(&mut self, v: &StepView<'_>) {
+        let x = v.x;
+        let r = &v.cap.reference;
+        let ez = x[4] - r.z.r;
+        let ep2 = match r.xy {
+            Some([rx, ry]) => {
+                let (ex, ey) = (x[0] - rx.r, x[2] - ry.r);
+                ex * ex + ey * ey + ez * ez
+            }
+            None => ez * ez,
+        };
+        let ep = ep2.sqrt();
+        let a = &v.cap.att_ref;
+        let e = [x[6] - a[0].r, x[8] - a[1].r, wrap_pi(x[10] - a[2].r)];
+        let u = v.cap.cmd.u;
+        // A non-finite state ends the run; do not let its last step poison the sums.
+        if !(ep.is_finite() && e.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite())) {
+            return;
+        }
+        self.pos2 += ep2;
+        self.pos_max = self.pos_max.max(ep);
+        self.att2 += e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+        self.u1_2 += u[0] * u[0];
+        self.tau2 += u[1] * u[1] + u[2] * u[2] + u[3] * u[3];
+        self.n += 1;
+        for (i, &t0) in self.events.iter().enumerate() {
+            if v.t >= t0 && v.t <= t0 + PAYLOAD_WINDOW {
+                self.payload[i] = self.payload[i].max(ep);
+            }
+        }
+    }
+}
+
+/// Run one scenario with one contender.
+pub fn compare_one(scenario: &Scenario, who: Contender) -> Result<ComparisonRow, CompareError> {
+    let cfg = configure(scenario, who)?;
+    measure(&cfg, who)
+}
+
+/// The scenario under a contender's overrides, resolved.
+pub fn configure(scenario: &Scenario, who: Contender) -> Result<SimConfig, CompareError> {
+    let mut s = scenario.clone();
+    let err = |source| CompareError::Scenario {
+        scenario: scenario.name.clone(),
+        contender: who.label(),
+        source,
+    };
+    s.apply_overrides(&who.overrides()).map_err(err)?;
+    s.resolve().map_err(err)
+}
+
+fn measure(cfg: &SimConfig, who: Contender) -> Result<ComparisonRow, CompareError> {
+    let events: Vec<f64> = cfg
+        .disturbances
+        .payload
+        .iter()
+        .map(|e| e.t)
+        .filter(|t| *t < cfg.duration)
+        .collect();
+    let mut acc = Acc {
+        payload: vec![0.0; events.len()],
+        events,
+        ..Default::default()
+    };
+    let result = {
+        let mut o: [&mut dyn Observer; 1] = [&mut acc];
+        run(cfg, &mut o).map_err(|error| CompareError::Settings {
+            scenario: cfg.name.clone(),
+            contender: who.label(),
+            error,
+        })?
+    };
+    let n = acc.n.max(1) as f64;
+    let success = result.status.is_ok() && acc.pos_max < SUCCESS_ERROR;
+    Ok(ComparisonRow {
+        scenario: cfg.name.clone(),
+        contender: who,
+        status: result.status,
+        pos_rms: (acc.pos2 / n).sqrt(),
+        pos_max: acc.pos_max,
+        att_rms: (acc.att2 / n).sqrt(),
+        payload: acc
+            .events
+            .iter()
+            .zip(&acc.payload)
+            .map(|(&t, &max_error)| PayloadResponse { t, max_error })
+            .collect(),
+        success,
+        thrust_rms: (acc.u1_2 / n).sqrt(),
+        torque_rms: (acc.tau2 / n).sqrt(),
+    })
+}
+
+/// Run every (scenario, contender) pair in parallel; rows in input order (scenarios
+/// outermost). The first error (in that order) is returned.
+pub fn compare(
+    scenarios: &[Scenario],
+    contenders: &[Contender],
+) -> Result<ComparisonTable, CompareError> {
+    let pairs: Vec<(&Scenario, Contender)> = scenarios
+        .iter()
+        .flat_map(|s| contenders.iter().map(move |c| (s, *c)))
+        .collect();
+    let rows: Vec<Result<ComparisonRow, CompareError>> =
+        pairs.par_iter().map(|(s, c)| compare_one(s, *c)).collect();
+    Ok(ComparisonTable {
+        rows: rows.into_iter().collect::<Result<_, _>>()?,
+    })
+}
+
+impl ComparisonTable {
+    /// A markdown table: one line per run, payload-event errors as `t: e` pairs.
+    pub fn to_markdown(&self) -> String {
+        let mut s = String::from(
+            "| scenario | controller | status | success | pos RMS [m] | pos max [m] | att RMS [rad] | max error 1 s after payload events [m] | U₁ RMS [N] | torque RMS [N·m] |\n\
+             |---|---|---|---|---:|---:|---:|---|---:|---:|\n",
+        );
+        for r in &self.rows {
+            let ev = if r.payload.is_empty() {
+                "–".to_owned()
+            } else {
+                r.payload
+                    .iter()
+                    .map(|p| format!("t = {} s: {:.4}", p.t, p.max_error))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            };
+            s.push_str(&format!(
+                "| {} | {} | {} | {} | {:.4} | {:.4} | {:.4} | {} | {:.3} | {:.4} |\n",
+                r.scenario,
+                r.contender.label(),
+                r.status.kind(),
+                if r.success { "yes" } else { "no" },
+                r.pos_rms,
+                r.pos_max,
+                r.att_rms,
+                ev,
+                r.thrust_rms,
+                r.torque_rms
+            ));
+        }
+        s
+    }
+
+    /// Fraction of successful runs of a contender [1] (0 when it has no runs).
+    pub fn success_rate(&self, who: Contender) -> f64 {
+        let runs: Vec<&ComparisonRow> = self.rows.iter().filter(|r| r.contender == who).collect();
+        if runs.is_empty() {
+            return 0.0;
+        }
+        runs.iter().filter(|r| r.success).count() as f64 / runs.len() as f64
+    }
+}
