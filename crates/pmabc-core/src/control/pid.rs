@@ -70,6 +70,23 @@
 //! | [`RATE_FILT`]`..+3` | low-pass states w of φ̇, θ̇, ψ̇ | rad/s |
 //!
 //! The other slots stay 0.
+//!
+//! ```
+//! use pmabc_core::control::{Discrete, Measurement, Pid, PidSettings, Ref3, Reference};
+//! use pmabc_core::model::VehicleParams;
+//! let p = VehicleParams::table1();
+//! let mut ctl = Discrete::new(Pid::for_flight(PidSettings::with_model(p)).unwrap());
+//! let mut meas = Measurement::default();
+//! meas.x[4] = 1.0; // hovering at z = 1 m, on the position reference
+//! let r = Reference {
+//!     z: Ref3::hold(1.0),
+//!     xy: Some([Ref3::hold(0.0), Ref3::hold(0.0)]),
+//!     ..Default::default()
+//! };
+//! let cmd = ctl.update(0.002, &meas, &r);
+//! // Every error is 0: F = (0, 0, m_o·g), a level set-point, no torque.
+//! assert_eq!(cmd.u, [p.m_o * p.g, 0.0, 0.0, 0.0]);
+//! ```
 
 use super::altitude::DELTA_Z_MIN;
 use super::settings::SettingsError;

@@ -37,7 +37,11 @@
 //! differentiated analytically (that needs the jerk and snap of the references): φ_c, θ_c pass
 //! through the second-order command filter of the PMABC position loop (spec §2.9,
 //! r̈ = ω_n²(c − r) − 2ζω_nṙ), and R_d, Ω_d = (φ̇_d, θ̇_d, ψ̇_d), Ω̇_d are those of the
-//! filtered angles, so they are consistent with each other.
+//! filtered angles, so they are consistent with each other. On a *step* of the position
+//! reference the filter's r̈ jumps to ω_n²(φ_c − φ_d), so Lee's feed-forward JΩ̇_d is a torque
+//! kick (21.7 N·m for a 1 m x step with Table 1's vehicle, see the example below, against
+//! l·k·Ω_max² = 2.76 N·m available): ideal actuators deliver it, rotor-limited ones saturate;
+//! smooth references (S2's quintic moves) or a lower `filter_wn` avoid it.
 //!
 //! **Without position references** (`Reference::xy = None`, attitude scenarios S0/S1): only
 //! the z component of A is formed, R_d = R(φ_d, θ_d, ψ_d) from the references with their
@@ -61,6 +65,29 @@
 //! |---|---|---|
 //! | [`CMD_PHI_F`], `+1` | filtered φ_c and its rate | rad, rad/s |
 //! | [`CMD_THETA_F`], `+1` | filtered θ_c and its rate | rad, rad/s |
+//!
+//! ```
+//! use pmabc_core::control::{Discrete, Measurement, Ref3, Reference, Se3, Se3Settings};
+//! use pmabc_core::model::VehicleParams;
+//! let p = VehicleParams::table1();
+//! let mut ctl = Discrete::new(Se3::for_flight(Se3Settings::with_model(p)).unwrap());
+//! let mut meas = Measurement::default();
+//! meas.x[0] = 1.0; // 1 m short of x_d = 2 m, at rest, level, at the right altitude
+//! let r = Reference {
+//!     xy: Some([Ref3::hold(2.0), Ref3::hold(0.0)]),
+//!     ..Default::default()
+//! };
+//! let cmd = ctl.update(0.002, &meas, &r);
+//! // Lee (13): A = (k_x·m_o·1 m, 0, m_o·g) and f = A·Re₃ = m_o·g while still level.
+//! assert_eq!(cmd.u[0], p.m_o * p.g);
+//! // The desired attitude tilts towards +x: θ_c = atan2(k_x·1 m, g). The command filter starts
+//! // at rest (R_d = R = I, so e_R = e_Ω = 0), and all that acts is Lee's feed-forward
+//! // J·Ω̇_d with the filter's θ̈_d = ω_n²·θ_c.
+//! let theta_c = libm::atan2(16.0, p.g);
+//! let want = p.iy * 50.0 * 50.0 * theta_c;
+//! assert!((cmd.u[2] - want).abs() < 1e-12 * want);
+//! assert_eq!([cmd.u[1], cmd.u[3]], [0.0, 0.0]);
+//! ```
 
 use super::altitude::DELTA_Z_MIN;
 use super::pid::{nominal_estimates, positive, safe_out, truth_estimates};

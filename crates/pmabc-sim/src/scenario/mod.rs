@@ -5,7 +5,8 @@
 //!
 //! 1. [`Scenario::from_toml`] parses a file into the [`schema`] structs. Unknown keys, wrong
 //!    types and unknown variant names are rejected with the key path and line/column.
-//! 2. [`Scenario::apply_overrides`] applies command-line [`Overrides`] (`--preset`, `--dt`, …).
+//! 2. [`Scenario::apply_overrides`] applies command-line [`Overrides`] (`--controller`,
+//!    `--preset`, `--dt`, …).
 //! 3. [`Scenario::resolve`] applies `vehicle.set` and `controller.preset`, then the per-field
 //!    overrides, then validates everything (the core's `VehicleParams::validate` and
 //!    `PmabcSettings::validate` plus the run's own checks) and reports every problem found.
@@ -19,6 +20,8 @@
 //! * `[controller]` (`kind = "pmabc"`): `preset` (default `corrected`), then any field of
 //!   `[controller.switches]`, `[controller.roll]`/`pitch`/`yaw`/`altitude`/`position`,
 //!   `prior_scale`, `m_p_max`, `q_def` overrides the preset's value.
+//! * `[controller]` (`kind = "pid"` / `"se3"`): the baseline's defaults scaled to
+//!   `[controller.model]`, then any field of `[controller.pid]` / `[controller.se3]`.
 //! * `[controller.model]` (the controller's nominal model): the true vehicle, or `set` when
 //!   given, then per-field overrides.
 //! * `plant.y_accel`: absent means the preset's `Preset::plant_y_accel()`; so `--preset literal`
