@@ -10,7 +10,8 @@
 //!   each law tracks (the references themselves, or the law's own command from the position
 //!   loop), ψ error wrapped to (−π, π];
 //! * **max position error within 1 s after each payload event** [m]
-//!   ([`PAYLOAD_WINDOW`]; an event less than 1 s before the end gets the part that was flown);
+//!   ([`PAYLOAD_WINDOW`]; an event less than 1 s before the end gets the part that was flown,
+//!   an event after a failure none);
 //! * **success**: the run completed (exit status `ok`) and ‖e_p‖ stayed below
 //!   [`SUCCESS_ERROR`] = 1 m at every step. 1 m is a tenth of the default fly-away limit
 //!   (100 m) and about twice the F450-class frame's diameter: beyond it a real flight would
@@ -106,7 +107,7 @@ pub struct ComparisonRow {
     pub pos_max: f64,
     /// Attitude RMS [rad].
     pub att_rms: f64,
-    /// One entry per payload event inside the run.
+    /// One entry per payload event the run reached.
     pub payload: Vec<PayloadResponse>,
     /// Completed, and ‖e_p‖ < [`SUCCESS_ERROR`] throughout.
     pub success: bool,
@@ -252,10 +253,12 @@ fn measure(cfg: &SimConfig, who: Contender) -> Result<ComparisonRow, CompareErro
         pos_rms: (acc.pos2 / n).sqrt(),
         pos_max: acc.pos_max,
         att_rms: (acc.att2 / n).sqrt(),
+        // Only the events the run reached (a stopped run has no response to later ones).
         payload: acc
             .events
             .iter()
             .zip(&acc.payload)
+            .filter(|(&t, _)| t <= result.t_end)
             .map(|(&t, &max_error)| PayloadResponse { t, max_error })
             .collect(),
         success,
