@@ -1,6 +1,8 @@
 //! `pmabc reproduce`: the paper's simulation study (spec §4-§5) in one command: every run the
 //! claims M1-M13 need, in parallel, then figures 3-11 (PNG and SVG), `claims.json` and
-//! `report.md` in the output directory.
+//! `report.md` in the output directory; then, beyond the paper, PMABC against ABC, PID and
+//! SE(3) on the realism scenarios S5 and S6 (`comparison.csv`, figures `beyond_s5`/`beyond_s6`
+//! and a section of `report.md`).
 //!
 //! Exit codes: 0 every gated claim passes; 1 a gated claim fails (or a file could not be
 //! written); 2 invalid input.
@@ -11,6 +13,8 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use pmabc_core::control::Preset;
 use pmabc_report::report::{self, claim_preset, measurement, verdict, Meta};
+use pmabc_sim::compare::{compare, seeded, ComparisonTable, Contender};
+use pmabc_sim::scenario::builtin;
 use pmabc_sim::study::{run_study, StudyOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -23,6 +27,12 @@ const DEFAULT_PRESETS: [Preset; 4] = [
     Preset::Practical,
     Preset::Abc,
 ];
+
+/// The realism scenarios of the comparison beyond the paper.
+const BEYOND: [&str; 2] = ["S5", "S6"];
+/// Seeds per scenario and controller in the comparison (wind and sensor realisations); one
+/// with `--quick`.
+const BEYOND_SEEDS: u64 = 5;
 
 /// Arguments of `pmabc reproduce`.
 #[derive(Args, Debug)]
@@ -132,7 +142,26 @@ pub fn run(a: ReproduceArgs) -> Result<ExitCode, Failure> {
         cores,
         jobs,
     };
-    let written = report::write(&a.out, &study, &meta, &figures)
+    // Beyond the paper: every controller on S5 and S6 over several seeds.
+    let t2 = Instant::now();
+    let seeds = if a.quick { 1 } else { BEYOND_SEEDS };
+    let mut scenarios = Vec::new();
+    for name in BEYOND {
+        let b = builtin(name).ok_or_else(|| anyhow!("no built-in scenario {name}"))?;
+        scenarios.extend(seeded(&b.scenario(), seeds));
+    }
+    let table = pool
+        .install(|| compare(&scenarios, &Contender::ALL))
+        .map_err(|e| anyhow!("the comparison failed: {e}"))?;
+    let beyond_figs = pmabc_report::beyond::write_figures(&table, &a.out)
+        .map_err(|e| anyhow!(e))
+        .with_context(|| format!("writing the comparison figures to {}", a.out.display()))?;
+    let comparison_csv = a.out.join("comparison.csv");
+    pmabc_sim::output::write_atomic(&comparison_csv, comparison_csv_text(&table).as_bytes())
+        .with_context(|| format!("writing {}", comparison_csv.display()))?;
+    let beyond_wall_s = t2.elapsed().as_secs_f64();
+    let extra = pmabc_report::beyond::markdown(&table, &beyond_figs, seeds);
+    let written = report::write(&a.out, &study, &meta, &figures, &extra)
         .map_err(|e| anyhow!(e))
         .with_context(|| format!("writing the report to {}", a.out.display()))?;
 
@@ -152,8 +181,23 @@ pub fn run(a: ReproduceArgs) -> Result<ExitCode, Failure> {
         );
     }
     println!(
-        "wrote {} figures (PNG and SVG), {} and {} in {}",
-        figures.len(),
+        "beyond the paper: {} runs (S5, S6 × 4 controllers × {seeds} seeds) in {beyond_wall_s:.1} s",
+        table.rows.len()
+    );
+    for c in table.summary() {
+        println!(
+            "  {:<4} {:<16} success {:>3.0} %  pos RMS {:.4} m  att RMS {:.4} rad",
+            c.scenario,
+            c.contender.label(),
+            100.0 * c.success_rate,
+            c.pos_rms,
+            c.att_rms
+        );
+    }
+    println!(
+        "wrote {} figures (PNG and SVG), {}, {} and {} in {}",
+        figures.len() + beyond_figs.len(),
+        comparison_csv.display(),
         written.claims_json.display(),
         written.report_md.display(),
         a.out.display()
@@ -170,4 +214,35 @@ pub fn run(a: ReproduceArgs) -> Result<ExitCode, Failure> {
         eprintln!("error: gated claims fail: {}", failed.join(", "));
         Ok(ExitCode::from(1))
     }
+}
+
+/// One row per comparison run: scenario, controller, seed, exit status, success and the
+/// metrics of [`pmabc_sim::compare`] (units in the header).
+fn comparison_csv_text(t: &ComparisonTable) -> String {
+    let mut s = String::from(
+        "scenario,controller,seed,status,success,pos_rms_m,pos_max_m,att_rms_rad,payload_max_m,thrust_rms_n,torque_rms_nm\n",
+    );
+    for r in &t.rows {
+        let payload = r
+            .payload
+            .iter()
+            .map(|p| p.max_error)
+            .reduce(f64::max)
+            .map_or(String::new(), |e| format!("{e:e}"));
+        s.push_str(&format!(
+            "{},{},{},{},{},{:e},{:e},{:e},{},{:e},{:e}\n",
+            r.scenario,
+            r.contender.label(),
+            r.seed,
+            r.status.kind(),
+            r.success,
+            r.pos_rms,
+            r.pos_max,
+            r.att_rms,
+            payload,
+            r.thrust_rms,
+            r.torque_rms
+        ));
+    }
+    s
 }

@@ -5,6 +5,7 @@
 //! `report.md`, all computed from one [`pmabc_sim::study::Study`].
 #![deny(missing_docs)]
 
+pub mod beyond;
 pub mod figures;
 pub mod plot;
 pub mod report;

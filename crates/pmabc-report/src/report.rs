@@ -585,14 +585,21 @@ pub struct Written {
     pub report_md: PathBuf,
 }
 
-/// Write `dir/claims.json` and `dir/report.md` (atomically).
-pub fn write(dir: &Path, study: &Study, meta: &Meta, figures: &[Saved]) -> Result<Written, String> {
+/// Write `dir/claims.json` and `dir/report.md` (atomically); `extra` (markdown, e.g. the
+/// [`crate::beyond`] section) is appended to the report.
+pub fn write(
+    dir: &Path,
+    study: &Study,
+    meta: &Meta,
+    figures: &[Saved],
+    extra: &str,
+) -> Result<Written, String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let cl = claims(study, meta);
     let json = serde_json::to_string_pretty(&cl).map_err(|e| e.to_string())? + "\n";
     let claims_json = dir.join("claims.json");
     pmabc_sim::output::write_atomic(&claims_json, json.as_bytes()).map_err(|e| e.to_string())?;
-    let md = markdown(study, &cl, meta, figures);
+    let md = markdown(study, &cl, meta, figures) + extra;
     let report_md = dir.join("report.md");
     pmabc_sim::output::write_atomic(&report_md, md.as_bytes()).map_err(|e| e.to_string())?;
     Ok(Written {

@@ -32,6 +32,10 @@ use rayon::prelude::*;
 
 /// Window after a payload event in which the maximum position error is taken [s].
 pub const PAYLOAD_WINDOW: f64 = 1.0;
+/// Interval of the kept trace [s]: 50 Hz shows every transient of these scenarios (the
+/// fastest, a recoil, settles in ≈ 0.2 s) and keeps a 20 s flight at 1,001 points, few enough
+/// to draw a path plot point by point.
+pub const TRACE_INTERVAL: f64 = 0.02;
 /// Largest position error of a successful run [m] (see the module docs).
 pub const SUCCESS_ERROR: f64 = 1.0;
 
@@ -115,6 +119,61 @@ pub struct ComparisonRow {
     pub thrust_rms: f64,
     /// RMS of ‖(U₂, U₃, U₄)‖ [N·m].
     pub torque_rms: f64,
+    /// The flight every [`TRACE_INTERVAL`] (for figures).
+    pub trace: Vec<TracePoint>,
+    /// The run's master seed (wind and sensor realisations).
+    pub seed: u64,
+}
+
+/// One (scenario, contender) cell of a Monte Carlo comparison: the runs over every seed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Controller.
+    pub contender: Contender,
+    /// Number of runs (seeds).
+    pub runs: usize,
+    /// Fraction of successful runs [1].
+    pub success_rate: f64,
+    /// Mean over the runs of the position RMS [m].
+    pub pos_rms: f64,
+    /// Largest position error of any run [m].
+    pub pos_max: f64,
+    /// Mean over the runs of the attitude RMS [rad].
+    pub att_rms: f64,
+    /// Largest error 1 s after any payload event of any run [m] (None: no event reached).
+    pub payload_max: Option<f64>,
+    /// Mean RMS of U₁ [N].
+    pub thrust_rms: f64,
+    /// Mean RMS of ‖(U₂, U₃, U₄)‖ [N·m].
+    pub torque_rms: f64,
+    /// Exit statuses other than `ok`, with their counts.
+    pub failures: Vec<(&'static str, usize)>,
+}
+
+/// `n` copies of a scenario with seeds `0..n` (distinct wind and sensor realisations; a
+/// scenario without randomness gives `n` identical runs).
+pub fn seeded(scenario: &Scenario, n: u64) -> Vec<Scenario> {
+    (0..n)
+        .map(|seed| Scenario {
+            seed,
+            ..scenario.clone()
+        })
+        .collect()
+}
+
+/// One sample of a compared flight.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TracePoint {
+    /// Time [s].
+    pub t: f64,
+    /// Position (x, y, z) [m].
+    pub pos: [f64; 3],
+    /// Reference (x_d, y_d, z_d) [m] (x_d = x, y_d = y without position references).
+    pub pos_ref: [f64; 3],
+    /// ‖e_p‖ as in the position RMS [m].
+    pub err: f64,
 }
 
 /// The results of a comparison, one row per (scenario, contender), scenarios outermost.
@@ -159,6 +218,8 @@ struct Acc {
     tau2: f64,
     n: u64,
     payload: Vec<f64>,
+    trace_every: u64,
+    trace: Vec<TracePoint>,
 }
 
 fn wrap_pi(a: f64) -> f64 {
@@ -190,6 +251,15 @@ impl Observer for Acc {
         // A non-finite state ends the run; do not let its last step poison the sums.
         if !(ep.is_finite() && e.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite())) {
             return;
+        }
+        if self.trace_every > 0 && v.k % self.trace_every == 0 {
+            let (xd, yd) = r.xy.map_or((x[0], x[2]), |[rx, ry]| (rx.r, ry.r));
+            self.trace.push(TracePoint {
+                t: v.t,
+                pos: [x[0], x[2], x[4]],
+                pos_ref: [xd, yd, r.z.r],
+                err: ep,
+            });
         }
         self.pos2 += ep2;
         self.pos_max = self.pos_max.max(ep);
@@ -234,6 +304,7 @@ fn measure(cfg: &SimConfig, who: Contender) -> Result<ComparisonRow, CompareErro
     let mut acc = Acc {
         payload: vec![0.0; events.len()],
         events,
+        trace_every: ((TRACE_INTERVAL / cfg.dt).round() as u64).max(1),
         ..Default::default()
     };
     let result = {
@@ -264,6 +335,8 @@ fn measure(cfg: &SimConfig, who: Contender) -> Result<ComparisonRow, CompareErro
         success,
         thrust_rms: (acc.u1_2 / n).sqrt(),
         torque_rms: (acc.tau2 / n).sqrt(),
+        trace: acc.trace,
+        seed: cfg.seed,
     })
 }
 
@@ -313,6 +386,85 @@ impl ComparisonTable {
                 ev,
                 r.thrust_rms,
                 r.torque_rms
+            ));
+        }
+        s
+    }
+
+    /// One [`Summary`] per (scenario, contender), in first-appearance order.
+    pub fn summary(&self) -> Vec<Summary> {
+        let mut keys: Vec<(String, Contender)> = Vec::new();
+        for r in &self.rows {
+            let k = (r.scenario.clone(), r.contender);
+            if !keys.contains(&k) {
+                keys.push(k);
+            }
+        }
+        keys.into_iter()
+            .map(|(scenario, contender)| {
+                let rs: Vec<&ComparisonRow> = self
+                    .rows
+                    .iter()
+                    .filter(|r| r.scenario == scenario && r.contender == contender)
+                    .collect();
+                let n = rs.len() as f64;
+                let mean = |f: fn(&ComparisonRow) -> f64| rs.iter().map(|r| f(r)).sum::<f64>() / n;
+                let mut failures: Vec<(&'static str, usize)> = Vec::new();
+                for r in rs.iter().filter(|r| !r.status.is_ok()) {
+                    match failures.iter_mut().find(|(k, _)| *k == r.status.kind()) {
+                        Some(f) => f.1 += 1,
+                        None => failures.push((r.status.kind(), 1)),
+                    }
+                }
+                Summary {
+                    runs: rs.len(),
+                    success_rate: rs.iter().filter(|r| r.success).count() as f64 / n,
+                    pos_rms: mean(|r| r.pos_rms),
+                    pos_max: rs.iter().map(|r| r.pos_max).fold(0.0, f64::max),
+                    att_rms: mean(|r| r.att_rms),
+                    payload_max: rs
+                        .iter()
+                        .flat_map(|r| r.payload.iter().map(|p| p.max_error))
+                        .reduce(f64::max),
+                    thrust_rms: mean(|r| r.thrust_rms),
+                    torque_rms: mean(|r| r.torque_rms),
+                    failures,
+                    scenario,
+                    contender,
+                }
+            })
+            .collect()
+    }
+
+    /// The [`summary`](Self::summary) as a markdown table.
+    pub fn summary_markdown(&self) -> String {
+        let mut s = String::from(
+            "| scenario | controller | runs | success | pos RMS [m] | pos max [m] | att RMS [rad] | max error 1 s after payload events [m] | U₁ RMS [N] | torque RMS [N·m] | failures |\n\
+             |---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
+        );
+        for c in self.summary() {
+            let fails = if c.failures.is_empty() {
+                "–".to_owned()
+            } else {
+                c.failures
+                    .iter()
+                    .map(|(k, n)| format!("{k} ×{n}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            s.push_str(&format!(
+                "| {} | {} | {} | {:.0} % | {:.4} | {:.4} | {:.4} | {} | {:.3} | {:.4} | {} |\n",
+                c.scenario,
+                c.contender.label(),
+                c.runs,
+                100.0 * c.success_rate,
+                c.pos_rms,
+                c.pos_max,
+                c.att_rms,
+                c.payload_max.map_or("–".to_owned(), |e| format!("{e:.4}")),
+                c.thrust_rms,
+                c.torque_rms,
+                fails
             ));
         }
         s
