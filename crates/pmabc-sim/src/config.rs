@@ -175,6 +175,9 @@ pub struct References {
     pub psi: Signal,
     /// (x_d, y_d) [m]: when set, the position loop (44) supplies φ_d, θ_d (scenario S2).
     pub position: Option<[Signal; 2]>,
+    /// A trajectory: when set it supplies x_d, y_d, z_d and ψ_d (the fields above are then
+    /// ignored; scenario files reject them next to it).
+    pub trajectory: Option<crate::trajectory::Trajectory>,
 }
 
 /// Which control law flies.

@@ -22,3 +22,4 @@ pub mod runner;
 pub mod scenario;
 pub mod study;
 pub mod sweep;
+pub mod trajectory;

@@ -159,7 +159,7 @@ impl Metrics {
                 recoil_events,
                 max_f: [f64::NEG_INFINITY; 3],
                 max_f_mass: f64::NEG_INFINITY,
-                max_abs_exy: cfg.references.position.as_ref().map(|_| [0.0; 2]),
+                max_abs_exy: cfg.references.has_position().then_some([0.0; 2]),
                 ..Default::default()
             },
             duration: cfg.duration,

@@ -55,9 +55,17 @@ impl Signal {
 }
 
 impl References {
+    /// True when the position loop (44) flies: a position reference or a trajectory is set.
+    pub fn has_position(&self) -> bool {
+        self.position.is_some() || self.trajectory.is_some()
+    }
+
     /// Only the position references z_d and (x_d, y_d) at time `t` [s] (the attitude fields
     /// are left at 0): what the runner's fly-away check needs, without the attitude sines.
     pub fn eval_position(&self, t: f64) -> Reference {
+        if let Some(tr) = &self.trajectory {
+            return tr.eval_position(t);
+        }
         Reference {
             z: self.z.eval(t),
             xy: self.position.as_ref().map(|[x, y]| [x.eval(t), y.eval(t)]),
@@ -67,6 +75,9 @@ impl References {
 
     /// The controller's reference at time `t` [s].
     pub fn eval(&self, t: f64) -> Reference {
+        if let Some(tr) = &self.trajectory {
+            return tr.eval(t);
+        }
         Reference {
             z: self.z.eval(t),
             phi: self.phi.eval(t),

@@ -40,6 +40,7 @@ mod print;
 mod resolve;
 pub mod schema;
 mod tagged;
+mod trajectory;
 
 pub use error::{ScenarioError, ScenarioErrors};
 pub use print::{fmt_f64, fmt_value, PrintStyle};

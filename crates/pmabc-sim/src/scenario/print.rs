@@ -125,7 +125,7 @@ const SIGNAL_DOC: &str = "  { kind = \"constant\", value }\n\
                           | { kind = \"quintic\", steps = [{ from, to, t0 [s], duration [s] }, …] }\n\
                           (quintic: s(τ) = 10τ³ − 15τ⁴ + 6τ⁵, held before the first and after the last move)";
 
-struct Out {
+pub(super) struct Out {
     s: String,
 }
 
@@ -141,13 +141,13 @@ impl Out {
         }
     }
 
-    fn kv(&mut self, key: &str, value: &str, doc: &str, active: bool) {
+    pub(super) fn kv(&mut self, key: &str, value: &str, doc: &str, active: bool) {
         self.doc(doc);
         let prefix = if active { "" } else { "# " };
         self.line(&format!("{prefix}{} = {value}", fmt_key(key)));
     }
 
-    fn section(&mut self, header: &str, doc: &str, active: bool) {
+    pub(super) fn section(&mut self, header: &str, doc: &str, active: bool) {
         self.line("");
         self.doc(doc);
         let prefix = if active { "" } else { "# " };
@@ -524,8 +524,15 @@ impl Scenario {
             &format!("Reference trajectories (spec §4.6). Each signal is one of\n{SIGNAL_DOC}."),
             true,
         );
-        o.kv("z", &fmt_signal(&r.z), "[m] altitude z_d.", true);
-        if r.position.is_some() {
+        let traj = r.trajectory.is_some();
+        if traj {
+            o.doc("z, phi, theta, psi: supplied by the trajectory (references.trajectory is set); must be absent.");
+        } else {
+            let z = r.z.as_ref().unwrap_or(&SignalSpec::ZERO);
+            o.kv("z", &fmt_signal(z), "[m] altitude z_d.", true);
+        }
+        if traj {
+        } else if r.position.is_some() {
             o.doc("phi, theta: supplied by the position loop (references.position is set); must be absent.");
         } else {
             o.kv(
@@ -541,7 +548,10 @@ impl Scenario {
                 r.theta.is_some(),
             );
         }
-        o.kv("psi", &fmt_signal(&r.psi), "[rad] yaw ψ_d.", true);
+        if !traj {
+            let psi = r.psi.as_ref().unwrap_or(&SignalSpec::ZERO);
+            o.kv("psi", &fmt_signal(psi), "[rad] yaw ψ_d.", true);
+        }
         let on = r.position.is_some();
         o.section(
             "[references.position]",
@@ -557,6 +567,7 @@ impl Scenario {
         });
         o.kv("x", &fmt_signal(&p.x), "[m] x_d.", on);
         o.kv("y", &fmt_signal(&p.y), "[m] y_d.", on);
+        super::trajectory::print(r.trajectory.as_ref(), o);
     }
 
     fn print_controller(&self, o: &mut Out) {

@@ -302,7 +302,11 @@ impl Scenario {
             ..VehicleSpec::full(&self.true_vehicle())
         };
         s.plant.y_accel = Some(self.plant_y_accel());
-        if s.references.position.is_none() {
+        if s.references.trajectory.is_none() {
+            s.references.z.get_or_insert(SignalSpec::ZERO);
+            s.references.psi.get_or_insert(SignalSpec::ZERO);
+        }
+        if s.references.position.is_none() && s.references.trajectory.is_none() {
             s.references.phi.get_or_insert(SignalSpec::ZERO);
             s.references.theta.get_or_insert(SignalSpec::ZERO);
         }
@@ -792,8 +796,34 @@ impl Scenario {
 
     fn check_references(&self, errs: &mut Vec<ScenarioError>) -> References {
         let r = &self.references;
-        let z = signal("references.z", &r.z, errs);
-        let psi = signal("references.psi", &r.psi, errs);
+        let z = signal(
+            "references.z",
+            r.z.as_ref().unwrap_or(&SignalSpec::ZERO),
+            errs,
+        );
+        let psi = signal(
+            "references.psi",
+            r.psi.as_ref().unwrap_or(&SignalSpec::ZERO),
+            errs,
+        );
+        let trajectory = r.trajectory.as_ref().and_then(|t| {
+            let given = [
+                ("z", r.z.is_some()),
+                ("phi", r.phi.is_some()),
+                ("theta", r.theta.is_some()),
+                ("psi", r.psi.is_some()),
+                ("position", r.position.is_some()),
+            ];
+            for (name, _) in given.iter().filter(|g| g.1) {
+                errs.push(ScenarioError::new(
+                    format!("references.{name}"),
+                    format!(
+                        "references.{name} must be absent when references.trajectory is set (the trajectory supplies x_d, y_d, z_d and psi_d, the position loop phi_d and theta_d)"
+                    ),
+                ));
+            }
+            super::trajectory::resolve(t, errs)
+        });
         let position = r.position.as_ref().map(|p| {
             for (name, given) in [("phi", &r.phi), ("theta", &r.theta)] {
                 if given.is_some() {
@@ -823,6 +853,7 @@ impl Scenario {
             theta,
             psi,
             position,
+            trajectory,
         }
     }
 

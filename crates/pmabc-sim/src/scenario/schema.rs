@@ -474,12 +474,15 @@ pub struct QuinticStepSpec {
 }
 
 /// Reference trajectories (spec §4.6).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ReferenceSpec {
-    /// Altitude z_d [m] (default constant 0).
-    #[serde(deserialize_with = "tagged")]
-    pub z: SignalSpec,
+    /// Altitude z_d [m] (absent: constant 0). Must be absent when `trajectory` is set.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "opt_tagged"
+    )]
+    pub z: Option<SignalSpec>,
     /// Roll φ_d [rad]; absent: 0. Must be absent when `position` is set.
     #[serde(
         skip_serializing_if = "Option::is_none",
@@ -492,24 +495,143 @@ pub struct ReferenceSpec {
         deserialize_with = "opt_tagged"
     )]
     pub theta: Option<SignalSpec>,
-    /// Yaw ψ_d [rad] (default constant 0).
-    #[serde(deserialize_with = "tagged")]
-    pub psi: SignalSpec,
+    /// Yaw ψ_d [rad] (absent: constant 0). Must be absent when `trajectory` is set.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "opt_tagged"
+    )]
+    pub psi: Option<SignalSpec>,
     /// Position references; when set, the position loop (44) supplies φ_d and θ_d (S2).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub position: Option<PositionRefSpec>,
+    /// A trajectory ([`crate::trajectory`]): supplies x_d, y_d, z_d and ψ_d, and the position
+    /// loop (44) φ_d and θ_d; `z`, `phi`, `theta`, `psi` and `position` must then be absent.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "opt_tagged"
+    )]
+    pub trajectory: Option<TrajectorySpec>,
 }
 
-impl Default for ReferenceSpec {
+/// How a trajectory's ψ_d is given.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum YawSpec {
+    /// A constant ψ_d.
+    Constant {
+        /// ψ_d [rad].
+        value: f64,
+    },
+    /// Along the horizontal velocity, unwrapped continuously (not for hover and steps).
+    Velocity,
+}
+
+impl YawSpec {
+    /// The default: constant 0.
+    pub const ZERO: YawSpec = YawSpec::Constant { value: 0.0 };
+}
+
+impl Default for YawSpec {
     fn default() -> Self {
-        Self {
-            z: SignalSpec::ZERO,
-            phi: None,
-            theta: None,
-            psi: SignalSpec::ZERO,
-            position: None,
-        }
+        Self::ZERO
     }
+}
+
+/// One set-point of a `steps` trajectory.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StepSpec {
+    /// From this time on [s] (strictly increasing, the first ≥ 0).
+    pub t: f64,
+    /// Position [x, y, z] [m].
+    pub position: [f64; 3],
+}
+
+/// A trajectory for the position loop (`[references.trajectory]`, `kind`-tagged; see
+/// [`crate::trajectory`] for the formulas). Every kind takes `yaw` (default constant 0).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum TrajectorySpec {
+    /// A constant position.
+    Hover {
+        /// [x, y, z] [m] (required).
+        position: [f64; 3],
+        /// ψ_d (default constant 0).
+        #[serde(default, deserialize_with = "tagged")]
+        yaw: YawSpec,
+    },
+    /// Piecewise-constant set-points (derivatives 0); before the first time, the first.
+    Steps {
+        /// The set-points `[{ t, position }, …]` (required, at least one).
+        steps: Vec<StepSpec>,
+        /// ψ_d (default constant 0).
+        #[serde(default, deserialize_with = "tagged")]
+        yaw: YawSpec,
+    },
+    /// A rest-to-rest quintic move per axis.
+    Quintic {
+        /// Start [x, y, z] [m] (required).
+        from: [f64; 3],
+        /// End [x, y, z] [m] (required).
+        to: [f64; 3],
+        /// Start time [s] (default 0).
+        #[serde(default)]
+        t0: f64,
+        /// Duration [s] (required, > 0).
+        duration: f64,
+        /// ψ_d (default constant 0).
+        #[serde(default, deserialize_with = "tagged")]
+        yaw: YawSpec,
+    },
+    /// A horizontal circle centre + R(cos θ, sin θ, 0), θ = phase ± Θ(t).
+    Circle {
+        /// Centre [x, y, z] [m] (required).
+        center: [f64; 3],
+        /// Radius [m] (required, > 0).
+        radius: f64,
+        /// Period of one turn [s] (required, > 0).
+        period: f64,
+        /// Angle of the start point from the centre [rad] (default 0).
+        #[serde(default)]
+        phase: f64,
+        /// Clockwise seen from +z (default false: counter-clockwise).
+        #[serde(default)]
+        clockwise: bool,
+        /// Duration of the smooth ramp-up of the angular rate [s] (default 0: none; > 0
+        /// starts at rest).
+        #[serde(default)]
+        ramp: f64,
+        /// ψ_d (default constant 0).
+        #[serde(default, deserialize_with = "tagged")]
+        yaw: YawSpec,
+    },
+    /// The 1:2 Lissajous figure-eight x = cx + a sin Θ, y = cy + (b/2) sin 2Θ.
+    FigureEight {
+        /// Centre [x, y, z] [m] (required).
+        center: [f64; 3],
+        /// Half-width along x [m] (required, > 0).
+        a: f64,
+        /// y amplitude parameter b [m] (required, > 0; the half-height is b/2).
+        b: f64,
+        /// Period of one figure [s] (required, > 0).
+        period: f64,
+        /// Ramp duration [s] (default 0), as for `circle`.
+        #[serde(default)]
+        ramp: f64,
+        /// ψ_d (default constant 0).
+        #[serde(default, deserialize_with = "tagged")]
+        yaw: YawSpec,
+    },
+    /// The minimum-jerk spline through waypoints (rest at both ends).
+    MinJerk {
+        /// Waypoints `[[x, y, z], …]` [m] (required, 2 to 100).
+        waypoints: Vec<[f64; 3]>,
+        /// Their times [s] (required, one per waypoint, strictly increasing, the first ≥ 0).
+        times: Vec<f64>,
+        /// ψ_d (default constant 0).
+        #[serde(default, deserialize_with = "tagged")]
+        yaw: YawSpec,
+    },
 }
 
 /// Position references x_d, y_d [m].

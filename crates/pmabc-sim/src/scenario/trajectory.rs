@@ -1,0 +1,193 @@
+//! `[references.trajectory]`: validation into a [`Trajectory`] and printing.
+
+use super::error::ScenarioError;
+use super::print::{fmt_value, Out};
+use super::resolve::REFERENCE_MAX;
+use super::schema::{TrajectorySpec, YawSpec};
+use crate::trajectory::{Shape, Trajectory, TrajectoryError, Yaw};
+
+const KEY: &str = "references.trajectory";
+
+fn yaw(y: &YawSpec) -> Yaw {
+    match y {
+        YawSpec::Constant { value } => Yaw::Constant(*value),
+        YawSpec::Velocity => Yaw::Velocity,
+    }
+}
+
+/// Every coordinate within the controller's input range (the runner would stop at the first
+/// non-finite reference, but a coordinate of 1e300 would overflow the position loop first).
+fn in_range(field: String, p: &[f64; 3], errs: &mut Vec<ScenarioError>) {
+    for (j, v) in p.iter().enumerate() {
+        if v.is_finite() && v.abs() > REFERENCE_MAX {
+            errs.push(ScenarioError::value(
+                format!("{KEY}.{field}[{j}]"),
+                format!("{v:e}"),
+                format!("within ±{REFERENCE_MAX:e}, the controller's input range"),
+            ));
+        }
+    }
+}
+
+/// Validate and build; the first problem of the trajectory is reported with its key path.
+pub(super) fn resolve(t: &TrajectorySpec, errs: &mut Vec<ScenarioError>) -> Option<Trajectory> {
+    let n0 = errs.len();
+    let built: Result<Trajectory, TrajectoryError> = match t {
+        TrajectorySpec::Hover { position, yaw: y } => {
+            in_range("position".into(), position, errs);
+            Trajectory::new(
+                Shape::Hover {
+                    position: *position,
+                },
+                yaw(y),
+            )
+        }
+        TrajectorySpec::Steps { steps, yaw: y } => {
+            for (i, s) in steps.iter().enumerate() {
+                in_range(format!("steps[{i}].position"), &s.position, errs);
+            }
+            Trajectory::new(
+                Shape::Steps {
+                    steps: steps.iter().map(|s| (s.t, s.position)).collect(),
+                },
+                yaw(y),
+            )
+        }
+        TrajectorySpec::Quintic {
+            from,
+            to,
+            t0,
+            duration,
+            yaw: y,
+        } => {
+            in_range("from".into(), from, errs);
+            in_range("to".into(), to, errs);
+            Trajectory::new(
+                Shape::Quintic {
+                    from: *from,
+                    to: *to,
+                    t0: *t0,
+                    duration: *duration,
+                },
+                yaw(y),
+            )
+        }
+        TrajectorySpec::Circle {
+            center,
+            radius,
+            period,
+            phase,
+            clockwise,
+            ramp,
+            yaw: y,
+        } => {
+            in_range("center".into(), center, errs);
+            scale_in_range("radius", *radius, *period, errs);
+            Trajectory::circle(*center, *radius, *period, *phase, *clockwise, *ramp, yaw(y))
+        }
+        TrajectorySpec::FigureEight {
+            center,
+            a,
+            b,
+            period,
+            ramp,
+            yaw: y,
+        } => {
+            in_range("center".into(), center, errs);
+            scale_in_range("a", *a, *period, errs);
+            scale_in_range("b", *b, *period, errs);
+            Trajectory::figure_eight(*center, *a, *b, *period, *ramp, yaw(y))
+        }
+        TrajectorySpec::MinJerk {
+            waypoints,
+            times,
+            yaw: y,
+        } => {
+            for (i, w) in waypoints.iter().enumerate() {
+                in_range(format!("waypoints[{i}]"), w, errs);
+            }
+            Trajectory::min_jerk(waypoints, times, yaw(y))
+        }
+    };
+    match built {
+        Ok(t) if errs.len() == n0 => Some(t),
+        Ok(_) => None,
+        Err(e) => {
+            errs.push(ScenarioError::value(
+                format!("{KEY}.{}", e.field),
+                e.value,
+                e.allowed,
+            ));
+            None
+        }
+    }
+}
+
+/// Size L and period P of a periodic shape: L and the steady speed L·ω and acceleration L·ω²
+/// (ω = 2π/P) within the controller's input range.
+fn scale_in_range(field: &str, l: f64, period: f64, errs: &mut Vec<ScenarioError>) {
+    if !(l.is_finite() && period.is_finite() && period > 0.0) {
+        return; // reported by the constructor
+    }
+    let w = std::f64::consts::TAU / period;
+    if l.abs() > REFERENCE_MAX || l * w > REFERENCE_MAX || l * w * w > REFERENCE_MAX {
+        errs.push(ScenarioError::value(
+            format!("{KEY}.{field}"),
+            format!("{l}"),
+            format!(
+                "such that it, the speed {field}·ω = {:e} and the acceleration {field}·ω² = {:e} are <= {REFERENCE_MAX:e}, the controller's input range (ω = 2π/period)",
+                l * w,
+                l * w * w
+            ),
+        ));
+    }
+}
+
+/// Unit and meaning of each trajectory field, for the printed file.
+fn field_doc(key: &str) -> &'static str {
+    match key {
+        "position" => "[m] [x, y, z].",
+        "steps" => "Set-points [{ t [s], position [m] }, …]: strictly increasing t, the first >= 0; derivatives 0.",
+        "from" => "[m] start [x, y, z].",
+        "to" => "[m] end [x, y, z].",
+        "t0" => "[s] start time of the move.",
+        "duration" => "[s] duration of the move (> 0).",
+        "center" => "[m] centre [x, y, z].",
+        "radius" => "[m] radius (> 0).",
+        "period" => "[s] period (> 0).",
+        "phase" => "[rad] angle of the start point from the centre.",
+        "clockwise" => "Clockwise seen from +z (false: counter-clockwise).",
+        "ramp" => "[s] smooth ramp-up of the angular rate (0: none; > 0: starts at rest).",
+        "a" => "[m] x amplitude: x = cx + a·sin Θ (> 0).",
+        "b" => "[m] y parameter: y = cy + (b/2)·sin 2Θ (> 0).",
+        "waypoints" => "[m] waypoints [[x, y, z], …] (2 to 100).",
+        "times" => "[s] one time per waypoint, strictly increasing, the first >= 0.",
+        "yaw" => "ψ_d: { kind = \"constant\", value [rad] } | \"velocity\" (along the horizontal velocity, unwrapped).",
+        _ => "",
+    }
+}
+
+const KINDS_DOC: &str = "A trajectory: supplies x_d, y_d, z_d and ψ_d (the position loop (44) φ_d and θ_d); then\n\
+references.z, phi, theta, psi and position must be absent. kind = \"hover\" | \"steps\" | \"quintic\"\n\
+| \"circle\" | \"figure_eight\" | \"min_jerk\" (see docs/scenarios.md).";
+
+/// Print the `[references.trajectory]` section (commented out when absent).
+pub(super) fn print(t: Option<&TrajectorySpec>, o: &mut Out) {
+    let Some(t) = t else {
+        o.section(
+            "[references.trajectory]",
+            &format!("{KINDS_DOC} Absent in this scenario."),
+            false,
+        );
+        return;
+    };
+    o.section("[references.trajectory]", KINDS_DOC, true);
+    let v = toml::Value::try_from(t).expect("trajectories are representable in TOML");
+    let table = v.as_table().expect("a tagged enum serialises to a table");
+    if let Some(k) = table.get("kind") {
+        o.kv("kind", &fmt_value(k), "Kind of trajectory.", true);
+    }
+    for (k, x) in table.iter().filter(|(k, _)| *k != "kind") {
+        o.kv(k, &fmt_value(x), field_doc(k), true);
+    }
+}
