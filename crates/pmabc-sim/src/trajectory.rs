@@ -164,15 +164,15 @@ impl MinJerk {
         if !(2..=MAX_WAYPOINTS).contains(&n) {
             return Err(err(
                 "waypoints",
-                format!("{n} waypoints"),
-                format!("at least 2 and at most {MAX_WAYPOINTS} waypoints"),
+                format!("a list of {n}"),
+                format!("a list of at least 2 and at most {MAX_WAYPOINTS} waypoints"),
             ));
         }
         if times.len() != n {
             return Err(err(
                 "times",
-                format!("{} times", times.len()),
-                format!("one time per waypoint ({n})"),
+                format!("a list of {}", times.len()),
+                format!("a list of one time per waypoint ({n})"),
             ));
         }
         for (i, w) in waypoints.iter().enumerate() {
