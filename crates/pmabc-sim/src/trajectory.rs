@@ -154,6 +154,8 @@ struct Spline1 {
 pub struct MinJerk {
     times: Vec<f64>,
     axes: [Spline1; 3],
+    /// The last waypoint, held exactly after t_N.
+    end: [f64; 3],
 }
 
 impl MinJerk {
@@ -198,7 +200,14 @@ impl MinJerk {
             let w: Vec<f64> = waypoints.iter().map(|p| p[k]).collect();
             solve_axis(&w, &h)
         };
-        let axes = [axis(0), axis(1), axis(2)];
+        let mut axes = [axis(0), axis(1), axis(2)];
+        // x_i(0) = w_i is one of the equations; write it exactly (the solve leaves rounding
+        // errors of a few ulps), so the spline passes through every waypoint bit-exactly.
+        for (k, ax) in axes.iter_mut().enumerate() {
+            for (c, w) in ax.coef.iter_mut().zip(waypoints) {
+                c[0] = w[k];
+            }
+        }
         if axes
             .iter()
             .any(|a| a.coef.iter().flatten().any(|c| !c.is_finite()))
@@ -212,6 +221,7 @@ impl MinJerk {
         Ok(Self {
             times: times.to_vec(),
             axes,
+            end: waypoints[n - 1],
         })
     }
 
@@ -249,10 +259,12 @@ impl MinJerk {
         let (t0, tn) = (self.times[0], self.times[self.times.len() - 1]);
         let mut out = [[0.0; 4]; 3];
         if t <= t0 || t >= tn {
-            let seg = if t <= t0 { 0 } else { self.times.len() - 2 };
-            let u = if t <= t0 { 0.0 } else { 1.0 };
             for k in 0..3 {
-                out[k][0] = horner(&self.axes[k].coef[seg], u);
+                out[k][0] = if t <= t0 {
+                    self.axes[k].coef[0][0]
+                } else {
+                    self.end[k]
+                };
             }
             return out;
         }
