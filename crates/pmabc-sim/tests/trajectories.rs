@@ -495,3 +495,37 @@ fn practical_preset_follows_a_one_metre_circle() {
     let b = &o.metrics.bounded;
     assert!(b.max_abs_phi < 0.15 && b.max_abs_theta < 0.15, "{b:?}");
 }
+
+#[test]
+fn hostile_trajectories_are_rejected_cleanly_or_evaluate_within_range() {
+    let nums = [
+        "0.0", "-1.0", "1e-300", "1e300", "nan", "inf", "1e-9", "3.0",
+    ];
+    let mut accepted = 0;
+    for x in nums {
+        for y in nums {
+            for body in [
+                format!("kind = \"circle\"\ncenter = [0.0, 0.0, 0.0]\nradius = {x}\nperiod = {y}\nramp = {x}"),
+                format!("kind = \"figure_eight\"\ncenter = [{x}, 0.0, 0.0]\na = {y}\nb = {x}\nperiod = {y}\nyaw = \"velocity\""),
+                format!("kind = \"min_jerk\"\nwaypoints = [[0.0, 0.0, 0.0], [{x}, 1.0, 0.0], [{y}, 0.0, 0.0]]\ntimes = [0.0, {x}, {y}]\nyaw = \"velocity\""),
+                format!("kind = \"quintic\"\nfrom = [0.0, 0.0, 0.0]\nto = [{x}, 0.0, 0.0]\nt0 = {y}\nduration = {x}"),
+                format!("kind = \"steps\"\nsteps = [{{ t = {x}, position = [{y}, 0.0, 0.0] }}]"),
+            ] {
+                let text = format!("duration = 1.0\n[references.trajectory]\n{body}\n");
+                let Ok(l) = load(&text, "hostile", &Overrides::default()) else {
+                    continue;
+                };
+                accepted += 1;
+                let tr = l.config.references.trajectory.as_ref().unwrap();
+                for i in 0..=1000 {
+                    let r = tr.eval(i as f64 * 1e-3);
+                    assert!(r.is_finite(), "{body} at {i} ms: {r:?}");
+                }
+            }
+        }
+    }
+    assert!(
+        accepted > 10,
+        "only {accepted} accepted: the sweep tests nothing"
+    );
+}

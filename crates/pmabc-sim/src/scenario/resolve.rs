@@ -822,7 +822,7 @@ impl Scenario {
                     ),
                 ));
             }
-            super::trajectory::resolve(t, errs)
+            super::trajectory::resolve(t, self.duration, errs)
         });
         let position = r.position.as_ref().map(|p| {
             for (name, given) in [("phi", &r.phi), ("theta", &r.theta)] {

@@ -29,8 +29,17 @@ fn in_range(field: String, p: &[f64; 3], errs: &mut Vec<ScenarioError>) {
     }
 }
 
+/// Samples of the range check over the run (plus points inside every min-jerk segment).
+const RANGE_SAMPLES: usize = 2000;
+
 /// Validate and build; the first problem of the trajectory is reported with its key path.
-pub(super) fn resolve(t: &TrajectorySpec, errs: &mut Vec<ScenarioError>) -> Option<Trajectory> {
+/// `duration` [s] is the run's, over which the values and derivatives are sampled against the
+/// controller's input range.
+pub(super) fn resolve(
+    t: &TrajectorySpec,
+    duration: f64,
+    errs: &mut Vec<ScenarioError>,
+) -> Option<Trajectory> {
     let n0 = errs.len();
     let built: Result<Trajectory, TrajectoryError> = match t {
         TrajectorySpec::Hover { position, yaw: y } => {
@@ -110,7 +119,10 @@ pub(super) fn resolve(t: &TrajectorySpec, errs: &mut Vec<ScenarioError>) -> Opti
         }
     };
     match built {
-        Ok(t) if errs.len() == n0 => Some(t),
+        Ok(t) if errs.len() == n0 => {
+            let ok = sampled_in_range(&t, duration, errs);
+            ok.then_some(t)
+        }
         Ok(_) => None,
         Err(e) => {
             errs.push(ScenarioError::value(
@@ -121,6 +133,51 @@ pub(super) fn resolve(t: &TrajectorySpec, errs: &mut Vec<ScenarioError>) -> Opti
             None
         }
     }
+}
+
+/// Every value and derivative of the trajectory (and of ψ_d) at sampled times within the
+/// controller's input range: catches what the per-field checks cannot, for example a ramp or
+/// a min-jerk segment so short that the accelerations overflow.
+fn sampled_in_range(t: &Trajectory, duration: f64, errs: &mut Vec<ScenarioError>) -> bool {
+    let end = if duration.is_finite() && duration > 0.0 {
+        duration
+    } else {
+        0.0
+    };
+    // Also at eight points inside every min-jerk segment and inside the ramp, however short.
+    let knots: Vec<f64> = match t.shape() {
+        Shape::MinJerk(m) => m.times().to_vec(),
+        Shape::Circle { timing, .. } | Shape::FigureEight { timing, .. } => vec![0.0, timing.ramp],
+        _ => Vec::new(),
+    };
+    let inside = knots
+        .windows(2)
+        .flat_map(|w| (0..8).map(move |j| w[0] + (w[1] - w[0]) * (j as f64 + 0.5) / 8.0));
+    let grid = (0..=RANGE_SAMPLES).map(|i| end * i as f64 / RANGE_SAMPLES as f64);
+    for time in grid.chain(inside) {
+        let [x, y, z] = t.position(time);
+        let psi = t.yaw_at(time);
+        let worst = [x, y, z, psi]
+            .iter()
+            .flat_map(|r| [r.r, r.rd, r.rdd])
+            .fold(0.0f64, |m, v| {
+                if v.is_finite() {
+                    m.max(v.abs())
+                } else {
+                    f64::INFINITY
+                }
+            });
+        if worst > REFERENCE_MAX {
+            errs.push(ScenarioError::new(
+                KEY,
+                format!(
+                    "{KEY}: a value or derivative of the trajectory reaches {worst:e} at t = {time} s, which is not allowed (must be <= {REFERENCE_MAX:e}, the controller's input range)"
+                ),
+            ));
+            return false;
+        }
+    }
+    true
 }
 
 /// Size L and period P of a periodic shape: L and the steady speed L·ω and acceleration L·ω²
