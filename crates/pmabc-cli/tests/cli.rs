@@ -195,3 +195,37 @@ fn list_names_every_builtin_with_its_description() {
         assert!(l.starts_with(name) && l.len() > name.len() + 10, "{l}");
     }
 }
+
+#[test]
+fn the_circle_example_prints_checks_and_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let example = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/scenarios/circle.toml"
+    );
+    let direct = pmabc(&["scenario", "check", example], dir.path());
+    assert_eq!(direct.status.code(), Some(0), "{}", text(&direct.stderr));
+    for extra in [&[][..], &["--explicit"][..]] {
+        let mut argv = vec!["scenario", "print", example];
+        argv.extend_from_slice(extra);
+        let o = pmabc(&argv, dir.path());
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        assert!(text(&o.stdout)
+            .contains("\n[references.trajectory]\n# Kind of trajectory.\nkind = \"circle\"\n"));
+        let file = dir.path().join("printed.toml");
+        std::fs::write(&file, &o.stdout).unwrap();
+        let printed = pmabc(&["scenario", "check", file.to_str().unwrap()], dir.path());
+        assert_eq!(printed.status.code(), Some(0), "{}", text(&printed.stderr));
+        assert_eq!(text(&printed.stdout), text(&direct.stdout), "{extra:?}");
+    }
+    let o = pmabc(
+        &["run", example, "--out", "out", "--duration", "0.05"],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stdout).starts_with("circle: ok (pmabc/practical)"),
+        "{}",
+        text(&o.stdout)
+    );
+}

@@ -200,6 +200,27 @@ fn scale_in_range(field: &str, l: f64, period: f64, errs: &mut Vec<ScenarioError
     }
 }
 
+/// Every trajectory field, in the order of the schema.
+const ORDER: &[&str] = &[
+    "position",
+    "steps",
+    "from",
+    "to",
+    "t0",
+    "duration",
+    "center",
+    "radius",
+    "a",
+    "b",
+    "period",
+    "phase",
+    "clockwise",
+    "ramp",
+    "waypoints",
+    "times",
+    "yaw",
+];
+
 /// Unit and meaning of each trajectory field, for the printed file.
 fn field_doc(key: &str) -> &'static str {
     match key {
@@ -244,7 +265,13 @@ pub(super) fn print(t: Option<&TrajectorySpec>, o: &mut Out) {
     if let Some(k) = table.get("kind") {
         o.kv("kind", &fmt_value(k), "Kind of trajectory.", true);
     }
-    for (k, x) in table.iter().filter(|(k, _)| *k != "kind") {
-        o.kv(k, &fmt_value(x), field_doc(k), true);
+    // In the schema's order (the serialised table is sorted by key).
+    for k in ORDER {
+        if let Some(x) = table.get(*k) {
+            o.kv(k, &fmt_value(x), field_doc(k), true);
+        }
     }
+    debug_assert!(table
+        .keys()
+        .all(|k| k == "kind" || ORDER.contains(&k.as_str())));
 }
