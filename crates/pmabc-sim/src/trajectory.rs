@@ -478,7 +478,7 @@ fn positive(field: &str, v: f64) -> Result<(), TrajectoryError> {
     }
 }
 
-/// A circle of radius R [m] and period P [s]: ω = 2π/P.
+/// The ramped phase angle of a period [s] (ω = 2π/period) and ramp [s], validated.
 fn phase(period: f64, ramp: f64) -> Result<Phase, TrajectoryError> {
     positive("period", period)?;
     if !(ramp.is_finite() && ramp >= 0.0) {

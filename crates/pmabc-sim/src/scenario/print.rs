@@ -532,6 +532,7 @@ impl Scenario {
             o.kv("z", &fmt_signal(z), "[m] altitude z_d.", true);
         }
         if traj {
+            // phi and theta: documented with z above.
         } else if r.position.is_some() {
             o.doc("phi, theta: supplied by the position loop (references.position is set); must be absent.");
         } else {
