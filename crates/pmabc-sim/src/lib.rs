@@ -24,4 +24,5 @@ pub mod scenario;
 pub mod sensors;
 pub mod study;
 pub mod sweep;
+pub mod trajectory;
 pub mod wind;
