@@ -73,8 +73,10 @@ impl Builtin {
     }
 }
 
-/// The built-in scenarios of spec §4.1/§4.6, in order.
-pub const BUILTINS: [Builtin; 5] = [
+/// The built-in scenarios of spec §4.1/§4.6, in order, then the realism scenarios S5 (wind,
+/// sensor noise, motor lag, circle) and S6 (figure-eight, payload, a rotor at 80 %) of the
+/// comparison beyond the paper (issue 8).
+pub const BUILTINS: [Builtin; 7] = [
     Builtin {
         name: "S0",
         source: include_str!("../../scenarios/s0.toml"),
@@ -94,6 +96,14 @@ pub const BUILTINS: [Builtin; 5] = [
     Builtin {
         name: "S4",
         source: include_str!("../../scenarios/s4.toml"),
+    },
+    Builtin {
+        name: "S5",
+        source: include_str!("../../scenarios/s5.toml"),
+    },
+    Builtin {
+        name: "S6",
+        source: include_str!("../../scenarios/s6.toml"),
     },
 ];
 
