@@ -444,7 +444,7 @@ proptest! {
         let p = if plausible { VehicleParams::plausible_k() } else { VehicleParams::table1() };
         let m = Mixer::new(&p, OmegaPhiDef::NetSpinPlusZ);
         let u = [u1, u2, u3, u4];
-        let out = ActuatorModel::RotorLimited.apply(&m, &u);
+        let out = ActuatorModel::RotorLimited { allocation: Default::default(), efficiency: [1.0; 4] }.apply(&m, &u);
         let w2 = m.inverse(&out.u);
         let (lo, hi) = (p.omega_min * p.omega_min, p.omega_max * p.omega_max);
         for (i, v) in w2.iter().enumerate() {

@@ -160,7 +160,10 @@ fn s2_flies_the_position_loop_with_s1_disturbances() {
 fn s3_is_s1_rotor_limited_at_recoil_severity_0_1() {
     let mut want = resolved("S1");
     want.name = "S3".into();
-    want.actuator = ActuatorModel::RotorLimited;
+    want.actuator = ActuatorModel::RotorLimited {
+        allocation: Default::default(),
+        efficiency: [1.0; 4],
+    };
     want.disturbances.recoil[0].severity = 0.1;
     assert_eq!(resolved("S3"), want);
 }

@@ -10,7 +10,10 @@ pub mod mixer;
 pub mod params;
 pub mod plant;
 
-pub use actuator::{ActuatorModel, ActuatorOutput};
+pub use actuator::{
+    forward_with_efficiency, ActuatorError, ActuatorModel, ActuatorOutput, Allocated, Allocation,
+    RotorResponse,
+};
 pub use mixer::{Mixer, OmegaPhiDef, OmegaPhiEval};
 pub use params::{Coeffs, ParamError, ParamSet, QDef, VehicleParams};
 pub use plant::{idx, ExternalInputs, PlantOptions, PlantState, YAccelSign, NX};
