@@ -94,7 +94,7 @@ fn hover_with_true_estimates_is_an_exact_equilibrium() {
                             xy: with_xy.then_some([Ref3::hold(0.7), Ref3::hold(-1.3)]),
                         };
                         let mut probe = PlantProbe::new(p, m_p, x);
-                        let out = law.rhs(1.0, &Measurement { x }, &xc, &r, &mut probe);
+                        let out = law.rhs(1.0, &Measurement::from_state(x), &xc, &r, &mut probe);
                         let what = format!("{preset:?} {structure:?} m_p={m_p} xy={with_xy}");
                         let mg = (p.m_o + m_p) * p.g;
                         assert!(
@@ -476,7 +476,7 @@ fn check_finite<P: Probe>(
     t: f64,
     probe: &mut P,
 ) -> Result<(), TestCaseError> {
-    let out = law.rhs(t, &Measurement { x: *x }, xc, r, probe);
+    let out = law.rhs(t, &Measurement::from_state(*x), xc, r, probe);
     // Not merely the safe fallback: with every input within ±1e6 no intermediate can overflow
     // (the largest products are β̂ⱼYⱼ ~ 1e6·1e6·1e6), so the law must compute a real command.
     prop_assert!(
@@ -523,7 +523,7 @@ fn backstepping_baseline_is_finite_and_exact_at_hover() {
     };
     let out = law.rhs(
         0.0,
-        &Measurement { x },
+        &Measurement::from_state(x),
         &law.initial_state(),
         &r,
         &mut PlantProbe::new(p, 0.0, x),
@@ -564,7 +564,7 @@ proptest! {
             }
             ctl.set_saturated(sat);
             let before = *ctl.state();
-            let cmd = ctl.update(dt, &Measurement { x }, &r);
+            let cmd = ctl.update(dt, &Measurement::from_state(x), &r);
             prop_assert!(all_finite(ctl.state()), "stored {:?}", ctl.state());
             prop_assert!(all_finite(&cmd.u) && cmd.omega_phi.is_finite());
             if !(dt.is_finite() && dt > 0.0) {

@@ -237,7 +237,7 @@ fn closed_loop(law: &Pmabc, sc: &Scenario) -> (PlantState, CtrlState) {
     let mut probe = PlantProbe::new(sc.p, sc.m_p, sc.x);
     let out = law.rhs(
         sc.t,
-        &Measurement { x: sc.x },
+        &Measurement::from_state(sc.x),
         &sc.xc,
         &sc.reference(sc.t),
         &mut probe,
@@ -718,7 +718,7 @@ proptest! {
         assert_check(check_channel(&law, &sc, Ch::Pitch, -1.0), "pitch, Paper sign, truth −I_m", &sc)?;
         let c = check_channel(&law, &sc, Ch::Pitch, 1.0);
         let mut probe = PlantProbe::new(sc.p, sc.m_p, sc.x);
-        let om = law.rhs(sc.t, &Measurement { x: sc.x }, &sc.xc, &sc.reference(sc.t), &mut probe).cmd.omega_phi;
+        let om = law.rhs(sc.t, &Measurement::from_state(sc.x), &sc.xc, &sc.reference(sc.t), &mut probe).cmd.omega_phi;
         let r = sc.sig[2].at(sc.t);
         let z4 = sc.x[9] + law.settings().pitch.c1 * (sc.x[8] - r.r) - r.rd;
         let predicted = 2.0 * sc.p.i_m * z4 * om * sc.x[7];

@@ -235,7 +235,7 @@ fn measurement_from(x: &[f64]) -> PyResult<Measurement> {
     let arr: [f64; NX] = x
         .try_into()
         .map_err(|_| PyValueError::new_err(format!("state must have {NX} entries")))?;
-    Ok(Measurement { x: arr })
+    Ok(Measurement::from_state(arr))
 }
 
 #[pymethods]

@@ -60,7 +60,7 @@ fn benches(c: &mut Criterion) {
     xc[0] = 0.008;
     xc[5] = 0.009;
     xc[13] = 0.5;
-    let meas = Measurement { x };
+    let meas = Measurement::from_state(x);
     let reference = cfg.references.eval(1.234);
     let truth = Truth::from_vehicle(&cfg.vehicle, 1.0);
 

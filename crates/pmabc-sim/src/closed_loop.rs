@@ -6,6 +6,12 @@
 //! disturbances at the stage time and the payload mass held over the step (spec §4.4). The
 //! probe hands the plant's accelerations back for the oracle acceleration source, and the
 //! truth for oracle signs: the only place where the controller sees the simulator's truth.
+//!
+//! Layout `[plant (12) | controller (NC) | rotors (4)]`. The four rotor speeds Ω₁…Ω₄ [rad/s]
+//! are states only under `ActuatorModel::RotorDynamics` (first-order motor lag); for every
+//! other actuator model their derivative is exactly 0 and nothing reads them, so the plant and
+//! controller parts integrate bit for bit as without them (RK4 works component-wise). They
+//! sit at the end so that the plant and controller indices are unchanged.
 
 use crate::config::SimConfig;
 use crate::integrate::System;
@@ -15,11 +21,18 @@ use pmabc_core::control::{
 };
 use pmabc_core::model::{
     idx, plant, ActuatorModel, Coeffs, ExternalInputs, Mixer, PlantOptions, PlantState,
-    VehicleParams, NX,
+    RotorResponse, VehicleParams, NX,
 };
 
-/// Length of the closed-loop state: 12 plant states, then [`NC`] controller states.
-pub const N_CL: usize = NX + NC;
+/// Number of rotor states (Ω₁…Ω₄).
+pub const N_ROTOR: usize = 4;
+
+/// Index of the first rotor state in the closed-loop state.
+pub const ROTOR: usize = NX + NC;
+
+/// Length of the closed-loop state: 12 plant states, [`NC`] controller states, then
+/// [`N_ROTOR`] rotor speeds.
+pub const N_CL: usize = NX + NC + N_ROTOR;
 
 /// The closed-loop state vector.
 pub type ClState = [f64; N_CL];
@@ -30,16 +43,31 @@ pub fn split(x: &ClState) -> (PlantState, CtrlState) {
     let mut p = [0.0; NX];
     let mut c = [0.0; NC];
     p.copy_from_slice(&x[..NX]);
-    c.copy_from_slice(&x[NX..]);
+    c.copy_from_slice(&x[NX..ROTOR]);
     (p, c)
 }
 
-/// Join plant and controller parts.
+/// The rotor speeds Ω₁…Ω₄ [rad/s] of a closed-loop state.
+#[inline]
+pub fn rotors(x: &ClState) -> [f64; N_ROTOR] {
+    let mut w = [0.0; N_ROTOR];
+    w.copy_from_slice(&x[ROTOR..]);
+    w
+}
+
+/// Join plant and controller parts (rotor speeds 0: for models without rotor states).
 #[inline]
 pub fn join(p: &PlantState, c: &CtrlState) -> ClState {
+    join_with_rotors(p, c, &[0.0; N_ROTOR])
+}
+
+/// Join plant, controller and rotor parts.
+#[inline]
+pub fn join_with_rotors(p: &PlantState, c: &CtrlState, w: &[f64; N_ROTOR]) -> ClState {
     let mut x = [0.0; N_CL];
     x[..NX].copy_from_slice(p);
-    x[NX..].copy_from_slice(c);
+    x[NX..ROTOR].copy_from_slice(c);
+    x[ROTOR..].copy_from_slice(w);
     x
 }
 
@@ -52,6 +80,11 @@ pub struct Capture {
     pub u_applied: [f64; 4],
     /// Whether the actuators saturated.
     pub saturated: bool,
+    /// Rotor speeds Ω₁…Ω₄ [rad/s]: the states under rotor dynamics, else the speeds implied by
+    /// the command (see `RotorResponse::omega`).
+    pub omega: [f64; 4],
+    /// Ω_Φ the plant used [rad/s]: the controller's, or the rotor states' under rotor dynamics.
+    pub omega_phi_plant: f64,
     /// Disturbances acting on the plant.
     pub ext: ExternalInputs,
     /// The reference handed to the controller.
@@ -73,13 +106,16 @@ struct SimProbe<'a> {
     mass: f64,
     m_p: f64,
     x: &'a PlantState,
+    omega: &'a [f64; 4],
     ext: &'a ExternalInputs,
-    out: Option<(PlantState, [f64; 4], bool)>,
+    out: Option<(PlantState, RotorResponse)>,
 }
 
 impl Probe for SimProbe<'_> {
     fn respond(&mut self, cmd: &Command) -> PlantResponse {
-        let a = self.actuator.apply(self.mixer, &cmd.u);
+        let a = self
+            .actuator
+            .respond(self.mixer, &cmd.u, cmd.omega_phi, self.omega);
         let d = plant::derivative(
             self.coeffs,
             self.vehicle,
@@ -87,10 +123,10 @@ impl Probe for SimProbe<'_> {
             self.mass,
             self.x,
             &a.u,
-            cmd.omega_phi,
+            a.omega_phi,
             self.ext,
         );
-        self.out = Some((d, a.u, a.saturated));
+        self.out = Some((d, a));
         PlantResponse {
             accel: Some([d[idx::DPHI], d[idx::DTHETA], d[idx::DPSI], d[idx::VZ]]),
             saturated: a.saturated,
@@ -125,9 +161,33 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
         }
     }
 
+    /// The closed-loop state at t = 0: the configuration's plant state, the law's initial
+    /// state and, under rotor dynamics, the rotors at the hover speeds of the initial total
+    /// mass (`ActuatorModel::initial_rotor_speeds`), so that a vehicle that starts in hover
+    /// with the hover command starts with its motors at rest (Ω̇ = 0).
+    pub fn initial_state(&self) -> ClState {
+        let mass = self.cfg.vehicle.m_o + self.cfg.disturbances.payload_initial;
+        let w = self
+            .cfg
+            .actuator
+            .initial_rotor_speeds(&self.mixer, mass, self.cfg.vehicle.g);
+        join_with_rotors(&self.cfg.initial_state, &self.law.initial_state(), &w)
+    }
+
+    /// The measurement the law sees in state `x`: the plant state and, under rotor dynamics,
+    /// the rotor speeds (ESC telemetry; used only by `OmegaPhiEval::Measured`).
+    pub fn measurement(&self, x: &ClState) -> Measurement {
+        let (p, _) = split(x);
+        Measurement {
+            x: p,
+            omega: self.cfg.actuator.has_rotor_states().then(|| rotors(x)),
+        }
+    }
+
     /// Evaluate the closed loop at (t, X), returning Ẋ and what was observed.
     pub fn eval(&self, t: f64, x: &ClState) -> (ClState, Capture) {
         let (p, c) = split(x);
+        let omega = rotors(x);
         let reference = self.cfg.references.eval(t);
         let ext = self.cfg.disturbances.external(&self.cfg.vehicle, &p, t);
         let mut probe = SimProbe {
@@ -139,32 +199,43 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             mass: self.cfg.vehicle.m_o + self.m_p,
             m_p: self.m_p,
             x: &p,
+            omega: &omega,
             ext: &ext,
             out: None,
         };
-        let out = self
-            .law
-            .rhs(t, &Measurement { x: p }, &c, &reference, &mut probe);
+        let meas = self.measurement(x);
+        let out = self.law.rhs(t, &meas, &c, &reference, &mut probe);
         // Every law calls `respond` exactly once; if one did not, the plant still sees the
         // command (applied here) so the loop stays closed.
-        let (pd, u_applied, saturated) = match probe.out {
+        let (pd, resp) = match probe.out {
             Some(o) => o,
             None => {
                 probe.respond(&out.cmd);
-                probe.out.unwrap_or(([0.0; NX], out.cmd.u, false))
+                probe.out.unwrap_or((
+                    [0.0; NX],
+                    RotorResponse {
+                        u: out.cmd.u,
+                        omega,
+                        omega_dot: [0.0; 4],
+                        omega_phi: out.cmd.omega_phi,
+                        saturated: false,
+                    },
+                ))
             }
         };
         let cap = Capture {
             cmd: out.cmd,
-            u_applied,
-            saturated,
+            u_applied: resp.u,
+            saturated: resp.saturated,
+            omega: resp.omega,
+            omega_phi_plant: resp.omega_phi,
             ext,
             reference,
             att_ref: out.att_ref,
             plant_dot: pd,
             flags: out.flags,
         };
-        (join(&pd, &out.dxc), cap)
+        (join_with_rotors(&pd, &out.dxc, &resp.omega_dot), cap)
     }
 }
 

@@ -2,7 +2,9 @@
 //!
 //! Columns (SI units, angles in rad): the plant state, references, commands, Ω_Φ, masses,
 //! the true disturbances, every adaptive estimate beside its true value, the projection
-//! functions, errors and flags. `x_ref`/`y_ref` are NaN when the scenario has no position
+//! functions, errors and flags, then the rotor speeds `omega1..omega4` [rad/s] (appended last
+//! so earlier column positions are unchanged; the rotor states under rotor dynamics, else the
+//! speeds the applied command implies, see `RotorResponse::omega`). `x_ref`/`y_ref` are NaN when the scenario has no position
 //! reference. Numbers are written in Rust's shortest round-trip form, so a CSV re-read gives
 //! the same `f64` bit for bit.
 
@@ -87,6 +89,10 @@ pub const COLUMNS: &[&str] = &[
     "u4_applied",
     "saturated",
     "flags",
+    "omega1",
+    "omega2",
+    "omega3",
+    "omega4",
 ];
 
 /// One log row (the values of [`COLUMNS`], in order) for an observed step; `q` is the
@@ -146,6 +152,7 @@ pub fn fill_row(r: &mut Vec<f64>, v: &StepView<'_>, q: f64) {
     r.extend_from_slice(&c.u_applied);
     r.push(c.saturated as u8 as f64);
     r.push(c.flags.0 as f64);
+    r.extend_from_slice(&c.omega);
     debug_assert_eq!(r.len(), COLUMNS.len());
 }
 

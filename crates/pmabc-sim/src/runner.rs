@@ -6,7 +6,7 @@
 //! stage. After each accepted step the controller's post-step hook runs (discrete
 //! re-projection, spec §2.4) and the new state is checked (spec §2.10 step 11).
 
-use crate::closed_loop::{join, split, Capture, ClState, ClosedLoop};
+use crate::closed_loop::{join_with_rotors, rotors, split, Capture, ClState, ClosedLoop};
 use crate::config::{ControllerConfig, IntegratorConfig, SimConfig};
 use crate::disturbance::PayloadSchedule;
 use crate::integrate::{rk4_step_with_k1, Dopri5};
@@ -71,11 +71,12 @@ pub enum ExitStatus {
         /// Time [s].
         t: f64,
     },
-    /// A commanded rotor speed exceeded [`Limits::rotor_speed`].
+    /// A commanded rotor speed (a rotor-speed state, under rotor dynamics) exceeded
+    /// [`Limits::rotor_speed`].
     RotorOverSpin {
         /// Rotor number, 1 to 4.
         rotor: usize,
-        /// Commanded speed [rad/s].
+        /// Commanded (or, under rotor dynamics, actual) speed [rad/s].
         omega: f64,
         /// The limit [rad/s].
         limit: f64,
@@ -336,6 +337,8 @@ pub fn check_state(
     if let Some(i) = x.iter().position(|v| !v.is_finite()) {
         let var = if i < NX {
             STATE_NAMES[i].to_string()
+        } else if i >= crate::closed_loop::ROTOR {
+            format!("omega{}", i - crate::closed_loop::ROTOR + 1)
         } else {
             format!("controller state {}", i - NX)
         };
@@ -421,6 +424,21 @@ pub fn check_command(
     None
 }
 
+/// The rotor-state over-spin check at a step start (time `t`): a rotor speed state beyond
+/// [`Limits::rotor_speed`] (used instead of the command's speeds under rotor dynamics).
+pub fn check_rotor_states(omega: &[f64; 4], t: f64, limits: &Limits) -> Option<ExitStatus> {
+    let limit = limits.rotor_speed?;
+    omega
+        .iter()
+        .position(|w| w.abs() > limit)
+        .map(|i| ExitStatus::RotorOverSpin {
+            rotor: i + 1,
+            omega: omega[i],
+            limit,
+            t,
+        })
+}
+
 /// The first non-finite number among what observers are shown besides the state: the
 /// estimates and their true values, the applied command, the disturbances and the references.
 pub fn non_finite_output(
@@ -496,7 +514,7 @@ pub fn run_law_with<C: ControlLaw>(
         dt,
     );
     let mut cl = ClosedLoop::new(cfg, law);
-    let mut x = join(&cfg.initial_state, &law.initial_state());
+    let mut x = cl.initial_state();
     let mut dopri = match cfg.integrator {
         IntegratorConfig::Dopri5 { rtol, atol } => Some(Dopri5 {
             h_min: DOPRI_MIN_STEP * dt,
@@ -504,8 +522,12 @@ pub fn run_law_with<C: ControlLaw>(
         }),
         IntegratorConfig::Rk4 => None,
     };
+    // With rotor states the over-spin check reads the rotor speeds themselves (at the step
+    // start, like the command check); otherwise the speeds the command asks for.
+    let rotor_states = cfg.actuator.has_rotor_states();
     let mixer = limits
         .rotor_speed
+        .filter(|_| !rotor_states)
         .map(|_| Mixer::new(&cfg.vehicle, cfg.omega_phi_def));
     let mut flags = StatusFlags::NONE;
     let mut status = ExitStatus::Ok;
@@ -521,7 +543,7 @@ pub fn run_law_with<C: ControlLaw>(
             return None;
         }
         let (p, c) = split(x);
-        let meas = Measurement { x: p };
+        let meas = Measurement::from_state(p);
         let est = law.estimates(&meas, &c);
         let truth = law.expected(&meas, &Truth::from_vehicle(&cfg.vehicle, m_p));
         // Observers (logs, metrics) only ever see finite numbers.
@@ -550,7 +572,10 @@ pub fn run_law_with<C: ControlLaw>(
         cl.m_p = schedule.mass_at_step(k);
         let (k1, cap) = cl.eval(t, &x);
         flags |= cap.flags;
-        let bad = check_command(&cap.cmd, t, limits, mixer.as_ref());
+        let mut bad = check_command(&cap.cmd, t, limits, mixer.as_ref());
+        if bad.is_none() && rotor_states {
+            bad = check_rotor_states(&rotors(&x), t, limits);
+        }
         // A non-finite command is not observed, so logs and metrics stay finite.
         if !matches!(bad, Some(ExitStatus::NonFinite { .. })) {
             if let Some(var) = observe(observers, k, t, &x, &cap, cl.m_p, bad.is_some()) {
@@ -581,7 +606,7 @@ pub fn run_law_with<C: ControlLaw>(
         };
         let (p, mut c) = split(&next);
         flags |= law.post_step(&mut c);
-        next = join(&p, &c);
+        next = join_with_rotors(&p, &c, &rotors(&next));
         k += 1;
         if let Some(s) = check_state(
             &next,

@@ -84,11 +84,22 @@ impl Reference {
     }
 }
 
-/// What the controller measures: the full plant state (the paper's state feedback).
+/// What the controller measures: the full plant state (the paper's state feedback) and,
+/// optionally, the rotor speeds (ESC telemetry).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Measurement {
     /// `[x, ẋ, y, ẏ, z, ż, φ, φ̇, θ, θ̇, ψ, ψ̇]`.
     pub x: PlantState,
+    /// Measured rotor speeds Ω₁…Ω₄ [rad/s], if available. Used only under
+    /// `OmegaPhiEval::Measured` (for Ω_Φ); `None` (default) leaves every law as in the paper.
+    pub omega: Option<[f64; 4]>,
+}
+
+impl Measurement {
+    /// A measurement of the plant state only (no rotor speeds).
+    pub const fn from_state(x: PlantState) -> Self {
+        Self { x, omega: None }
+    }
 }
 
 /// The physical truth, available only in simulation (oracle signs, metrics).

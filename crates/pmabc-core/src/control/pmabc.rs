@@ -300,7 +300,8 @@ impl ControlLaw for Pmabc {
     ) -> RhsOut {
         use idx::*;
         let x = &meas.x;
-        if !(all_finite(x) && all_finite(xc) && r.is_finite()) {
+        let omega_ok = meas.omega.is_none_or(|w| all_finite(&w));
+        if !(all_finite(x) && all_finite(xc) && r.is_finite() && omega_ok) {
             return self.safe_out(probe, StatusFlags::NONFINITE_INPUT);
         }
         let s = &self.settings.switches;
@@ -369,8 +370,11 @@ impl ControlLaw for Pmabc {
         let y_law = self.yaw.law(&y_in);
         let u4 = y_law.u;
 
-        // 5. Ω_Φ from (U₁, U₄) (spec §1.5 gap 4).
-        let mut omega_phi = self.mixer.omega_phi_from_u1u4(u1, u4);
+        // 5. Ω_Φ from (U₁, U₄) (spec §1.5 gap 4), or from measured rotor speeds.
+        let mut omega_phi = match (s.omega_phi_eval, meas.omega) {
+            (OmegaPhiEval::Measured, Some(w)) => self.mixer.omega_phi_from_speeds(&w),
+            _ => self.mixer.omega_phi_from_u1u4(u1, u4),
+        };
 
         // 6. Roll and pitch: U₂, U₃.
         let sp = self.pitch_sign;

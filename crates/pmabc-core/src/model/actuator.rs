@@ -174,6 +174,15 @@ pub fn forward_with_efficiency(mixer: &Mixer, omega_sq: &[f64; 4], eta: &[f64; 4
     mixer.forward(&e)
 }
 
+/// √max(0, Ωᵢ²) for each rotor (a negative Ω² is an unrealisable command, shown as 0).
+fn speeds(w2: &[f64; 4]) -> [f64; 4] {
+    let mut w = [0.0; 4];
+    for i in 0..4 {
+        w[i] = libm::sqrt(if w2[i] > 0.0 { w2[i] } else { 0.0 });
+    }
+    w
+}
+
 /// How commands reach the plant (spec §1.7).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -273,6 +282,10 @@ pub struct ActuatorOutput {
 pub struct RotorResponse {
     /// The U applied: forward mix of the actual rotor speeds, with efficiency [N, N·m…].
     pub u: [f64; 4],
+    /// Rotor speeds Ωᵢ [rad/s]: the states for `RotorDynamics`, the allocated speeds for
+    /// `RotorLimited`, and √max(0, Ωᵢ²) of the inverse mixer for `Ideal` (what the rotors
+    /// would have to turn at; may exceed Ω_max).
+    pub omega: [f64; 4],
     /// Rotor accelerations Ω̇ᵢ [rad/s²] (all 0 for models without rotor states).
     pub omega_dot: [f64; 4],
     /// Ω_Φ of the actual rotor speeds under the mixer's sign convention [rad/s].
@@ -393,15 +406,27 @@ impl ActuatorModel {
                 }
                 RotorResponse {
                     u: forward_with_efficiency(mixer, &w2, efficiency),
+                    omega: *omega,
                     omega_dot,
                     omega_phi: mixer.omega_phi_from_speeds(omega),
                     saturated: a.saturated,
                 }
             }
-            _ => {
-                let a = self.apply(mixer, u);
+            ActuatorModel::Ideal => RotorResponse {
+                u: *u,
+                omega: speeds(&mixer.inverse(u)),
+                omega_dot: [0.0; 4],
+                omega_phi: omega_phi_cmd,
+                saturated: false,
+            },
+            ActuatorModel::RotorLimited {
+                allocation,
+                efficiency,
+            } => {
+                let a = allocation.allocate(mixer, u);
                 RotorResponse {
-                    u: a.u,
+                    u: forward_with_efficiency(mixer, &a.omega_sq, efficiency),
+                    omega: speeds(&a.omega_sq),
                     omega_dot: [0.0; 4],
                     omega_phi: omega_phi_cmd,
                     saturated: a.saturated,

@@ -43,6 +43,11 @@ pub enum OmegaPhiEval {
         /// Number of fixed-point iterations [1].
         iters: u32,
     },
+    /// From the measured rotor speeds (`Measurement::omega`, ESC telemetry) when the
+    /// measurement carries them, else as `FromU1U4`. With rotor dynamics in the plant
+    /// (`ActuatorModel::RotorDynamics`) the plant's Ω_Φ is that of the actual rotors, so this is
+    /// how controller and plant keep agreeing on Ω_Φ (spec §1.5 gap 4). Not the paper's law.
+    Measured,
 }
 
 /// Mixer coefficients of eq. (2) and the rotor-speed limits used to saturate Ω.

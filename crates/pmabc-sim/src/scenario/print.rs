@@ -332,8 +332,11 @@ impl Scenario {
         o.kv(
             "actuator",
             &val(&self.plant.actuator),
-            "Actuator model (spec §1.7): \"ideal\" (commands applied unchanged) | \"rotor_limited\"\n\
-             (rotor speeds clamped to [omega_min, omega_max] of the vehicle).",
+            "Actuator model (spec §1.7, §6.6): \"ideal\" (commands applied unchanged) | \"rotor_limited\"\n\
+             (rotor speeds limited to [omega_min, omega_max] of the vehicle) | \"rotor_dynamics\"\n\
+             (first-order motor lag, tau_m [s] per rotor, rotor speeds as states). The last two take\n\
+             allocation = \"clamp\" (each rotor clamped) | \"thrust_priority\" (keep U1, give up U4,\n\
+             then scale U2, U3) and efficiency = [eta1, eta2, eta3, eta4] in (0, 1] (a rotor fault).",
             true,
         );
         o.kv(

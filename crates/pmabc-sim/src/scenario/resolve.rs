@@ -366,6 +366,12 @@ impl Scenario {
             self.check_initial_distance(&initial_state, &references, &limits, &mut errs);
         }
         let controller = self.check_controller(&mut errs);
+        check_actuator(
+            &self.plant.actuator,
+            self.dt,
+            matches!(self.integrator, IntegratorSpec::Rk4),
+            &mut errs,
+        );
         if !errs.is_empty() {
             return Err(ScenarioErrors::new(errs));
         }
@@ -904,6 +910,67 @@ impl Scenario {
             }
         }
     }
+}
+
+/// `plant.actuator`: τ_m,ᵢ finite and > 0 (and ≥ dt under RK4: RK4 is stable on the lag only
+/// for dt/τ_m < 2.78, and one step per time constant is the least that resolves it), ηᵢ in
+/// (0, 1]. Four equal bad values (the scalar form `tau_m = 0`) are reported once.
+fn check_actuator(
+    a: &pmabc_core::model::ActuatorModel,
+    dt: f64,
+    rk4: bool,
+    errs: &mut Vec<ScenarioError>,
+) {
+    use pmabc_core::model::ActuatorModel;
+    let (tau, eta) = match a {
+        ActuatorModel::Ideal => return,
+        ActuatorModel::RotorLimited { efficiency, .. } => (None, efficiency),
+        ActuatorModel::RotorDynamics {
+            tau_m, efficiency, ..
+        } => (Some(tau_m), efficiency),
+    };
+    let dt_ok = dt.is_finite() && dt > 0.0;
+    let mut check = |name: &str, v: &[f64; 4], ok: &dyn Fn(f64) -> bool, allowed: String| {
+        let bad: Vec<usize> = (0..4).filter(|i| !ok(v[*i])).collect();
+        if bad.len() == 4 && v.iter().all(|x| x.to_bits() == v[0].to_bits()) {
+            errs.push(ScenarioError::value(
+                format!("plant.actuator.{name}"),
+                num(v[0]),
+                &allowed,
+            ));
+        } else {
+            for i in bad {
+                errs.push(ScenarioError::value(
+                    format!("plant.actuator.{name}[{i}]"),
+                    num(v[i]),
+                    &allowed,
+                ));
+            }
+        }
+    };
+    if let Some(tau) = tau {
+        if rk4 && dt_ok {
+            check(
+                "tau_m",
+                tau,
+                &|t| t.is_finite() && t >= dt,
+                format!("finite and >= dt = {} s with the rk4 integrator", num(dt)),
+            );
+        } else {
+            check(
+                "tau_m",
+                tau,
+                &|t| t.is_finite() && t > 0.0,
+                "finite and > 0 s".to_string(),
+            );
+        }
+    }
+    check(
+        "efficiency",
+        eta,
+        &|e| e.is_finite() && e > 0.0 && e <= 1.0,
+        "in (0, 1]".to_string(),
+    );
 }
 
 fn finite(key: String, v: f64, errs: &mut Vec<ScenarioError>) -> bool {

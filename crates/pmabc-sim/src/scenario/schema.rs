@@ -270,7 +270,10 @@ pub struct PlantSpec {
     /// controller preset (`Preset::plant_y_accel`: "paper" for `literal`, else "standard").
     #[serde(skip_serializing_if = "Option::is_none")]
     pub y_accel: Option<YAccelSign>,
-    /// Actuator model (spec §1.7): "ideal" (default) | "rotor_limited".
+    /// Actuator model (spec §1.7, §6.6): "ideal" (default) | "rotor_limited" (optional
+    /// `allocation = "clamp" | "thrust_priority"`, `efficiency = [η₁, η₂, η₃, η₄]`) |
+    /// `{ kind = "rotor_dynamics", tau_m = 0.02 }` (first-order motor lag; `tau_m` [s] a number
+    /// or 4 numbers, plus `allocation` and `efficiency`).
     #[serde(deserialize_with = "tagged")]
     pub actuator: ActuatorModel,
     /// Ω_Φ sign convention (spec §1.5 gap 3): "net_spin_plus_z" (default) | "bouabdallah".
