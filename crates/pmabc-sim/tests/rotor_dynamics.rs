@@ -5,8 +5,9 @@
 //!   (1 − e⁻¹)(Ω_f − Ω₀)), per rotor with its own τ, to RK4 accuracy.
 //! * Hover: a vehicle at rest with the hover command stays at the equilibrium, rotors at rest.
 //! * Without rotor dynamics nothing changes: the rotor states have zero derivative.
-//! * Flights: S1's climb and payload events with the practical preset complete with rotor
-//!   dynamics (plausible k), also with one rotor at 80 % efficiency.
+//! * Flights: S1's climb, sinusoid, payload events and a 0.1-severity recoil with the practical
+//!   preset (Ω_Φ measured) stay on track with rotor dynamics (plausible k), also with one rotor
+//!   at 80 % efficiency.
 
 use pmabc_core::control::{
     Command, ControlLaw, CtrlState, Estimates, Measurement, Probe, Reference, RhsOut, StatusFlags,
@@ -16,7 +17,7 @@ use pmabc_core::model::{ActuatorModel, Allocation};
 use pmabc_sim::closed_loop::{rotors, ClosedLoop, N_CL, ROTOR};
 use pmabc_sim::config::{References, Signal, SimConfig};
 use pmabc_sim::log::TraceRecorder;
-use pmabc_sim::runner::{run, run_law, Observer};
+use pmabc_sim::runner::{run_law, Observer};
 use pmabc_sim::scenario::{builtin, load, Overrides};
 
 /// A "controller" that holds a constant command: isolates the actuator.
@@ -180,10 +181,12 @@ fn without_rotor_dynamics_the_rotor_states_have_zero_derivative() {
     }
 }
 
-/// S1 (climb, sines, eq. (45) sinusoid, payload 1 kg on [2, 5) s) with plausible k, the
-/// practical preset, motor lag τ_m = 20 ms and thrust-priority allocation; the recoil is set to
-/// `severity`, and `efficiency` is applied.
-fn s1_rotor_dynamics(severity: f64, efficiency: &str, extra: &str) -> SimConfig {
+/// S1 (climb, sines, eq. (45) sinusoid, payload 1 kg on [2, 5) s) with plausible k (Table 1's
+/// k means 47,500 rpm rotors, spec §1.6), the practical preset with Ω_Φ from the measured rotor
+/// speeds, motor lag τ_m = 20 ms, thrust-priority allocation, the recoil at S3's severity 0.1
+/// (the full S1 shot needs ≈ 29 N·m of roll torque, ten times what the rotors can give, spec
+/// §1.5 gap 2, §7), and the given rotor efficiencies.
+fn s1_rotor_dynamics(efficiency: &str) -> SimConfig {
     let text = builtin("S1")
         .unwrap()
         .source
@@ -194,20 +197,55 @@ fn s1_rotor_dynamics(severity: f64, efficiency: &str, extra: &str) -> SimConfig 
             ),
         )
         .replace("set = \"table1\"", "set = \"plausible_k\"")
-        .replace("severity = 1.0 ", &format!("severity = {severity} "))
+        .replace("severity = 1.0 ", "severity = 0.1 ")
         .replace("preset = \"corrected\"", "preset = \"practical\"")
         + "\n[controller.model]\nset = \"plausible_k\"\n"
-        + extra;
-    load(&text, "test", &Overrides::default()).unwrap().config
+        + "\n[controller.switches]\nomega_phi_eval = \"measured\"\n";
+    let mut cfg = load(&text, "test", &Overrides::default()).unwrap().config;
+    // Through the payload pick-up (2 s) and drop (5 s).
+    cfg.duration = 6.0;
+    cfg.log_every = 10;
+    cfg
 }
 
 #[test]
 fn s1_with_rotor_dynamics_flies_with_a_healthy_and_with_a_weak_rotor() {
     for eff in ["[1, 1, 1, 1]", "[1, 1, 1, 0.8]"] {
-        let mut cfg = s1_rotor_dynamics(0.0, eff, "");
-        // Through the payload pick-up and drop: 6 s.
-        cfg.duration = 6.0;
-        let r = run(&cfg, &mut []).unwrap();
-        assert!(r.status.is_ok(), "efficiency {eff}: {}", r.status);
+        let cfg = s1_rotor_dynamics(eff);
+        let law = pmabc_sim::runner::AnyLaw::build(&cfg).unwrap();
+        let tr = trace(&cfg, &law);
+        let t = tr.column("t");
+        // After the climb (1.5 s) the vehicle tracks: altitude within 5 cm through both
+        // payload events (ideal actuators: 3.1 / 3.5 cm); roll and pitch within 0.1 rad, the
+        // recoil peak included (ideal: 0.004 rad at this severity); yaw, which the allocation
+        // gives up first and whose torque limit is only 2bΩ_max² = 0.21 N·m with plausible k,
+        // within 0.15 rad, and within 0.05 rad once settled (after 2 s).
+        let max_after = |name: &str, t0: f64| {
+            tr.column(name)
+                .iter()
+                .zip(&t)
+                .filter(|(_, tk)| **tk >= t0)
+                .fold(0.0f64, |a, (v, _)| a.max(v.abs()))
+        };
+        let ez = max_after("e_z", 1.5);
+        assert!(ez < 0.05, "efficiency {eff}: max |e_z| = {ez}");
+        for (name, t0, bound) in [
+            ("e_phi", 0.0, 0.1),
+            ("e_theta", 0.0, 0.1),
+            ("e_psi", 0.0, 0.15),
+            ("e_psi", 2.0, 0.05),
+        ] {
+            let e = max_after(name, t0);
+            assert!(
+                e < bound,
+                "efficiency {eff}: max |{name}| after {t0} s = {e}"
+            );
+        }
+        // The rotors never leave their speed range.
+        let p = cfg.vehicle;
+        for i in 1..=4 {
+            let w = tr.column(&format!("omega{i}"));
+            assert!(w.iter().all(|v| *v >= p.omega_min && *v <= p.omega_max));
+        }
     }
 }

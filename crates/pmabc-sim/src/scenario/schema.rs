@@ -598,7 +598,7 @@ overrides! {
         /// Position-to-angle inversion (E30): "corrected" | "paper".
         #[serde(deserialize_with = "opt_tagged")]
         pos_to_angle: PositionToAngle,
-        /// Ω_Φ evaluation (spec §1.5 gap 4): "from_u1_u4" | { kind = "fixed_point", iters = [1] }.
+        /// Ω_Φ evaluation (spec §1.5 gap 4): "from_u1_u4" | { kind = "fixed_point", iters = [1] } | "measured" (rotor speeds, under rotor_dynamics).
         #[serde(deserialize_with = "opt_tagged")]
         omega_phi_eval: OmegaPhiEval,
         /// [bool] freeze all adaptation while the actuators saturate (spec §6.6).
