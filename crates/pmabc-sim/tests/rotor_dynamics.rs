@@ -249,3 +249,47 @@ fn s1_with_rotor_dynamics_flies_with_a_healthy_and_with_a_weak_rotor() {
         }
     }
 }
+
+#[test]
+fn over_spin_check_reads_the_rotor_states_under_rotor_dynamics() {
+    use pmabc_sim::runner::{check_rotor_states, ExitStatus, Limits};
+    let l = Limits {
+        rotor_speed: Some(500.0),
+        ..Limits::default()
+    };
+    assert_eq!(
+        check_rotor_states(&[400.0, 500.0, 0.0, 499.0], 0.1, &l),
+        None
+    );
+    assert_eq!(
+        check_rotor_states(&[400.0, 500.5, 0.0, 0.0], 0.1, &l),
+        Some(ExitStatus::RotorOverSpin {
+            rotor: 2,
+            omega: 500.5,
+            limit: 500.0,
+            t: 0.1
+        })
+    );
+    assert_eq!(
+        check_rotor_states(&[1e9; 4], 0.1, &Limits::default()),
+        None,
+        "no limit configured"
+    );
+    // In a run: a limit just below the hover speed stops at the first step.
+    let mut cfg = s0_with(
+        ActuatorModel::RotorDynamics {
+            tau_m: [0.02; 4],
+            allocation: Allocation::Clamp,
+            efficiency: [1.0; 4],
+        },
+        0.01,
+    );
+    let hover = cfg.vehicle.hover_rotor_speed(cfg.vehicle.m_o);
+    cfg.limits.rotor_speed = Some(hover * (1.0 - 1e-6));
+    let r = pmabc_sim::runner::run(&cfg, &mut []).unwrap();
+    assert!(
+        matches!(r.status, ExitStatus::RotorOverSpin { t, .. } if t == 0.0),
+        "{}",
+        r.status
+    );
+}
