@@ -165,7 +165,7 @@ fn run_writes_the_timeseries_and_the_summary() {
 #[test]
 fn printed_scenarios_are_accepted_unchanged_and_resolve_alike() {
     let dir = tempfile::tempdir().unwrap();
-    for name in ["S0", "S1", "S2", "S3", "S4"] {
+    for name in ["S0", "S1", "S2", "S3", "S4", "S5", "S6"] {
         for extra in [&[][..], &["--explicit"][..]] {
             let mut argv = vec!["scenario", "print", name];
             argv.extend_from_slice(extra);
@@ -306,8 +306,8 @@ fn list_names_every_builtin_with_its_description() {
     let o = pmabc(&["scenario", "list"], dir.path());
     let out = text(&o.stdout);
     let lines: Vec<&str> = out.lines().collect();
-    assert_eq!(lines.len(), 5, "{out}");
-    for (l, name) in lines.iter().zip(["S0", "S1", "S2", "S3", "S4"]) {
+    assert_eq!(lines.len(), 7, "{out}");
+    for (l, name) in lines.iter().zip(["S0", "S1", "S2", "S3", "S4", "S5", "S6"]) {
         assert!(l.starts_with(name) && l.len() > name.len() + 10, "{l}");
     }
 }

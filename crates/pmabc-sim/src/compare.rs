@@ -16,7 +16,8 @@
 //!   [`SUCCESS_ERROR`] = 1 m at every step. 1 m is a tenth of the default fly-away limit
 //!   (100 m) and about twice the F450-class frame's diameter: beyond it a real flight would
 //!   be called lost even though the simulation carries on;
-//! * **control effort**: RMS of U₁ [N] and RMS of ‖(U₂, U₃, U₄)‖ [N·m] (two numbers, since
+//! * **control effort**: RMS of the applied U₁ [N] and of the applied ‖(U₂, U₃, U₄)‖ [N·m] (after
+//!   allocation and rotor limits; two numbers, since
 //!   thrust and torques have different units; ∫ΣUᵢ²dt would add newtons to newton-metres).
 //!
 //! The contenders are applied to the scenario files exactly as `pmabc run NAME --controller
@@ -247,7 +248,9 @@ impl Observer for Acc {
         let ep = ep2.sqrt();
         let a = &v.cap.att_ref;
         let e = [x[6] - a[0].r, x[8] - a[1].r, wrap_pi(x[10] - a[2].r)];
-        let u = v.cap.cmd.u;
+        // Effort is what the actuators delivered (after allocation and rotor limits), not the
+        // command: a saturated command costs no more than the rotors can give.
+        let u = v.cap.u_applied;
         // A non-finite state ends the run; do not let its last step poison the sums.
         if !(ep.is_finite() && e.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite())) {
             return;

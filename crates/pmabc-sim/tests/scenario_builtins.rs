@@ -36,7 +36,7 @@ fn quintic(from: f64, to: f64, t0: f64, duration: f64) -> Signal {
 fn every_builtin_parses_resolves_and_validates() {
     assert_eq!(
         builtin_names().collect::<Vec<_>>(),
-        ["S0", "S1", "S2", "S3", "S4"]
+        ["S0", "S1", "S2", "S3", "S4", "S5", "S6"]
     );
     for b in &BUILTINS {
         let s = b.scenario();
@@ -62,7 +62,8 @@ fn every_builtin_parses_resolves_and_validates() {
 fn builtin_lookup_is_case_insensitive() {
     assert_eq!(builtin("s1").unwrap().name, "S1");
     assert_eq!(builtin("S4").unwrap().name, "S4");
-    assert!(builtin("S5").is_none());
+    assert_eq!(builtin("s6").unwrap().name, "S6");
+    assert!(builtin("S7").is_none());
     assert!(builtin("").is_none());
 }
 
