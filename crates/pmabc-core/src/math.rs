@@ -60,9 +60,13 @@ pub fn norm(a: &[f64]) -> f64 {
 }
 
 /// True when every element is finite.
+///
+/// A non-short-circuiting AND over the whole slice: the hot path checks up to 76 values per
+/// evaluation and almost never finds a bad one, so a branch-free reduction (which the
+/// compiler vectorises) is cheaper than an early exit per element.
 #[inline]
 pub fn all_finite(a: &[f64]) -> bool {
-    a.iter().all(|v| v.is_finite())
+    a.iter().fold(true, |ok, v| ok & v.is_finite())
 }
 
 /// Sine and cosine of one angle.

@@ -9,6 +9,7 @@
 
 use crate::config::SimConfig;
 use crate::integrate::System;
+use core::cell::Cell;
 use pmabc_core::control::{
     Command, ControlLaw, CtrlState, Measurement, PlantResponse, Probe, Ref3, Reference,
     StatusFlags, Truth, NC,
@@ -101,6 +102,18 @@ impl Probe for SimProbe<'_> {
     }
 }
 
+/// The time-only inputs of one evaluation: the references and the eq. (45) sinusoid. They
+/// depend on t alone, and RK4's two middle stages share t + h/2 (and a step's last stage
+/// often has the next step's start time), so [`ClosedLoop`] keeps the last two times' values
+/// and evaluates the sines once per distinct time. Keyed by the exact bits of t, so a hit
+/// returns exactly what a fresh evaluation would.
+#[derive(Clone, Copy, Debug)]
+struct TimeTerms {
+    t_bits: u64,
+    reference: Reference,
+    sinusoid: Option<[f64; 3]>,
+}
+
 /// The closed-loop system for one control law.
 pub struct ClosedLoop<'a, C: ControlLaw> {
     /// The run's configuration.
@@ -111,6 +124,8 @@ pub struct ClosedLoop<'a, C: ControlLaw> {
     mixer: Mixer,
     /// Payload mass held over the current step [kg] (set by the runner at each step start).
     pub m_p: f64,
+    /// The last two distinct stage times' [`TimeTerms`], most recent first.
+    cache: Cell<[Option<TimeTerms>; 2]>,
 }
 
 impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
@@ -122,14 +137,51 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             coeffs: cfg.vehicle.coeffs(),
             mixer: Mixer::new(&cfg.vehicle, cfg.omega_phi_def),
             m_p: cfg.disturbances.payload_initial,
+            cache: Cell::new([None, None]),
         }
+    }
+
+    /// The references and the sinusoid at `t`, from the cache when `t` was one of the last
+    /// two stage times.
+    #[inline]
+    fn time_terms(&self, t: f64) -> TimeTerms {
+        let bits = t.to_bits();
+        let [a, b] = self.cache.get();
+        if let Some(a) = a.filter(|a| a.t_bits == bits) {
+            return a;
+        }
+        if let Some(b) = b.filter(|b| b.t_bits == bits) {
+            self.cache.set([Some(b), a]);
+            return b;
+        }
+        let fresh = TimeTerms {
+            t_bits: bits,
+            reference: self.cfg.references.eval(t),
+            sinusoid: self.cfg.disturbances.sinusoid.as_ref().map(|s| s.eval(t)),
+        };
+        self.cache.set([Some(fresh), a]);
+        fresh
     }
 
     /// Evaluate the closed loop at (t, X), returning Ẋ and what was observed.
     pub fn eval(&self, t: f64, x: &ClState) -> (ClState, Capture) {
-        let (p, c) = split(x);
-        let reference = self.cfg.references.eval(t);
-        let ext = self.cfg.disturbances.external(&self.cfg.vehicle, &p, t);
+        let mut dx = [0.0; N_CL];
+        let cap = self.eval_into(t, x, &mut dx);
+        (dx, cap)
+    }
+
+    /// [`ClosedLoop::eval`] writing Ẋ into `dx` (no copy of the state vectors).
+    #[inline]
+    pub fn eval_into(&self, t: f64, x: &ClState, dx: &mut ClState) -> Capture {
+        let (p, c) = x.split_at(NX);
+        let p: &PlantState = p.try_into().expect("NX plant states");
+        let c: &CtrlState = c.try_into().expect("NC controller states");
+        let tt = self.time_terms(t);
+        let reference = tt.reference;
+        let ext = self
+            .cfg
+            .disturbances
+            .external_with_sinusoid(&self.cfg.vehicle, p, t, tt.sinusoid);
         let mut probe = SimProbe {
             coeffs: &self.coeffs,
             vehicle: &self.cfg.vehicle,
@@ -138,13 +190,13 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             mixer: &self.mixer,
             mass: self.cfg.vehicle.m_o + self.m_p,
             m_p: self.m_p,
-            x: &p,
+            x: p,
             ext: &ext,
             out: None,
         };
         let out = self
             .law
-            .rhs(t, &Measurement { x: p }, &c, &reference, &mut probe);
+            .rhs(t, &Measurement { x: *p }, c, &reference, &mut probe);
         // Every law calls `respond` exactly once; if one did not, the plant still sees the
         // command (applied here) so the loop stays closed.
         let (pd, u_applied, saturated) = match probe.out {
@@ -154,7 +206,9 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
                 probe.out.unwrap_or(([0.0; NX], out.cmd.u, false))
             }
         };
-        let cap = Capture {
+        dx[..NX].copy_from_slice(&pd);
+        dx[NX..].copy_from_slice(&out.dxc);
+        Capture {
             cmd: out.cmd,
             u_applied,
             saturated,
@@ -163,8 +217,7 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             att_ref: out.att_ref,
             plant_dot: pd,
             flags: out.flags,
-        };
-        (join(&pd, &out.dxc), cap)
+        }
     }
 }
 
@@ -172,5 +225,9 @@ impl<C: ControlLaw> System<N_CL> for ClosedLoop<'_, C> {
     #[inline]
     fn rhs(&mut self, t: f64, x: &ClState) -> ClState {
         self.eval(t, x).0
+    }
+    #[inline]
+    fn rhs_into(&mut self, t: f64, x: &ClState, dx: &mut ClState) {
+        let _ = self.eval_into(t, x, dx);
     }
 }

@@ -112,10 +112,24 @@ impl PayloadSchedule {
 impl Disturbances {
     /// Everything acting on the plant at stage time `t` [s] in plant state `x`.
     pub fn external(&self, v: &VehicleParams, x: &PlantState, t: f64) -> ExternalInputs {
+        self.external_with_sinusoid(v, x, t, self.sinusoid.as_ref().map(|s| s.eval(t)))
+    }
+
+    /// [`Disturbances::external`] given the eq. (45) sinusoid's value at `t` (`None` when
+    /// there is no sinusoid), so that a caller evaluating several states at one time (RK4's
+    /// two middle stages share t + h/2) computes the sine once. Bit-identical to `external`.
+    #[inline]
+    pub fn external_with_sinusoid(
+        &self,
+        v: &VehicleParams,
+        x: &PlantState,
+        t: f64,
+        sinusoid: Option<[f64; 3]>,
+    ) -> ExternalInputs {
         let psi = x[pmabc_core::model::idx::PSI];
         let mut ext = ExternalInputs::default();
-        if let Some(s) = &self.sinusoid {
-            ext.rho = s.eval(t);
+        if let Some(rho) = sinusoid {
+            ext.rho = rho;
         }
         for r in &self.recoil {
             let d = r.angular(v, t);

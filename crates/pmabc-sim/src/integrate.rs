@@ -5,15 +5,20 @@
 pub trait System<const N: usize> {
     /// The right-hand side at (t, x).
     fn rhs(&mut self, t: f64, x: &[f64; N]) -> [f64; N];
+    /// The right-hand side at (t, x) written into `dx` (what the integrators call; override
+    /// it to avoid returning N states by value).
+    #[inline]
+    fn rhs_into(&mut self, t: f64, x: &[f64; N], dx: &mut [f64; N]) {
+        *dx = self.rhs(t, x);
+    }
 }
 
+/// `o = x + a·k`, element by element.
 #[inline(always)]
-fn axpy<const N: usize>(x: &[f64; N], a: f64, k: &[f64; N]) -> [f64; N] {
-    let mut o = *x;
+fn axpy_into<const N: usize>(o: &mut [f64; N], x: &[f64; N], a: f64, k: &[f64; N]) {
     for i in 0..N {
-        o[i] += a * k[i];
+        o[i] = x[i] + a * k[i];
     }
-    o
 }
 
 /// One classical RK4 step from (t, x) with step h, given the first stage k1 = f(t, x)
@@ -27,15 +32,42 @@ pub fn rk4_step_with_k1<S: System<N>, const N: usize>(
     h: f64,
     k1: &[f64; N],
 ) -> [f64; N] {
-    let k2 = sys.rhs(t + 0.5 * h, &axpy(x, 0.5 * h, k1));
-    let k3 = sys.rhs(t + 0.5 * h, &axpy(x, 0.5 * h, &k2));
-    let k4 = sys.rhs(t + h, &axpy(x, h, &k3));
-    let mut o = *x;
+    let mut o = [0.0; N];
+    rk4_step_with_k1_into(sys, t, x, h, k1, &mut o);
+    o
+}
+
+/// [`rk4_step_with_k1`] writing the new state into `out`: the stages live in two stack
+/// buffers and no N-state array is returned by value (bit-identical to the by-value form:
+/// the same operations in the same order).
+#[inline]
+pub fn rk4_step_with_k1_into<S: System<N>, const N: usize>(
+    sys: &mut S,
+    t: f64,
+    x: &[f64; N],
+    h: f64,
+    k1: &[f64; N],
+    out: &mut [f64; N],
+) {
+    let mut y = [0.0; N];
+    let mut k = [0.0; N];
+    let th = t + 0.5 * h;
+    // acc = k1 + 2(k2 + k3) + k4 is accumulated as k1 + 2·(k2 + k3) + k4 in this order:
+    // ksum holds k2 + k3 until k4 is known.
+    axpy_into(&mut y, x, 0.5 * h, k1);
+    sys.rhs_into(th, &y, &mut k); // k2
+    let mut ksum = k;
+    axpy_into(&mut y, x, 0.5 * h, &k);
+    sys.rhs_into(th, &y, &mut k); // k3
+    for i in 0..N {
+        ksum[i] += k[i];
+    }
+    axpy_into(&mut y, x, h, &k);
+    sys.rhs_into(t + h, &y, &mut k); // k4
     let h6 = h / 6.0;
     for i in 0..N {
-        o[i] += h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+        out[i] = x[i] + h6 * (k1[i] + 2.0 * ksum[i] + k[i]);
     }
-    o
 }
 
 /// One classical RK4 step from (t, x) with step h.

@@ -6,10 +6,10 @@
 //! stage. After each accepted step the controller's post-step hook runs (discrete
 //! re-projection, spec §2.4) and the new state is checked (spec §2.10 step 11).
 
-use crate::closed_loop::{join, split, Capture, ClState, ClosedLoop};
+use crate::closed_loop::{join, split, Capture, ClState, ClosedLoop, N_CL};
 use crate::config::{ControllerConfig, IntegratorConfig, SimConfig};
 use crate::disturbance::PayloadSchedule;
-use crate::integrate::{rk4_step_with_k1, Dopri5};
+use crate::integrate::{rk4_step_with_k1_into, Dopri5};
 use pmabc_core::control::settings::SettingsError;
 use pmabc_core::control::{
     Backstepping, Command, ControlLaw, CtrlState, Estimates, Measurement, Pmabc, Probe, Reference,
@@ -570,7 +570,11 @@ pub fn run_law_with<C: ControlLaw>(
         }
         let t1 = (k + 1) as f64 * dt;
         let mut next = match dopri.as_mut() {
-            None => rk4_step_with_k1(&mut cl, t, &x, dt, &k1),
+            None => {
+                let mut o = [0.0; N_CL];
+                rk4_step_with_k1_into(&mut cl, t, &x, dt, &k1, &mut o);
+                o
+            }
             Some(d) => match d.integrate(&mut cl, t, &x, t1) {
                 Ok(v) => v,
                 Err(_) => {
@@ -579,9 +583,8 @@ pub fn run_law_with<C: ControlLaw>(
                 }
             },
         };
-        let (p, mut c) = split(&next);
-        flags |= law.post_step(&mut c);
-        next = join(&p, &c);
+        let c: &mut CtrlState = (&mut next[NX..]).try_into().expect("NC controller states");
+        flags |= law.post_step(c);
         k += 1;
         if let Some(s) = check_state(
             &next,

@@ -1,0 +1,24 @@
+//! A fixed workload for instruction counting (docs/performance.md): a built-in scenario run
+//! with no observers, so that the count is the step loop's alone.
+//!
+//! `valgrind --tool=callgrind target/release/examples/profile_step S1 1.0` runs S1 for 1 s
+//! (10,000 RK4 steps at dt = 1e-4); divide the total instruction count by the step count
+//! printed on stdout (after subtracting a zero-duration run, which is the setup cost).
+
+use pmabc_sim::runner::{run, step_count};
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let name = args.next().unwrap_or_else(|| "S1".to_string());
+    let duration: Option<f64> = args.next().and_then(|d| d.parse().ok());
+    let mut cfg = pmabc_sim::scenario::builtin(&name)
+        .expect("built-in scenario")
+        .scenario()
+        .resolve()
+        .expect("valid scenario");
+    if let Some(d) = duration {
+        cfg.duration = d;
+    }
+    let r = run(&cfg, &mut []).expect("valid controller");
+    println!("{} steps, status {}", step_count(&cfg), r.status.kind());
+}
