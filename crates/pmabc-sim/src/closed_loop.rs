@@ -9,7 +9,6 @@
 
 use crate::config::SimConfig;
 use crate::integrate::System;
-use core::cell::Cell;
 use pmabc_core::control::{
     Command, ControlLaw, CtrlState, Measurement, PlantResponse, Probe, Ref3, Reference,
     StatusFlags, Truth, NC,
@@ -102,16 +101,53 @@ impl Probe for SimProbe<'_> {
     }
 }
 
-/// The time-only inputs of one evaluation: the references and the eq. (45) sinusoid. They
-/// depend on t alone, and RK4's two middle stages share t + h/2 (and a step's last stage
-/// often has the next step's start time), so [`ClosedLoop`] keeps the last two times' values
-/// and evaluates the sines once per distinct time. Keyed by the exact bits of t, so a hit
-/// returns exactly what a fresh evaluation would.
-#[derive(Clone, Copy, Debug)]
+/// The time-only inputs of one evaluation: the references and the eq. (45) sinusoid.
+#[derive(Clone, Copy, Debug, Default)]
 struct TimeTerms {
-    t_bits: u64,
     reference: Reference,
     sinusoid: Option<[f64; 3]>,
+}
+
+impl TimeTerms {
+    #[inline]
+    fn at(cfg: &SimConfig, t: f64) -> Self {
+        Self {
+            reference: cfg.references.eval(t),
+            sinusoid: cfg.disturbances.sinusoid.as_ref().map(|s| s.eval(t)),
+        }
+    }
+}
+
+/// The [`TimeTerms`] of the last two distinct stage times. They depend on t alone, RK4's two
+/// middle stages share t + h/2, and a step's last stage often has the next step's start time,
+/// so the sines are evaluated once per distinct time. Keyed by the exact bits of t, so a hit
+/// returns exactly what a fresh evaluation would.
+#[derive(Clone, Copy, Debug, Default)]
+struct TimeCache {
+    key: [Option<u64>; 2],
+    terms: [TimeTerms; 2],
+    /// The slot written last (the other one is replaced on a miss).
+    newest: usize,
+}
+
+impl TimeCache {
+    /// The slot holding the terms at `t` (filled on a miss).
+    #[inline]
+    fn slot(&mut self, cfg: &SimConfig, t: f64) -> usize {
+        let bits = Some(t.to_bits());
+        let i = if self.key[self.newest] == bits {
+            self.newest
+        } else if self.key[1 - self.newest] == bits {
+            1 - self.newest
+        } else {
+            let i = 1 - self.newest;
+            self.key[i] = bits;
+            self.terms[i] = TimeTerms::at(cfg, t);
+            self.newest = i;
+            i
+        };
+        i
+    }
 }
 
 /// The closed-loop system for one control law.
@@ -124,8 +160,7 @@ pub struct ClosedLoop<'a, C: ControlLaw> {
     mixer: Mixer,
     /// Payload mass held over the current step [kg] (set by the runner at each step start).
     pub m_p: f64,
-    /// The last two distinct stage times' [`TimeTerms`], most recent first.
-    cache: Cell<[Option<TimeTerms>; 2]>,
+    cache: TimeCache,
 }
 
 impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
@@ -137,47 +172,32 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             coeffs: cfg.vehicle.coeffs(),
             mixer: Mixer::new(&cfg.vehicle, cfg.omega_phi_def),
             m_p: cfg.disturbances.payload_initial,
-            cache: Cell::new([None, None]),
+            cache: TimeCache::default(),
         }
-    }
-
-    /// The references and the sinusoid at `t`, from the cache when `t` was one of the last
-    /// two stage times.
-    #[inline]
-    fn time_terms(&self, t: f64) -> TimeTerms {
-        let bits = t.to_bits();
-        let [a, b] = self.cache.get();
-        if let Some(a) = a.filter(|a| a.t_bits == bits) {
-            return a;
-        }
-        if let Some(b) = b.filter(|b| b.t_bits == bits) {
-            self.cache.set([Some(b), a]);
-            return b;
-        }
-        let fresh = TimeTerms {
-            t_bits: bits,
-            reference: self.cfg.references.eval(t),
-            sinusoid: self.cfg.disturbances.sinusoid.as_ref().map(|s| s.eval(t)),
-        };
-        self.cache.set([Some(fresh), a]);
-        fresh
     }
 
     /// Evaluate the closed loop at (t, X), returning Ẋ and what was observed.
     pub fn eval(&self, t: f64, x: &ClState) -> (ClState, Capture) {
         let mut dx = [0.0; N_CL];
-        let cap = self.eval_into(t, x, &mut dx);
+        let tt = TimeTerms::at(self.cfg, t);
+        let cap = self.eval_with(t, x, &tt, &mut dx);
         (dx, cap)
     }
 
-    /// [`ClosedLoop::eval`] writing Ẋ into `dx` (no copy of the state vectors).
+    /// [`ClosedLoop::eval`] writing Ẋ into `dx`, with the time-only terms from the cache of
+    /// the last two stage times (bit-identical to `eval`).
     #[inline]
-    pub fn eval_into(&self, t: f64, x: &ClState, dx: &mut ClState) -> Capture {
+    pub fn eval_into(&mut self, t: f64, x: &ClState, dx: &mut ClState) -> Capture {
+        let i = self.cache.slot(self.cfg, t);
+        self.eval_with(t, x, &self.cache.terms[i], dx)
+    }
+
+    #[inline]
+    fn eval_with(&self, t: f64, x: &ClState, tt: &TimeTerms, dx: &mut ClState) -> Capture {
         let (p, c) = x.split_at(NX);
         let p: &PlantState = p.try_into().expect("NX plant states");
         let c: &CtrlState = c.try_into().expect("NC controller states");
-        let tt = self.time_terms(t);
-        let reference = tt.reference;
+        let reference = &tt.reference;
         let ext = self
             .cfg
             .disturbances
@@ -196,7 +216,7 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
         };
         let out = self
             .law
-            .rhs(t, &Measurement { x: *p }, c, &reference, &mut probe);
+            .rhs(t, &Measurement { x: *p }, c, reference, &mut probe);
         // Every law calls `respond` exactly once; if one did not, the plant still sees the
         // command (applied here) so the loop stays closed.
         let (pd, u_applied, saturated) = match probe.out {
@@ -213,7 +233,7 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             u_applied,
             saturated,
             ext,
-            reference,
+            reference: *reference,
             att_ref: out.att_ref,
             plant_dot: pd,
             flags: out.flags,

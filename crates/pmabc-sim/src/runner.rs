@@ -548,7 +548,8 @@ pub fn run_law_with<C: ControlLaw>(
     loop {
         let t = k as f64 * dt;
         cl.m_p = schedule.mass_at_step(k);
-        let (k1, cap) = cl.eval(t, &x);
+        let mut k1 = [0.0; N_CL];
+        let cap = cl.eval_into(t, &x, &mut k1);
         flags |= cap.flags;
         let bad = check_command(&cap.cmd, t, limits, mixer.as_ref());
         // A non-finite command is not observed, so logs and metrics stay finite.
