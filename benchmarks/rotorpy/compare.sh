@@ -21,7 +21,7 @@ pm_walls=()
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
 for _ in $(seq "$repeats"); do
-    "$root/target/release/pmabc" run S1 --out "$tmp/s1" > /dev/null
+    "${CARGO_TARGET_DIR:-$root/target}/release/pmabc" run S1 --out "$tmp/s1" > /dev/null
     pm_walls+=("$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["wall_time_s"])' "$tmp/s1/summary.json")")
 done
 python3 - "$rotorpy_json" "${pm_walls[@]}" <<'PY'
