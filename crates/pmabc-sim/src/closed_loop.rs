@@ -198,10 +198,10 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
         let p: &PlantState = p.try_into().expect("NX plant states");
         let c: &CtrlState = c.try_into().expect("NC controller states");
         let reference = &tt.reference;
-        let ext = self
-            .cfg
-            .disturbances
-            .external_with_sinusoid(&self.cfg.vehicle, p, t, tt.sinusoid);
+        let ext =
+            self.cfg
+                .disturbances
+                .external_with_sinusoid(&self.cfg.vehicle, p, t, tt.sinusoid);
         let mut probe = SimProbe {
             coeffs: &self.coeffs,
             vehicle: &self.cfg.vehicle,
