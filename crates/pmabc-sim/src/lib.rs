@@ -17,6 +17,8 @@ pub mod log;
 pub mod lyapunov;
 pub mod metrics;
 pub mod output;
+#[cfg(feature = "parquet")]
+pub mod parquet_out;
 pub mod reference;
 pub mod runner;
 pub mod scenario;

@@ -770,6 +770,10 @@ pub fn run_sweep(
         .expect("writer")
         .sync_all()
         .map_err(io(&csv))?;
+    // From the complete CSV (after a resume too), under a temporary name then renamed.
+    #[cfg(feature = "parquet")]
+    crate::parquet_out::write_runs_parquet(&csv, &out.join("runs.parquet"))
+        .map_err(|e| invalid("runs.parquet", e))?;
     let summary = summarize(
         spec,
         &csv,
