@@ -135,7 +135,7 @@ impl TimeCache {
     #[inline]
     fn slot(&mut self, cfg: &SimConfig, t: f64) -> usize {
         let bits = Some(t.to_bits());
-        let i = if self.key[self.newest] == bits {
+        if self.key[self.newest] == bits {
             self.newest
         } else if self.key[1 - self.newest] == bits {
             1 - self.newest
@@ -145,8 +145,7 @@ impl TimeCache {
             self.terms[i] = TimeTerms::at(cfg, t);
             self.newest = i;
             i
-        };
-        i
+        }
     }
 }
 
