@@ -144,6 +144,54 @@ impl Probe for SimProbe<'_> {
     }
 }
 
+/// The time-only inputs of one evaluation: the references and the eq. (45) sinusoid.
+#[derive(Clone, Copy, Debug, Default)]
+struct TimeTerms {
+    reference: Reference,
+    sinusoid: Option<[f64; 3]>,
+}
+
+impl TimeTerms {
+    #[inline]
+    fn at(cfg: &SimConfig, t: f64) -> Self {
+        Self {
+            reference: cfg.references.eval(t),
+            sinusoid: cfg.disturbances.sinusoid.as_ref().map(|s| s.eval(t)),
+        }
+    }
+}
+
+/// The [`TimeTerms`] of the last two distinct stage times. They depend on t alone, RK4's two
+/// middle stages share t + h/2, and a step's last stage often has the next step's start time,
+/// so the sines are evaluated once per distinct time. Keyed by the exact bits of t, so a hit
+/// returns exactly what a fresh evaluation would.
+#[derive(Clone, Copy, Debug, Default)]
+struct TimeCache {
+    key: [Option<u64>; 2],
+    terms: [TimeTerms; 2],
+    /// The slot written last (the other one is replaced on a miss).
+    newest: usize,
+}
+
+impl TimeCache {
+    /// The slot holding the terms at `t` (filled on a miss).
+    #[inline]
+    fn slot(&mut self, cfg: &SimConfig, t: f64) -> usize {
+        let bits = Some(t.to_bits());
+        if self.key[self.newest] == bits {
+            self.newest
+        } else if self.key[1 - self.newest] == bits {
+            1 - self.newest
+        } else {
+            let i = 1 - self.newest;
+            self.key[i] = bits;
+            self.terms[i] = TimeTerms::at(cfg, t);
+            self.newest = i;
+            i
+        }
+    }
+}
+
 /// The closed-loop system for one control law.
 pub struct ClosedLoop<'a, C: ControlLaw> {
     /// The run's configuration.
@@ -160,6 +208,7 @@ pub struct ClosedLoop<'a, C: ControlLaw> {
     /// Wind and sensor values held over the current step (set by the runner at each step
     /// start; all `None` without wind and sensors).
     pub env: Environment,
+    cache: TimeCache,
 }
 
 /// What the runner holds over one step for the wind and sensor models (crate::wind,
@@ -189,6 +238,7 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             m_p: cfg.disturbances.payload_initial,
             hold: false,
             env: Environment::default(),
+            cache: TimeCache::default(),
         }
     }
 
@@ -217,12 +267,32 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
 
     /// Evaluate the closed loop at (t, X), returning Ẋ and what was observed.
     pub fn eval(&self, t: f64, x: &ClState) -> (ClState, Capture) {
-        let (p, c) = split(x);
+        let mut dx = [0.0; N_CL];
+        let tt = TimeTerms::at(self.cfg, t);
+        let cap = self.eval_with(t, x, &tt, &mut dx);
+        (dx, cap)
+    }
+
+    /// [`ClosedLoop::eval`] writing Ẋ into `dx`, with the time-only terms from the cache of
+    /// the last two stage times (bit-identical to `eval`).
+    #[inline]
+    pub fn eval_into(&mut self, t: f64, x: &ClState, dx: &mut ClState) -> Capture {
+        let i = self.cache.slot(self.cfg, t);
+        self.eval_with(t, x, &self.cache.terms[i], dx)
+    }
+
+    #[inline]
+    fn eval_with(&self, t: f64, x: &ClState, tt: &TimeTerms, dx: &mut ClState) -> Capture {
+        let p: &PlantState = x[..NX].try_into().expect("NX plant states");
+        let c: &CtrlState = x[NX..ROTOR].try_into().expect("NC controller states");
         let omega = rotors(x);
-        let reference = self.cfg.references.eval(t);
-        let mut ext = self.cfg.disturbances.external(&self.cfg.vehicle, &p, t);
+        let reference = &tt.reference;
+        let mut ext =
+            self.cfg
+                .disturbances
+                .external_with_sinusoid(&self.cfg.vehicle, p, t, tt.sinusoid);
         if let (Some(w), Some(model)) = (&self.env.wind, &self.cfg.wind) {
-            let (f, tq) = model.force_torque(&p, w);
+            let (f, tq) = model.force_torque(p, w);
             for i in 0..3 {
                 ext.force[i] += f[i];
                 ext.torque[i] += tq[i];
@@ -231,13 +301,13 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
         let meas = match (&self.env.measured, &self.env.offset) {
             (Some(m), _) => *m,
             (None, Some(o)) => {
-                let mut m = p;
+                let mut m = *p;
                 for i in 0..NX {
                     m[i] += o[i];
                 }
                 m
             }
-            (None, None) => p,
+            (None, None) => *p,
         };
         let mut probe = SimProbe {
             coeffs: &self.coeffs,
@@ -247,7 +317,7 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             mixer: &self.mixer,
             mass: self.cfg.vehicle.m_o + self.m_p,
             m_p: self.m_p,
-            x: &p,
+            x: p,
             omega: &omega,
             ext: &ext,
             hold: self.hold,
@@ -260,7 +330,7 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             x: meas,
             omega: self.cfg.actuator.has_rotor_states().then_some(omega),
         };
-        let mut out = self.law.rhs(t, &meas, &c, &reference, &mut probe);
+        let mut out = self.law.rhs(t, &meas, c, reference, &mut probe);
         // Every law calls `respond` exactly once; if one did not, the plant still sees the
         // command (applied here) so the loop stays closed.
         let (pd, resp) = match probe.out {
@@ -283,19 +353,21 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             // Zero-order hold: what flies (and is logged and checked) is the held command.
             out.cmd = h;
         }
-        let cap = Capture {
+        dx[..NX].copy_from_slice(&pd);
+        dx[NX..ROTOR].copy_from_slice(&out.dxc);
+        dx[ROTOR..].copy_from_slice(&resp.omega_dot);
+        Capture {
             cmd: out.cmd,
             u_applied: resp.u,
             saturated: resp.saturated,
             omega: resp.omega,
             omega_phi_plant: resp.omega_phi,
             ext,
-            reference,
+            reference: *reference,
             att_ref: out.att_ref,
             plant_dot: pd,
             flags: out.flags,
-        };
-        (join_with_rotors(&pd, &out.dxc, &resp.omega_dot), cap)
+        }
     }
 }
 
@@ -303,5 +375,9 @@ impl<C: ControlLaw> System<N_CL> for ClosedLoop<'_, C> {
     #[inline]
     fn rhs(&mut self, t: f64, x: &ClState) -> ClState {
         self.eval(t, x).0
+    }
+    #[inline]
+    fn rhs_into(&mut self, t: f64, x: &ClState, dx: &mut ClState) {
+        let _ = self.eval_into(t, x, dx);
     }
 }
