@@ -259,6 +259,11 @@ class Controller:
         """Tell the law whether the actuators currently saturate (spec §6.6)."""
         self._native.set_saturated(bool(saturated))
 
+    def set_hold_adaptation(self, hold: bool) -> None:
+        """Hold (or release) every adaptive estimate, e.g. from the trigger pull until the
+        recoil has settled (docs/errata.md N6); the command is unaffected."""
+        self._native.set_hold_adaptation(bool(hold))
+
     def update(
         self,
         t: float,

@@ -99,3 +99,30 @@ def test_closed_loop_with_the_paper_plant_reaches_the_reference() -> None:
     assert np.linalg.norm(x[[0, 2, 4]] - [0.0, 0.0, 1.0]) < 0.02
     assert abs(x[10] - 0.1) < 0.01
     assert "nonfinite_input" not in c.status()["sticky"]
+
+
+def test_a_hold_freezes_the_estimates_and_not_the_command() -> None:
+    # GIVEN a vehicle 10 cm low with a 0.2 rad/s roll rate (every estimate moves), and two
+    # controllers that see the same flight.
+    x = _hover_state(0.9)
+    x[7] = 0.2
+    held, free = pmabc.Controller(), pmabc.Controller()
+    held.update(0.0, x, {"z": 1.0})
+    free.update(0.0, x, {"z": 1.0})
+    before = held.estimates()
+    # WHEN one is asked to hold (a shot) for 10 ms,
+    held.set_hold_adaptation(True)
+    u_held = held.update(0.01, x, {"z": 1.0})
+    u_free = free.update(0.01, x, {"z": 1.0})
+    # THEN its estimates have not moved while the other's have, its command is still computed
+    # (it differs only through the estimates the other one learnt), and the flag says why.
+    for k in ("beta_phi", "beta_theta", "rho", "beta_z2"):
+        assert np.array_equal(held.estimates()[k], before[k]), k
+    assert not np.array_equal(free.estimates()["beta_z2"], before["beta_z2"])
+    assert np.all(np.isfinite(u_held)) and u_held[0] > 0.0
+    assert not np.array_equal(u_held, u_free)
+    assert "adaptation_held" in held.status()["last"]
+    # AND released, it learns again.
+    held.set_hold_adaptation(False)
+    held.update(0.02, x, {"z": 1.0})
+    assert not np.array_equal(held.estimates()["beta_z2"], before["beta_z2"])

@@ -100,7 +100,7 @@ const BAD_RUNS: &[(&str, Option<&str>, &[&str], &str)] = &[
         "unknown scenario",
         None,
         &["S9"],
-        "`S9` is neither a scenario file nor a built-in scenario (built-ins: S0, S1, S2, S3, S4)",
+        "`S9` is neither a scenario file nor a built-in scenario (built-ins: S0, S1, S2, S3, S4, S5, S6)",
     ),
 ];
 

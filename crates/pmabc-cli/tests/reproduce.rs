@@ -7,7 +7,7 @@ use serde_json::Value;
 use std::path::Path;
 use std::process::Command;
 
-const FIGURES: [&str; 9] = [
+const FIGURES: [&str; 11] = [
     "fig03_altitude",
     "fig04_mass_estimate",
     "fig05_roll_parameters",
@@ -17,6 +17,8 @@ const FIGURES: [&str; 9] = [
     "fig09_roll_tracking",
     "fig10_pitch_tracking",
     "fig11_yaw_tracking",
+    "beyond_s5",
+    "beyond_s6",
 ];
 
 const PNG_MAGIC: [u8; 8] = [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n'];
@@ -136,6 +138,26 @@ fn quick_reproduction_writes_every_file_and_the_claims_of_the_study() {
         );
     }
     assert!(md.contains("docs/errata.md"));
+
+    // Beyond the paper: one run per scenario and controller under --quick (seed 0), each
+    // in comparison.csv and in the report's summary table.
+    assert!(md.contains("## Beyond the paper"), "{md}");
+    let csv = std::fs::read_to_string(out.join("comparison.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(rows.len(), 8, "{csv}");
+    for sc in ["S5", "S6"] {
+        for c in ["pmabc/practical", "pmabc/abc", "pid", "se3"] {
+            let prefix = format!("{sc},{c},0,");
+            assert!(
+                rows.iter().any(|r| r.starts_with(&prefix)),
+                "no {prefix} row:\n{csv}"
+            );
+            assert!(
+                md.contains(&format!("| {sc} | {c} | 1 |")),
+                "no {sc}/{c} summary row"
+            );
+        }
+    }
 
     // One source of truth: the same study in-process gives the same claims, value for value.
     let study = run_study(

@@ -215,6 +215,7 @@ struct Controller {
     flags: StatusFlags,
     sticky: StatusFlags,
     saturated: bool,
+    hold: bool,
 }
 
 fn reference_from(v: &[f64], has_xy: bool) -> PyResult<Reference> {
@@ -260,6 +261,7 @@ impl Controller {
             flags: StatusFlags::NONE,
             sticky: StatusFlags::NONE,
             saturated: false,
+            hold: false,
         })
     }
 
@@ -276,6 +278,12 @@ impl Controller {
     fn set_saturated(&mut self, saturated: bool) {
         self.saturated = saturated;
         self.ctl.set_saturated(saturated);
+    }
+
+    /// Ask the law to hold its adaptive estimates (e.g. around a shot) or release them.
+    fn set_hold_adaptation(&mut self, hold: bool) {
+        self.hold = hold;
+        self.ctl.set_hold_adaptation(hold);
     }
 
     /// One control instant: advance the controller state to `t` [s], evaluate at the state
@@ -313,7 +321,7 @@ impl Controller {
         }
         let mut probe = FlightProbe {
             saturated: self.saturated,
-            ..FlightProbe::default()
+            hold_adaptation: self.hold,
         };
         let out = self
             .ctl

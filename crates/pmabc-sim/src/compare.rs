@@ -255,7 +255,7 @@ impl Observer for Acc {
         if !(ep.is_finite() && e.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite())) {
             return;
         }
-        if self.trace_every > 0 && v.k % self.trace_every == 0 {
+        if self.trace_every > 0 && v.k.is_multiple_of(self.trace_every) {
             let (xd, yd) = r.xy.map_or((x[0], x[2]), |[rx, ry]| (rx.r, ry.r));
             self.trace.push(TracePoint {
                 t: v.t,
@@ -480,5 +480,85 @@ impl ComparisonTable {
             return 0.0;
         }
         runs.iter().filter(|r| r.success).count() as f64 / runs.len() as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(seed: u64, who: Contender, pos_rms: f64, ok: bool, payload: &[f64]) -> ComparisonRow {
+        ComparisonRow {
+            scenario: "S9".into(),
+            contender: who,
+            status: if ok {
+                ExitStatus::Ok
+            } else {
+                ExitStatus::AttitudeLimit {
+                    var: "phi",
+                    value: 1.5,
+                    t: 1.0,
+                }
+            },
+            pos_rms,
+            pos_max: 2.0 * pos_rms,
+            att_rms: 0.1 * pos_rms,
+            payload: payload
+                .iter()
+                .map(|&e| PayloadResponse {
+                    t: 1.0,
+                    max_error: e,
+                })
+                .collect(),
+            success: ok,
+            thrust_rms: 10.0,
+            torque_rms: 1.0,
+            trace: Vec::new(),
+            seed,
+        }
+    }
+
+    #[test]
+    fn the_summary_averages_over_seeds_and_counts_failures_by_kind() {
+        // GIVEN three seeds of PID (one failed) and one of SE(3).
+        let t = ComparisonTable {
+            rows: vec![
+                row(0, Contender::Pid, 0.1, true, &[0.3]),
+                row(0, Contender::Se3, 0.5, true, &[]),
+                row(1, Contender::Pid, 0.2, false, &[0.9, 0.4]),
+                row(2, Contender::Pid, 0.6, true, &[0.2]),
+            ],
+        };
+        let s = t.summary();
+        // THEN one cell per contender in first-appearance order,
+        assert_eq!(s.len(), 2);
+        let pid = &s[0];
+        assert_eq!((pid.contender, pid.runs), (Contender::Pid, 3));
+        // the success rate is 2 of 3, the RMS the mean (0.1 + 0.2 + 0.6)/3 = 0.3, the
+        // extremes the worst run's,
+        assert!((pid.success_rate - 2.0 / 3.0).abs() < 1e-15);
+        assert!((pid.pos_rms - 0.3).abs() < 1e-15);
+        assert_eq!(pid.pos_max, 1.2);
+        assert_eq!(pid.payload_max, Some(0.9));
+        assert_eq!(pid.failures, vec![("attitude_limit", 1)]);
+        // and a contender without payload events has none.
+        assert_eq!(
+            (s[1].runs, s[1].payload_max, s[1].success_rate),
+            (1, None, 1.0)
+        );
+        let md = t.summary_markdown();
+        assert!(md.contains("| S9 | pid | 3 | 67 % |"), "{md}");
+        assert!(md.contains("attitude_limit ×1"), "{md}");
+    }
+
+    #[test]
+    fn seeded_copies_differ_only_in_the_seed() {
+        let base = crate::scenario::builtin("S5").unwrap().scenario();
+        let v = seeded(&base, 3);
+        assert_eq!(v.iter().map(|s| s.seed).collect::<Vec<_>>(), [0, 1, 2]);
+        assert!(v.iter().all(|s| Scenario {
+            seed: base.seed,
+            ..s.clone()
+        } == base));
     }
 }

@@ -307,7 +307,9 @@ fn the_generators_reach_both_validation_and_the_runner() {
     let mut runner = TestRunner::deterministic();
     let strategy = prop_oneof![mutated(), assembled()];
     let (mut rejected, mut ran, mut kinds) = (0, 0, std::collections::BTreeSet::new());
-    for _ in 0..200 {
+    // 500 draws: the sample must reach three endings whatever the built-in list holds (with
+    // S5 and S6 added, 200 deterministic draws reached only two).
+    for _ in 0..500 {
         let text = strategy.new_tree(&mut runner).unwrap().current();
         match check(text.as_bytes()) {
             Outcome::Rejected(n) => {
