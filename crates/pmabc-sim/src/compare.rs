@@ -497,6 +497,7 @@ mod tests {
                 ExitStatus::AttitudeLimit {
                     var: "phi",
                     value: 1.5,
+                    limit: 1.5,
                     t: 1.0,
                 }
             },
