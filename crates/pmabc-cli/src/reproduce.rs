@@ -181,7 +181,7 @@ pub fn run(a: ReproduceArgs) -> Result<ExitCode, Failure> {
         );
     }
     println!(
-        "beyond the paper: {} runs (S5, S6 × 4 controllers × {seeds} seeds) in {beyond_wall_s:.1} s",
+        "beyond the paper: {} runs (S5 × {seeds} seeds and S6, × 4 controllers) in {beyond_wall_s:.1} s",
         table.rows.len()
     );
     for c in table.summary() {

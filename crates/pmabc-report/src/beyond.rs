@@ -170,7 +170,7 @@ pub fn markdown(t: &ComparisonTable, figures: &[Saved], seeds: u64) -> String {
         "\n## Beyond the paper: realistic flight against the controllers users fly\n\n",
     );
     s.push_str(&format!(
-        "PMABC under the flyable `practical` preset (no oracle, dirty-derivative accelerations), the paper's ABC baseline, a PX4-style cascaded PID and SE(3) geometric tracking (Lee, Leok & McClamroch 2010) fly the same scenarios, each over {seeds} seed(s) of its wind and sensor noise. S5: a 1 m circle in mean wind with Dryden turbulence and a gust, noisy sensors and first-order motor lag. S6: a figure-eight with a 1 kg payload picked up and dropped and rotor 4 at 80 % efficiency. Success: the run completes and the position error stays below 1 m. `pmabc run S5 --controller pid` (or `se3`, or `--preset abc`) repeats any row.\n\n"
+        "PMABC under the flyable `practical` preset (no oracle, dirty-derivative accelerations), the paper's ABC baseline, a PX4-style cascaded PID and SE(3) geometric tracking (Lee, Leok & McClamroch 2010) fly the same scenarios, S5 over {seeds} seed(s) of its wind and sensor noise (S6 is deterministic: one run). S5: a 1 m circle in mean wind with Dryden turbulence and a gust, noisy sensors and first-order motor lag. S6: a figure-eight with a 1 kg payload picked up and dropped and rotor 4 at 80 % efficiency. Success: the run completes and the position error stays below 1 m. `pmabc run S5 --controller pid` (or `se3`, or `--preset abc`) repeats any row.\n\n"
     ));
     s.push_str(&t.summary_markdown());
     s.push('\n');

@@ -153,9 +153,21 @@ pub struct Summary {
     pub failures: Vec<(&'static str, usize)>,
 }
 
-/// `n` copies of a scenario with seeds `0..n` (distinct wind and sensor realisations; a
-/// scenario without randomness gives `n` identical runs).
+/// Whether a scenario draws random numbers (Dryden turbulence or sensor noise), i.e. whether
+/// its seed matters.
+pub fn is_random(s: &Scenario) -> bool {
+    s.sensors.is_some()
+        || s.disturbances
+            .wind
+            .as_ref()
+            .is_some_and(|w| w.dryden.is_some())
+}
+
+/// Copies of a scenario with seeds `0..n` (distinct wind and sensor realisations); a
+/// scenario without randomness ([`is_random`]) gives one run, since its seeds would repeat
+/// the same flight.
 pub fn seeded(scenario: &Scenario, n: u64) -> Vec<Scenario> {
+    let n = if is_random(scenario) { n } else { n.min(1) };
     (0..n)
         .map(|seed| Scenario {
             seed,
