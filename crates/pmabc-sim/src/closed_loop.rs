@@ -81,7 +81,9 @@ pub struct Capture {
     /// Whether the actuators saturated.
     pub saturated: bool,
     /// Rotor speeds Ω₁…Ω₄ [rad/s]: the states under rotor dynamics, else the speeds implied by
-    /// the command (see `RotorResponse::omega`).
+    /// the command (see `RotorResponse::omega`). Under ideal actuators nothing in the step
+    /// needs them, so an evaluation leaves them at 0 and [`implied_rotor_speeds`] fills them
+    /// in for the steps that are observed (the runner does).
     pub omega: [f64; 4],
     /// Ω_Φ the plant used [rad/s]: the controller's, or the rotor states' under rotor dynamics.
     pub omega_phi_plant: f64,
@@ -117,9 +119,21 @@ struct SimProbe<'a> {
 impl Probe for SimProbe<'_> {
     fn respond(&mut self, cmd: &Command) -> PlantResponse {
         let cmd = self.held.as_ref().unwrap_or(cmd);
-        let a = self
-            .actuator
-            .respond(self.mixer, &cmd.u, cmd.omega_phi, self.omega);
+        // Ideal actuators: the command flies as it is; the rotor speeds it implies (an inverse
+        // mix and four square roots per RK stage) are only for the log, computed when a step
+        // is observed (`implied_rotor_speeds`).
+        let a = if matches!(self.actuator, ActuatorModel::Ideal) {
+            RotorResponse {
+                u: cmd.u,
+                omega: [0.0; 4],
+                omega_dot: [0.0; 4],
+                omega_phi: cmd.omega_phi,
+                saturated: false,
+            }
+        } else {
+            self.actuator
+                .respond(self.mixer, &cmd.u, cmd.omega_phi, self.omega)
+        };
         let d = plant::derivative(
             self.coeffs,
             self.vehicle,
@@ -141,6 +155,17 @@ impl Probe for SimProbe<'_> {
     }
     fn hold_adaptation(&self) -> bool {
         self.hold
+    }
+}
+
+/// Fill in the rotor speeds of a capture under ideal actuators: those of
+/// `ActuatorModel::respond`, i.e. √max(0, Ωᵢ²) of the inverse mixer for the command that flew
+/// (other models have them already).
+pub fn implied_rotor_speeds(actuator: &ActuatorModel, mixer: &Mixer, cap: &mut Capture) {
+    if matches!(actuator, ActuatorModel::Ideal) {
+        cap.omega = actuator
+            .respond(mixer, &cap.cmd.u, cap.cmd.omega_phi, &cap.omega)
+            .omega;
     }
 }
 

@@ -6,7 +6,9 @@
 //! stage. After each accepted step the controller's post-step hook runs (discrete
 //! re-projection, spec §2.4) and the new state is checked (spec §2.10 step 11).
 
-use crate::closed_loop::{rotors, split, Capture, ClState, ClosedLoop, N_CL, ROTOR};
+use crate::closed_loop::{
+    implied_rotor_speeds, rotors, split, Capture, ClState, ClosedLoop, N_CL, ROTOR,
+};
 use crate::config::{ControllerConfig, IntegratorConfig, SimConfig};
 use crate::disturbance::{HoldSchedule, PayloadSchedule};
 use crate::integrate::{rk4_step_with_k1_into, Dopri5};
@@ -559,6 +561,7 @@ pub fn run_law_with<C: ControlLaw>(
     let mut flags = StatusFlags::NONE;
     let mut status = ExitStatus::Ok;
     let mut k = 0u64;
+    let log_mixer = Mixer::new(&cfg.vehicle, cfg.omega_phi_def);
     let observe = |observers: &mut [&mut dyn Observer],
                    k: u64,
                    t: f64,
@@ -569,6 +572,9 @@ pub fn run_law_with<C: ControlLaw>(
         if observers.is_empty() {
             return None;
         }
+        let mut cap = *cap;
+        implied_rotor_speeds(&cfg.actuator, &log_mixer, &mut cap);
+        let cap = &cap;
         let (p, c) = split(x);
         let meas = Measurement::from_state(p);
         let est = law.estimates(&meas, &c);
