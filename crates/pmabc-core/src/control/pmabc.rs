@@ -17,7 +17,7 @@ use super::position::Position;
 use super::settings::*;
 use super::state::*;
 use super::status::StatusFlags;
-use super::{Command, ControlLaw, Estimates, Measurement, Probe, Ref3, Reference, RhsOut, Truth};
+use super::{Command, ControlLaw, Estimates, Measurement, Probe, Reference, RhsOut, Truth};
 use crate::math::{all_finite, norm};
 use crate::model::{idx, Mixer, OmegaPhiEval, VehicleParams};
 
@@ -255,19 +255,9 @@ impl Pmabc {
         }
     }
 
+    /// The safe command of every law (hover thrust of the model, zero torques).
     fn safe_out<P: Probe>(&self, probe: &mut P, flags: StatusFlags) -> RhsOut {
-        let m = &self.settings.model;
-        let cmd = Command {
-            u: [m.m_o * m.g, 0.0, 0.0, 0.0],
-            omega_phi: 0.0,
-        };
-        let _ = probe.respond(&cmd);
-        RhsOut {
-            cmd,
-            dxc: [0.0; NC],
-            flags,
-            att_ref: [Ref3::default(); 3],
-        }
+        super::pid::safe_out(&self.settings.model, probe, flags)
     }
 }
 
