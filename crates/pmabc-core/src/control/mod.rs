@@ -266,6 +266,26 @@ pub trait ControlLaw {
     fn expected(&self, meas: &Measurement, truth: &Truth) -> Estimates;
 }
 
+/// The safe command (hover thrust of the model, zero torques) for a rejected input or a
+/// non-finite result, shared by every law.
+pub(crate) fn safe_out<P: Probe>(
+    model: &VehicleParams,
+    probe: &mut P,
+    flags: StatusFlags,
+) -> RhsOut {
+    let cmd = Command {
+        u: [model.m_o * model.g, 0.0, 0.0, 0.0],
+        omega_phi: 0.0,
+    };
+    let _ = probe.respond(&cmd);
+    RhsOut {
+        cmd,
+        dxc: [0.0; NC],
+        flags,
+        att_ref: [Ref3::default(); 3],
+    }
+}
+
 /// Discrete-time wrapper for flight code: owns the controller state, integrates it with
 /// forward Euler over each `update` period, and keeps the status.
 ///

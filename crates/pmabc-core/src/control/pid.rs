@@ -92,7 +92,7 @@ use super::altitude::DELTA_Z_MIN;
 use super::settings::SettingsError;
 use super::state::{CtrlState, NC};
 use super::status::StatusFlags;
-use super::Command;
+use super::{safe_out, Command};
 use super::{ControlLaw, Estimates, Measurement, Probe, Ref3, Reference, RhsOut, Truth};
 use crate::math::{all_finite, asin_clipped, clamp, sincos};
 use crate::model::{idx, Mixer, OmegaPhiDef, VehicleParams};
@@ -323,25 +323,6 @@ pub(crate) fn truth_estimates(model: &VehicleParams, truth: &Truth) -> Estimates
         m_p: truth.m_p,
         mass: model.m_o + truth.m_p,
         ..Default::default()
-    }
-}
-
-/// The safe command (hover thrust of the model, zero torques) for a rejected input.
-pub(crate) fn safe_out<P: Probe>(
-    model: &VehicleParams,
-    probe: &mut P,
-    flags: StatusFlags,
-) -> RhsOut {
-    let cmd = Command {
-        u: [model.m_o * model.g, 0.0, 0.0, 0.0],
-        omega_phi: 0.0,
-    };
-    let _ = probe.respond(&cmd);
-    RhsOut {
-        cmd,
-        dxc: [0.0; NC],
-        flags,
-        att_ref: [Ref3::default(); 3],
     }
 }
 

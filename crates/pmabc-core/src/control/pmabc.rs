@@ -257,7 +257,7 @@ impl Pmabc {
 
     /// The safe command of every law (hover thrust of the model, zero torques).
     fn safe_out<P: Probe>(&self, probe: &mut P, flags: StatusFlags) -> RhsOut {
-        super::pid::safe_out(&self.settings.model, probe, flags)
+        super::safe_out(&self.settings.model, probe, flags)
     }
 }
 

@@ -90,7 +90,8 @@
 //! ```
 
 use super::altitude::DELTA_Z_MIN;
-use super::pid::{nominal_estimates, positive, safe_out, truth_estimates};
+use super::pid::{nominal_estimates, positive, truth_estimates};
+use super::safe_out;
 use super::settings::SettingsError;
 use super::state::{CtrlState, NC};
 use super::status::StatusFlags;
