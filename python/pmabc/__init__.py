@@ -131,6 +131,7 @@ def simulate(
     dt: Optional[float] = None,
     duration: Optional[float] = None,
     log_every: Optional[int] = None,
+    controller: Optional[str] = None,
 ) -> Dict[str, Any]:
     """Run a scenario as ``pmabc run`` does, and return its time series and summary.
 
@@ -144,6 +145,8 @@ def simulate(
         dt: replaces the step ``dt`` [s] (as ``--dt``).
         duration: replaces ``duration`` [s] (as ``--duration``).
         log_every: replaces ``log_every`` (as ``--log-every``).
+        controller: ``"pmabc"``, ``"pid"`` or ``"se3"`` replaces ``controller.kind`` (as
+            ``--controller``; ``preset`` then only goes with ``"pmabc"``).
 
     Returns:
         A dict with one 1-D float64 array per CSV column (:data:`COLUMNS`: ``"t"``, ``"x"``,
@@ -159,7 +162,9 @@ def simulate(
         True
     """
     text, origin = _source(scenario)
-    data, summary, notes = _native.simulate(text, origin, preset, dt, duration, log_every)
+    data, summary, notes = _native.simulate(
+        text, origin, preset, dt, duration, log_every, controller
+    )
     for n in notes:
         warnings.warn(n, stacklevel=2)
     out: Dict[str, Any] = {name: data[i] for i, name in enumerate(COLUMNS)}

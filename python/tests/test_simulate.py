@@ -6,6 +6,7 @@ import csv
 import subprocess
 import threading
 import time
+import warnings
 from pathlib import Path
 from typing import Dict
 
@@ -123,3 +124,23 @@ def test_the_readme_example_runs(repo: Path) -> None:
     env: Dict[str, object] = {}
     exec(compile(block, "README.md", "exec"), env)  # noqa: S102 - the repository's own README
     assert list(env["u"]) == [pytest.approx(1.5 * 9.8), 0.0, 0.0, 0.0]  # type: ignore[call-overload]
+
+
+def test_controller_selects_the_baselines_as_the_cli_does() -> None:
+    # GIVEN the realism scenario S6 (PMABC practical with one switch changed,
+    # omega_phi_eval = "measured", hence the label "pmabc/custom"), flown 0.5 s.
+    for name, label in [("pid", "pid"), ("SE3", "se3"), ("pmabc", "pmabc/custom")]:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            out = pmabc.simulate("S6", duration=0.5, controller=name)
+        notes = [str(w.message) for w in caught]
+        # THEN the summary names the law that flew, as `pmabc run S6 --controller NAME` does,
+        assert out["summary"]["controller"] == label
+        # and switching away from PMABC says which of the file's settings were dropped.
+        dropped = any("do not apply and are dropped" in n for n in notes)
+        assert dropped == (name != "pmabc"), notes
+        assert out["summary"]["status"]["kind"] == "ok"
+    with pytest.raises(ValueError, match="allowed: pmabc, pid, se3"):
+        pmabc.simulate("S6", controller="lqr")
+    with pytest.raises(pmabc.ScenarioError, match="cannot be combined with --controller pid"):
+        pmabc.simulate("S6", controller="pid", preset="abc")

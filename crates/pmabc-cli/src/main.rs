@@ -126,14 +126,7 @@ fn parse_preset(s: &str) -> Result<Preset, String> {
 }
 
 fn parse_controller(s: &str) -> Result<ControllerKind, String> {
-    match s.to_ascii_lowercase().as_str() {
-        "pmabc" => Ok(ControllerKind::Pmabc),
-        "pid" => Ok(ControllerKind::Pid),
-        "se3" => Ok(ControllerKind::Se3),
-        _ => Err(format!(
-            "unknown controller `{s}` (allowed: pmabc, pid, se3)"
-        )),
-    }
+    ControllerKind::parse_selectable(s)
 }
 
 /// Why the command failed, which decides the exit code.

@@ -22,6 +22,7 @@ use pmabc_sim::log::{TraceRecorder, COLUMNS};
 use pmabc_sim::metrics::Metrics;
 use pmabc_sim::output::{controller_label, RunSummary};
 use pmabc_sim::runner::{run, Observer};
+use pmabc_sim::scenario::schema::ControllerKind;
 use pmabc_sim::scenario::{
     builtin, builtin_names as sim_builtin_names, load, Overrides, PrintStyle, Scenario,
 };
@@ -117,7 +118,8 @@ type SimOut<'py> = (Bound<'py, PyArray2<f64>>, String, Vec<String>);
 /// Returns a (len(COLUMNS) × rows) array, so that each row is one contiguous column, the
 /// summary as JSON text (what `summary.json` holds) and the loader's notes.
 #[pyfunction]
-#[pyo3(signature = (text, origin, preset = None, dt = None, duration = None, log_every = None))]
+#[pyo3(signature = (text, origin, preset = None, dt = None, duration = None, log_every = None, controller = None))]
+#[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
     text: &str,
@@ -126,10 +128,14 @@ fn simulate<'py>(
     dt: Option<f64>,
     duration: Option<f64>,
     log_every: Option<u64>,
+    controller: Option<&str>,
 ) -> PyResult<SimOut<'py>> {
     let overrides = Overrides {
         preset: preset.map(parse_preset).transpose()?,
-        controller: None,
+        controller: controller
+            .map(ControllerKind::parse_selectable)
+            .transpose()
+            .map_err(PyValueError::new_err)?,
         dt,
         duration,
         log_every,

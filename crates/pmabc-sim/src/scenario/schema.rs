@@ -677,6 +677,21 @@ pub enum ControllerKind {
 }
 
 impl ControllerKind {
+    /// The controllers `--controller` (and Python's `simulate(controller=…)`) selects.
+    pub const SELECTABLE: [ControllerKind; 3] = [
+        ControllerKind::Pmabc,
+        ControllerKind::Pid,
+        ControllerKind::Se3,
+    ];
+
+    /// Parse a `--controller` value, case-insensitively: `pmabc`, `pid` or `se3`.
+    pub fn parse_selectable(s: &str) -> Result<Self, String> {
+        Self::SELECTABLE
+            .into_iter()
+            .find(|k| k.name().eq_ignore_ascii_case(s))
+            .ok_or_else(|| format!("unknown controller `{s}` (allowed: pmabc, pid, se3)"))
+    }
+
     /// The name used in files.
     pub const fn name(self) -> &'static str {
         match self {
