@@ -294,8 +294,8 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
     pub fn eval(&self, t: f64, x: &ClState) -> (ClState, Capture) {
         let mut dx = [0.0; N_CL];
         let tt = TimeTerms::at(self.cfg, t);
-        let cap = self.eval_with(t, x, &tt, &mut dx);
-        (dx, cap)
+        let cap = self.eval_with::<true>(t, x, &tt, &mut dx);
+        (dx, cap.unwrap_or_default())
     }
 
     /// [`ClosedLoop::eval`] writing Ẋ into `dx`, with the time-only terms from the cache of
@@ -303,11 +303,20 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
     #[inline]
     pub fn eval_into(&mut self, t: f64, x: &ClState, dx: &mut ClState) -> Capture {
         let i = self.cache.slot(self.cfg, t);
-        self.eval_with(t, x, &self.cache.terms[i], dx)
+        self.eval_with::<true>(t, x, &self.cache.terms[i], dx)
+            .unwrap_or_default()
     }
 
+    /// The evaluation; the [`Capture`] is assembled only when `CAPTURE` (RK4's inner stages
+    /// need Ẋ alone, and moving the capture out of every stage cost a `memcpy` each).
     #[inline]
-    fn eval_with(&self, t: f64, x: &ClState, tt: &TimeTerms, dx: &mut ClState) -> Capture {
+    fn eval_with<const CAPTURE: bool>(
+        &self,
+        t: f64,
+        x: &ClState,
+        tt: &TimeTerms,
+        dx: &mut ClState,
+    ) -> Option<Capture> {
         let p: &PlantState = x[..NX].try_into().expect("NX plant states");
         let c: &CtrlState = x[NX..ROTOR].try_into().expect("NC controller states");
         let omega = rotors(x);
@@ -381,7 +390,7 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
         dx[..NX].copy_from_slice(&pd);
         dx[NX..ROTOR].copy_from_slice(&out.dxc);
         dx[ROTOR..].copy_from_slice(&resp.omega_dot);
-        Capture {
+        CAPTURE.then(|| Capture {
             cmd: out.cmd,
             u_applied: resp.u,
             saturated: resp.saturated,
@@ -392,7 +401,7 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             att_ref: out.att_ref,
             plant_dot: pd,
             flags: out.flags,
-        }
+        })
     }
 }
 
@@ -403,6 +412,7 @@ impl<C: ControlLaw> System<N_CL> for ClosedLoop<'_, C> {
     }
     #[inline]
     fn rhs_into(&mut self, t: f64, x: &ClState, dx: &mut ClState) {
-        let _ = self.eval_into(t, x, dx);
+        let i = self.cache.slot(self.cfg, t);
+        let _ = self.eval_with::<false>(t, x, &self.cache.terms[i], dx);
     }
 }
