@@ -390,7 +390,10 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
         dx[..NX].copy_from_slice(&pd);
         dx[NX..ROTOR].copy_from_slice(&out.dxc);
         dx[ROTOR..].copy_from_slice(&resp.omega_dot);
-        CAPTURE.then(|| Capture {
+        if !CAPTURE {
+            return None;
+        }
+        Some(Capture {
             cmd: out.cmd,
             u_applied: resp.u,
             saturated: resp.saturated,
