@@ -89,7 +89,7 @@
 //! ```
 
 use super::altitude::DELTA_Z_MIN;
-use super::settings::SettingsError;
+use super::settings::{nonneg, positive, tilt, SettingsError};
 use super::state::{CtrlState, NC};
 use super::status::StatusFlags;
 use super::{safe_out, Command};
@@ -239,24 +239,9 @@ impl PidSettings {
             ("pid.rate_d_yaw", self.rate_d_yaw),
             ("pid.rate_int_lim", self.rate_int_lim),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(SettingsError {
-                    field,
-                    value: v,
-                    allowed: "finite and >= 0",
-                });
-            }
+            nonneg(field, v)?;
         }
-        if !(self.tilt_max.is_finite()
-            && self.tilt_max > 0.0
-            && self.tilt_max < core::f64::consts::FRAC_PI_2)
-        {
-            return Err(SettingsError {
-                field: "pid.tilt_max",
-                value: self.tilt_max,
-                allowed: "in (0, pi/2) rad",
-            });
-        }
+        tilt("pid.tilt_max", self.tilt_max)?;
         if !(self.thrust_max.is_finite() && self.thrust_max > self.thrust_min) {
             return Err(SettingsError {
                 field: "pid.thrust_max",
@@ -271,18 +256,6 @@ impl PidSettings {
 impl Default for PidSettings {
     fn default() -> Self {
         Self::with_model(VehicleParams::table1())
-    }
-}
-
-pub(crate) fn positive(field: &'static str, v: f64) -> Result<(), SettingsError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(SettingsError {
-            field,
-            value: v,
-            allowed: "finite and > 0",
-        })
     }
 }
 

@@ -90,8 +90,9 @@
 //! ```
 
 use super::altitude::DELTA_Z_MIN;
-use super::pid::{nominal_estimates, positive, truth_estimates};
+use super::pid::{nominal_estimates, truth_estimates};
 use super::safe_out;
+use super::settings::positive;
 use super::settings::SettingsError;
 use super::state::{CtrlState, NC};
 use super::status::StatusFlags;

@@ -430,7 +430,8 @@ impl core::fmt::Display for SettingsError {
     }
 }
 
-fn positive(field: &'static str, v: f64) -> Result<(), SettingsError> {
+/// `v` finite and > 0, else an error naming `field` (shared by every law's `validate`).
+pub(crate) fn positive(field: &'static str, v: f64) -> Result<(), SettingsError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
@@ -442,7 +443,8 @@ fn positive(field: &'static str, v: f64) -> Result<(), SettingsError> {
     }
 }
 
-fn nonneg(field: &'static str, v: f64) -> Result<(), SettingsError> {
+/// `v` finite and >= 0, else an error naming `field`.
+pub(crate) fn nonneg(field: &'static str, v: f64) -> Result<(), SettingsError> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
@@ -450,6 +452,19 @@ fn nonneg(field: &'static str, v: f64) -> Result<(), SettingsError> {
             field,
             value: v,
             allowed: "finite and >= 0",
+        })
+    }
+}
+
+/// A tilt limit in (0, π/2) rad (Remark 2: the model holds only below π/2).
+pub(crate) fn tilt(field: &'static str, v: f64) -> Result<(), SettingsError> {
+    if v.is_finite() && v > 0.0 && v < core::f64::consts::FRAC_PI_2 {
+        Ok(())
+    } else {
+        Err(SettingsError {
+            field,
+            value: v,
+            allowed: "in (0, pi/2) rad",
         })
     }
 }
@@ -518,16 +533,7 @@ impl PmabcSettings {
         positive("position.c_x2", p.c_x2)?;
         positive("position.c_y1", p.c_y1)?;
         positive("position.c_y2", p.c_y2)?;
-        if !(p.tilt_max.is_finite()
-            && p.tilt_max > 0.0
-            && p.tilt_max < core::f64::consts::FRAC_PI_2)
-        {
-            return Err(SettingsError {
-                field: "position.tilt_max",
-                value: p.tilt_max,
-                allowed: "in (0, pi/2) rad",
-            });
-        }
+        tilt("position.tilt_max", p.tilt_max)?;
         positive("position.filter_wn", p.filter_wn)?;
         positive("position.filter_zeta", p.filter_zeta)?;
         if let Err(e) = self.model.validate() {
