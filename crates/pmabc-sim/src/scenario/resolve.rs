@@ -1018,15 +1018,8 @@ impl Scenario {
                     ),
                 ))
             };
-            for (key, given) in [
-                ("preset", c.preset.is_some()),
-                ("prior_scale", c.prior_scale.is_some()),
-                ("m_p_max", c.m_p_max.is_some()),
-                ("q_def", c.q_def.is_some()),
-            ] {
-                if given {
-                    only(key.to_owned());
-                }
+            for key in pmabc_scalars_given(c) {
+                only(key.to_owned());
             }
             for (table, given) in [
                 ("switches", c.switches.given()),
@@ -1079,15 +1072,8 @@ impl Scenario {
                         ),
                     ))
                 };
-                for (key, given) in [
-                    ("preset", c.preset.is_some()),
-                    ("prior_scale", c.prior_scale.is_some()),
-                    ("m_p_max", c.m_p_max.is_some()),
-                    ("q_def", c.q_def.is_some()),
-                ] {
-                    if given {
-                        only(key, errs);
-                    }
+                for key in pmabc_scalars_given(c) {
+                    only(key, errs);
                 }
                 for f in c.switches.given() {
                     only(&format!("switches.{f}"), errs);
@@ -1521,4 +1507,17 @@ fn check_vehicle(
             _ => break,
         }
     }
+}
+
+/// The PMABC-only scalar keys of `[controller]` that a file gives (`preset`, `prior_scale`,
+/// `m_p_max`, `q_def`): the laws without adaptation reject each one.
+fn pmabc_scalars_given(c: &ControllerSpec) -> impl Iterator<Item = &'static str> {
+    [
+        ("preset", c.preset.is_some()),
+        ("prior_scale", c.prior_scale.is_some()),
+        ("m_p_max", c.m_p_max.is_some()),
+        ("q_def", c.q_def.is_some()),
+    ]
+    .into_iter()
+    .filter_map(|(k, given)| given.then_some(k))
 }
