@@ -12,6 +12,7 @@ pub mod claims;
 pub mod closed_loop;
 pub mod compare;
 pub mod config;
+pub mod decimal;
 pub mod disturbance;
 pub mod integrate;
 pub mod log;

@@ -5,7 +5,8 @@
 //! functions, errors and flags, then the rotor speeds `omega1..omega4` [rad/s] (appended last
 //! so earlier column positions are unchanged; the rotor states under rotor dynamics, else the
 //! speeds the applied command implies, see `RotorResponse::omega`). `x_ref`/`y_ref` are NaN when the scenario has no position
-//! reference. Numbers are written in Rust's shortest round-trip form, so a CSV re-read gives
+//! reference. Numbers are written in Rust's shortest round-trip form (`format!("{v}")`, produced by
+//! the faster [`crate::decimal::push_display`]), so a CSV re-read gives
 //! the same `f64` bit for bit.
 
 use crate::runner::{Observer, RunResult, StepView};
@@ -162,6 +163,8 @@ pub struct CsvLog<W: Write> {
     every: u64,
     q: f64,
     row: Vec<f64>,
+    /// The row's text, written with one `write_all`.
+    line: Vec<u8>,
     /// First I/O error, if any (observers cannot fail; the caller checks this at the end).
     pub error: Option<std::io::Error>,
 }
@@ -176,6 +179,7 @@ impl<W: Write> CsvLog<W> {
             every: every.max(1),
             q,
             row: Vec::with_capacity(COLUMNS.len()),
+            line: Vec::with_capacity(32 * COLUMNS.len()),
             error,
         }
     }
@@ -191,16 +195,15 @@ impl<W: Write> CsvLog<W> {
 
     fn write_row(&mut self, v: &StepView<'_>) -> std::io::Result<()> {
         fill_row(&mut self.row, v, self.q);
-        let r = &self.row;
-        let mut first = true;
-        for val in r.iter() {
-            if !first {
-                self.out.write_all(b",")?;
+        self.line.clear();
+        for (i, &val) in self.row.iter().enumerate() {
+            if i > 0 {
+                self.line.push(b',');
             }
-            first = false;
-            write!(self.out, "{val}")?;
+            crate::decimal::push_display(&mut self.line, val);
         }
-        self.out.write_all(b"\n")
+        self.line.push(b'\n');
+        self.out.write_all(&self.line)
     }
 }
 
