@@ -18,21 +18,32 @@ fi
 (cd "$root" && cargo build --release -q -p pmabc-cli)
 rotorpy_json="$("$venv/bin/python" "$here/rotorpy_run.py" "$repeats" 2>/dev/null | tail -n 1)"
 pm_walls=()
+pm100_walls=()
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
+wall() { python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["wall_time_s"])' "$1"; }
 for _ in $(seq "$repeats"); do
+    # pmabc's default: a log row every 10 steps (1 kHz).
     "${CARGO_TARGET_DIR:-$root/target}/release/pmabc" run S1 --out "$tmp/s1" > /dev/null
-    pm_walls+=("$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["wall_time_s"])' "$tmp/s1/summary.json")")
+    pm_walls+=("$(wall "$tmp/s1/summary.json")")
+    # The same flight logged at RotorPy's 100 Hz (a row every 100 steps), for reference.
+    "${CARGO_TARGET_DIR:-$root/target}/release/pmabc" run S1 --log-every 100 --out "$tmp/s1b" > /dev/null
+    pm100_walls+=("$(wall "$tmp/s1b/summary.json")")
 done
-python3 - "$rotorpy_json" "${pm_walls[@]}" <<'PY'
+python3 - "$rotorpy_json" "${pm_walls[*]}" "${pm100_walls[*]}" <<'PY'
 import json, statistics, sys
 r = json.loads(sys.argv[1])
-pm = [float(w) for w in sys.argv[2:]]
+pm = [float(w) for w in sys.argv[2].split()]
+pm100 = [float(w) for w in sys.argv[3].split()]
 rp_med = statistics.median(r["wall_s"])
 pm_med = statistics.median(pm)
+pm100_med = statistics.median(pm100)
 rp_rate = r["sim_s"] / rp_med
 pm_rate = 10.0 / pm_med
+pm100_rate = 10.0 / pm100_med
 print(f"RotorPy  (SE3, 100 Hz, RK45 per step): median {rp_med:.3f} s wall for {r['sim_s']:.0f} s -> {rp_rate:8.1f} sim-s/wall-s ({r['steps']} steps)")
-print(f"pmabc    (PMABC corrected, RK4 1e-4):   median {pm_med:.3f} s wall for 10 s -> {pm_rate:8.1f} sim-s/wall-s (100000 steps, logging + metrics on)")
-print(f"ratio: pmabc is {pm_rate / rp_rate:.1f}x faster in simulated time per wall second, with 100x finer steps")
+print(f"pmabc    (PMABC corrected, RK4 1e-4):   median {pm_med:.3f} s wall for 10 s -> {pm_rate:8.1f} sim-s/wall-s (100000 steps, metrics on, log at its default 1 kHz)")
+print(f"pmabc    (same, log at RotorPy's 100 Hz): median {pm100_med:.3f} s wall for 10 s -> {pm100_rate:8.1f} sim-s/wall-s")
+print(f"ratio: pmabc is {pm_rate / rp_rate:.1f}x faster in simulated time per wall second, with 100x finer steps (both at their defaults)")
+print(f"ratio with pmabc logging at 100 Hz: {pm100_rate / rp_rate:.1f}x")
 PY
