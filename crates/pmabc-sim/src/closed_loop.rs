@@ -20,7 +20,7 @@ use pmabc_core::control::{
     StatusFlags, Truth, NC,
 };
 use pmabc_core::model::{
-    idx, plant, ActuatorModel, Coeffs, ExternalInputs, Mixer, PlantOptions, PlantState,
+    idx, plant, ActuatorModel, AttitudeTrig, Coeffs, ExternalInputs, Mixer, PlantOptions, PlantState,
     RotorResponse, VehicleParams, NX,
 };
 
@@ -108,6 +108,11 @@ struct SimProbe<'a> {
     mass: f64,
     m_p: f64,
     x: &'a PlantState,
+    /// The sines and cosines of x's φ, θ, ψ, computed once for the plant and, when the
+    /// controller measures the true state, for the controller too.
+    trig: AttitudeTrig,
+    /// Whether the controller's measurement is x itself (no sensor model).
+    meas_is_truth: bool,
     omega: &'a [f64; 4],
     ext: &'a ExternalInputs,
     hold: bool,
@@ -134,12 +139,13 @@ impl Probe for SimProbe<'_> {
             self.actuator
                 .respond(self.mixer, &cmd.u, cmd.omega_phi, self.omega)
         };
-        let d = plant::derivative(
+        let d = plant::derivative_trig(
             self.coeffs,
             self.vehicle,
             self.opts,
             self.mass,
             self.x,
+            &self.trig,
             &a.u,
             a.omega_phi,
             self.ext,
@@ -155,6 +161,9 @@ impl Probe for SimProbe<'_> {
     }
     fn hold_adaptation(&self) -> bool {
         self.hold
+    }
+    fn measured_trig(&self) -> Option<AttitudeTrig> {
+        self.meas_is_truth.then_some(self.trig)
     }
 }
 
@@ -332,6 +341,7 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
                 ext.torque[i] += tq[i];
             }
         }
+        let meas_is_truth = self.env.measured.is_none() && self.env.offset.is_none();
         let meas = match (&self.env.measured, &self.env.offset) {
             (Some(m), _) => *m,
             (None, Some(o)) => {
@@ -352,6 +362,8 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             mass: self.cfg.vehicle.m_o + self.m_p,
             m_p: self.m_p,
             x: p,
+            trig: AttitudeTrig::of(p),
+            meas_is_truth,
             omega: &omega,
             ext: &ext,
             hold: self.hold,

@@ -169,6 +169,17 @@ pub trait Probe {
     fn hold_adaptation(&self) -> bool {
         false
     }
+    /// The sines and cosines of the *measurement's* φ, θ, ψ, when the caller has them already
+    /// (the simulator computes them once per evaluation for the plant, eq. (1), and hands them
+    /// over when the controller measures the true state), so that a law need not compute
+    /// them again (Δ_z = C_θC_φ of eq. (35)). A probe that returns `Some` must return exactly
+    /// [`AttitudeTrig::of`](crate::model::plant::AttitudeTrig::of) of the measured state, so
+    /// the law's outputs are bit-identical either way. Default: `None` (the law computes
+    /// them).
+    #[inline]
+    fn measured_trig(&self) -> Option<crate::model::plant::AttitudeTrig> {
+        None
+    }
 }
 
 /// The probe of flight code: no truth, no plant accelerations, a saturation flag that the

@@ -246,8 +246,16 @@ impl Pmabc {
         moved
     }
 
-    fn delta_z(x: &crate::model::PlantState) -> (f64, bool) {
-        let dz = libm::cos(x[idx::THETA]) * libm::cos(x[idx::PHI]);
+    /// Δ_z = C_θC_φ (eq. (35)), floored at `DELTA_Z_MIN`; the cosines from `trig` when the
+    /// probe supplied them (they are then exactly libm's, [`Probe::measured_trig`]).
+    fn delta_z(
+        x: &crate::model::PlantState,
+        trig: Option<crate::model::plant::AttitudeTrig>,
+    ) -> (f64, bool) {
+        let dz = match trig {
+            Some(t) => t.theta.1 * t.phi.1,
+            None => libm::cos(x[idx::THETA]) * libm::cos(x[idx::PHI]),
+        };
         if dz < DELTA_Z_MIN {
             (DELTA_Z_MIN, true)
         } else {
@@ -298,7 +306,7 @@ impl ControlLaw for Pmabc {
         let mut flags = StatusFlags::NONE;
 
         // 2. Altitude: U₁ does not depend on Ω_Φ.
-        let (delta_z, singular) = Self::delta_z(x);
+        let (delta_z, singular) = Self::delta_z(x, probe.measured_trig());
         flags.set_if(singular, StatusFlags::SINGULAR);
         let a_in = AltitudeInput {
             z: x[Z],
@@ -507,7 +515,7 @@ impl ControlLaw for Pmabc {
     }
 
     fn estimates(&self, meas: &Measurement, xc: &CtrlState) -> Estimates {
-        let (dz, _) = Self::delta_z(&meas.x);
+        let (dz, _) = Self::delta_z(&meas.x, None);
         let bp = arr3(xc, BETA_PHI);
         let bt = arr3(xc, BETA_THETA);
         let by = [xc[BETA_PSI], xc[BETA_PSI + 1]];
@@ -531,7 +539,7 @@ impl ControlLaw for Pmabc {
     }
 
     fn expected(&self, meas: &Measurement, truth: &Truth) -> Estimates {
-        let (dz, _) = Self::delta_z(&meas.x);
+        let (dz, _) = Self::delta_z(&meas.x, None);
         let (bp, bt, by) = self.own_truth(truth);
         let m = &self.settings.model;
         Estimates {

@@ -16,4 +16,4 @@ pub use actuator::{
 };
 pub use mixer::{Mixer, OmegaPhiDef, OmegaPhiEval};
 pub use params::{Coeffs, ParamError, ParamSet, QDef, VehicleParams};
-pub use plant::{idx, ExternalInputs, PlantOptions, PlantState, YAccelSign, NX};
+pub use plant::{idx, AttitudeTrig, ExternalInputs, PlantOptions, PlantState, YAccelSign, NX};

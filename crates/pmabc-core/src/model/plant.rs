@@ -85,13 +85,66 @@ pub struct ExternalInputs {
     pub torque: [f64; 3],
 }
 
+/// The sines and cosines S_φ, C_φ, S_θ, C_θ, S_ψ, C_ψ of eq. (1) for one attitude, computed
+/// once per right-hand-side evaluation so that the plant's thrust direction and the
+/// controller's Δ_z = C_θC_φ (eq. (35)) share them (the simulator's closed loop does).
+///
+/// Every value is exactly `libm::sincos` of its angle, so a consumer that uses these
+/// instead of its own `libm::cos`/`libm::sincos` computes bit for bit the same result
+/// (libm's `cos` and the cosine of its `sincos` are the same kernel on the same reduced
+/// argument).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AttitudeTrig {
+    /// (S_φ, C_φ): sine and cosine of roll φ.
+    pub phi: (f64, f64),
+    /// (S_θ, C_θ): sine and cosine of pitch θ.
+    pub theta: (f64, f64),
+    /// (S_ψ, C_ψ): sine and cosine of yaw ψ.
+    pub psi: (f64, f64),
+}
+
+impl AttitudeTrig {
+    /// The sines and cosines of the state's φ, θ, ψ.
+    ///
+    /// ```
+    /// use pmabc_core::model::{idx, plant::AttitudeTrig};
+    /// let mut x = [0.0; 12];
+    /// x[idx::THETA] = core::f64::consts::FRAC_PI_2;
+    /// let t = AttitudeTrig::of(&x);
+    /// assert_eq!(t.phi, (0.0, 1.0));
+    /// assert!((t.theta.0 - 1.0).abs() < 1e-15 && t.theta.1.abs() < 1e-15);
+    /// ```
+    #[inline]
+    pub fn of(x: &PlantState) -> Self {
+        Self {
+            phi: sincos(x[idx::PHI]),
+            theta: sincos(x[idx::THETA]),
+            psi: sincos(x[idx::PSI]),
+        }
+    }
+}
+
 /// Unit thrust direction R·e₃ for ZYX Euler angles under a ÿ sign convention.
 ///
 /// Eq. (1) with E1: `(S_θC_φC_ψ + S_φS_ψ, S_θC_φS_ψ − S_φC_ψ, C_θC_φ)`.
 pub fn thrust_direction(phi: f64, theta: f64, psi: f64, sign: YAccelSign) -> [f64; 3] {
-    let (sf, cf) = sincos(phi);
-    let (st, ct) = sincos(theta);
-    let (sp, cp) = sincos(psi);
+    thrust_direction_trig(
+        &AttitudeTrig {
+            phi: sincos(phi),
+            theta: sincos(theta),
+            psi: sincos(psi),
+        },
+        sign,
+    )
+}
+
+/// [`thrust_direction`] from precomputed sines and cosines (eq. (1) with E1; bit-identical
+/// to `thrust_direction` for the trigonometry of the same angles).
+#[inline]
+pub fn thrust_direction_trig(trig: &AttitudeTrig, sign: YAccelSign) -> [f64; 3] {
+    let (sf, cf) = trig.phi;
+    let (st, ct) = trig.theta;
+    let (sp, cp) = trig.psi;
     let ey = match sign {
         YAccelSign::Standard => st * cf * sp - sf * cp,
         YAccelSign::Paper => st * cf * sp + sf * cp,
@@ -115,8 +168,26 @@ pub fn derivative(
     omega_phi: f64,
     ext: &ExternalInputs,
 ) -> PlantState {
+    derivative_trig(c, p, opts, mass, x, &AttitudeTrig::of(x), u, omega_phi, ext)
+}
+
+/// [`derivative`] (eq. (3) with E1) with the sines and cosines of x's φ, θ, ψ supplied by the
+/// caller (`trig` must be [`AttitudeTrig::of`]`(x)`; then the result is bit-identical).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn derivative_trig(
+    c: &Coeffs,
+    p: &VehicleParams,
+    opts: &PlantOptions,
+    mass: f64,
+    x: &PlantState,
+    trig: &AttitudeTrig,
+    u: &[f64; 4],
+    omega_phi: f64,
+    ext: &ExternalInputs,
+) -> PlantState {
     use idx::*;
-    let e = thrust_direction(x[PHI], x[THETA], x[PSI], opts.y_accel);
+    let e = thrust_direction_trig(trig, opts.y_accel);
     let inv_m = 1.0 / mass;
     let a_t = u[0] * inv_m;
     let (p_r, q_r, r_r) = (x[DPHI], x[DTHETA], x[DPSI]);
