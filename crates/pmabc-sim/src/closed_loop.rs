@@ -193,6 +193,13 @@ impl TimeTerms {
             sinusoid: cfg.disturbances.sinusoid.as_ref().map(|s| s.eval(t)),
         }
     }
+
+    /// [`TimeTerms::at`] written in place (the cache's slots; no copy of the reference).
+    #[inline]
+    fn fill(&mut self, cfg: &SimConfig, t: f64) {
+        cfg.references.eval_into(t, &mut self.reference);
+        self.sinusoid = cfg.disturbances.sinusoid.as_ref().map(|s| s.eval(t));
+    }
 }
 
 /// The [`TimeTerms`] of the last two distinct stage times. They depend on t alone, RK4's two
@@ -219,7 +226,7 @@ impl TimeCache {
         } else {
             let i = 1 - self.newest;
             self.key[i] = bits;
-            self.terms[i] = TimeTerms::at(cfg, t);
+            self.terms[i].fill(cfg, t);
             self.newest = i;
             i
         }
@@ -302,30 +309,41 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
     /// Evaluate the closed loop at (t, X), returning Ẋ and what was observed.
     pub fn eval(&self, t: f64, x: &ClState) -> (ClState, Capture) {
         let mut dx = [0.0; N_CL];
+        let mut cap = Capture::default();
         let tt = TimeTerms::at(self.cfg, t);
-        let cap = self.eval_with::<true>(t, x, &tt, &mut dx);
-        (dx, cap.unwrap_or_default())
+        self.eval_with(t, x, &tt, &mut dx, Some(&mut cap));
+        (dx, cap)
     }
 
     /// [`ClosedLoop::eval`] writing Ẋ into `dx`, with the time-only terms from the cache of
     /// the last two stage times (bit-identical to `eval`).
     #[inline]
     pub fn eval_into(&mut self, t: f64, x: &ClState, dx: &mut ClState) -> Capture {
-        let i = self.cache.slot(self.cfg, t);
-        self.eval_with::<true>(t, x, &self.cache.terms[i], dx)
-            .unwrap_or_default()
+        let mut cap = Capture::default();
+        self.eval_capture_into(t, x, dx, &mut cap);
+        cap
     }
 
-    /// The evaluation; the [`Capture`] is assembled only when `CAPTURE` (RK4's inner stages
-    /// need Ẋ alone, and moving the capture out of every stage cost a `memcpy` each).
+    /// [`ClosedLoop::eval_into`] writing the [`Capture`] into `cap` too (every field is
+    /// overwritten), so that a step loop that keeps one capture copies nothing.
     #[inline]
-    fn eval_with<const CAPTURE: bool>(
+    pub fn eval_capture_into(&mut self, t: f64, x: &ClState, dx: &mut ClState, cap: &mut Capture) {
+        let i = self.cache.slot(self.cfg, t);
+        self.eval_with(t, x, &self.cache.terms[i], dx, Some(cap));
+    }
+
+    /// The evaluation; the [`Capture`] is written field by field into `cap` when one is given
+    /// (RK4's inner stages need Ẋ alone, and moving a capture out of an evaluation cost a
+    /// `memcpy` each).
+    #[inline]
+    fn eval_with(
         &self,
         t: f64,
         x: &ClState,
         tt: &TimeTerms,
         dx: &mut ClState,
-    ) -> Option<Capture> {
+        cap: Option<&mut Capture>,
+    ) {
         let p: &PlantState = x[..NX].try_into().expect("NX plant states");
         let c: &CtrlState = x[NX..ROTOR].try_into().expect("NC controller states");
         let omega = rotors(x);
@@ -402,21 +420,18 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
         dx[..NX].copy_from_slice(&pd);
         dx[NX..ROTOR].copy_from_slice(&out.dxc);
         dx[ROTOR..].copy_from_slice(&resp.omega_dot);
-        if !CAPTURE {
-            return None;
+        if let Some(c) = cap {
+            c.cmd = out.cmd;
+            c.u_applied = resp.u;
+            c.saturated = resp.saturated;
+            c.omega = resp.omega;
+            c.omega_phi_plant = resp.omega_phi;
+            c.ext = ext;
+            c.reference = *reference;
+            c.att_ref = out.att_ref;
+            c.plant_dot = pd;
+            c.flags = out.flags;
         }
-        Some(Capture {
-            cmd: out.cmd,
-            u_applied: resp.u,
-            saturated: resp.saturated,
-            omega: resp.omega,
-            omega_phi_plant: resp.omega_phi,
-            ext,
-            reference: *reference,
-            att_ref: out.att_ref,
-            plant_dot: pd,
-            flags: out.flags,
-        })
     }
 }
 
@@ -428,6 +443,6 @@ impl<C: ControlLaw> System<N_CL> for ClosedLoop<'_, C> {
     #[inline]
     fn rhs_into(&mut self, t: f64, x: &ClState, dx: &mut ClState) {
         let i = self.cache.slot(self.cfg, t);
-        let _ = self.eval_with::<false>(t, x, &self.cache.terms[i], dx);
+        self.eval_with(t, x, &self.cache.terms[i], dx, None);
     }
 }

@@ -49,15 +49,16 @@ pub fn rk4_step_with_k1_into<S: System<N>, const N: usize>(
     k1: &[f64; N],
     out: &mut [f64; N],
 ) {
-    let mut y = [0.0; N];
-    let mut k = [0.0; N];
     let th = t + 0.5 * h;
     // acc = k1 + 2(k2 + k3) + k4 is accumulated as k1 + 2·(k2 + k3) + k4 in this order:
-    // ksum holds k2 + k3 until k4 is known.
-    axpy_into(&mut y, x, 0.5 * h, k1);
-    sys.rhs_into(th, &y, &mut k); // k2
-    let mut ksum = k;
-    axpy_into(&mut y, x, 0.5 * h, &k);
+    // ksum holds k2 + k3 until k4 is known. y starts as the stage-2 point itself and k2 is
+    // written straight into ksum (no zero-fill of y, no copy of k2).
+    let a = 0.5 * h;
+    let mut y: [f64; N] = core::array::from_fn(|i| x[i] + a * k1[i]);
+    let mut ksum = [0.0; N];
+    sys.rhs_into(th, &y, &mut ksum); // k2
+    axpy_into(&mut y, x, 0.5 * h, &ksum);
+    let mut k = [0.0; N];
     sys.rhs_into(th, &y, &mut k); // k3
     for i in 0..N {
         ksum[i] += k[i];

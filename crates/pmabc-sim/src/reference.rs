@@ -86,6 +86,21 @@ impl References {
             xy: self.position.as_ref().map(|[x, y]| [x.eval(t), y.eval(t)]),
         }
     }
+
+    /// [`References::eval`] written into `out` field by field (every field is overwritten;
+    /// the closed loop's per-stage-time cache fills its slots in place).
+    #[inline]
+    pub fn eval_into(&self, t: f64, out: &mut Reference) {
+        if let Some(tr) = &self.trajectory {
+            *out = tr.eval(t);
+            return;
+        }
+        out.z = self.z.eval(t);
+        out.phi = self.phi.eval(t);
+        out.theta = self.theta.eval(t);
+        out.psi = self.psi.eval(t);
+        out.xy = self.position.as_ref().map(|[x, y]| [x.eval(t), y.eval(t)]);
+    }
 }
 
 #[cfg(test)]

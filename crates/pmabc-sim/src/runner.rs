@@ -600,6 +600,8 @@ pub fn run_law_with<C: ControlLaw>(
         }
         None
     };
+    // One capture for the whole run, overwritten at every step start (no copy per step).
+    let mut cap = Capture::default();
     loop {
         let t = k as f64 * dt;
         cl.m_p = schedule.mass_at_step(k);
@@ -614,7 +616,7 @@ pub fn run_law_with<C: ControlLaw>(
             None => false,
         };
         let mut k1 = [0.0; N_CL];
-        let cap = cl.eval_into(t, &x, &mut k1);
+        cl.eval_capture_into(t, &x, &mut k1, &mut cap);
         if latch {
             cl.env.command = Some(cap.cmd);
         }
