@@ -61,16 +61,53 @@ pub fn norm(a: &[f64]) -> f64 {
 
 /// True when every element is finite.
 ///
-/// A non-short-circuiting AND over the whole slice: the hot path checks up to 76 values per
-/// evaluation and almost never finds a bad one, so a branch-free reduction (which the
-/// compiler vectorises) is cheaper than an early exit per element.
+/// Branch-free: the hot path checks up to 76 values per evaluation and almost never finds a
+/// bad one, so a reduction over the whole slice is cheaper than an early exit per element.
+/// v − v is +0 for every finite v and NaN for ±∞ and NaN (IEEE 754: ∞ − ∞ is invalid), and a
+/// NaN survives every later addition, so the sum of the differences is 0 exactly when every
+/// element is finite (no term is ever ±∞, so the sum cannot overflow). Four independent
+/// partial sums let the compiler put them in SIMD lanes (two floating-point ops per value;
+/// the `is_finite` fold it replaces compared each value's exponent bits one by one).
 #[inline]
 pub fn all_finite(a: &[f64]) -> bool {
-    a.iter().fold(true, |ok, v| ok & v.is_finite())
+    let mut acc = [0.0f64; 4];
+    let mut chunks = a.chunks_exact(4);
+    for c in &mut chunks {
+        for j in 0..4 {
+            acc[j] += c[j] - c[j];
+        }
+    }
+    for (j, v) in chunks.remainder().iter().enumerate() {
+        acc[j] += v - v;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) == 0.0
 }
 
 /// Sine and cosine of one angle.
 #[inline]
 pub fn sincos(x: f64) -> (f64, f64) {
     libm::sincos(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::all_finite;
+
+    #[test]
+    fn all_finite_finds_every_non_finite_value_at_every_position() {
+        // Finiteness by definition (IEEE 754 classes), for every length up to 9 (every
+        // remainder of the four-lane loop) and every position of the bad value.
+        assert!(all_finite(&[]));
+        for n in 1..=9 {
+            let ok = [f64::MAX, -f64::MAX, f64::MIN_POSITIVE, 5e-324, -0.0, 1.0, 0.0, 3.0, -7.5];
+            assert!(all_finite(&ok[..n]), "finite slice of length {n}");
+            for i in 0..n {
+                for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN, -f64::NAN] {
+                    let mut v = ok;
+                    v[i] = bad;
+                    assert!(!all_finite(&v[..n]), "{bad} at {i} of {n}");
+                }
+            }
+        }
+    }
 }

@@ -324,6 +324,14 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
         cap
     }
 
+    /// The references at `t` from the time cache (bit-identical to `References::eval`); a
+    /// miss fills a slot, which the next evaluation at `t` then finds.
+    #[inline]
+    pub fn reference_at(&mut self, t: f64) -> &Reference {
+        let i = self.cache.slot(self.cfg, t);
+        &self.cache.terms[i].reference
+    }
+
     /// [`ClosedLoop::eval_into`] writing the [`Capture`] into `cap` too (every field is
     /// overwritten), so that a step loop that keeps one capture copies nothing.
     #[inline]

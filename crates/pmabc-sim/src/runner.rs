@@ -354,7 +354,13 @@ pub fn check_state(
     x0: &PlantState,
     limits: &Limits,
 ) -> Option<ExitStatus> {
-    if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+    // One branch-free pass first (almost every step is finite); the position only on failure.
+    let first_bad = if pmabc_core::math::all_finite(x) {
+        None
+    } else {
+        x.iter().position(|v| !v.is_finite())
+    };
+    if let Some(i) = first_bad {
         let var = if i < NX {
             STATE_NAMES[i].to_string()
         } else if i >= crate::closed_loop::ROTOR {
@@ -394,7 +400,14 @@ pub fn check_state(
     };
     // hypot: no overflow to inf for large but finite errors.
     let ez = x[idx::Z] - reference.z.r;
-    let d = (x[idx::X] - xr).hypot(x[idx::Y] - yr).hypot(ez);
+    let (ex, ey) = (x[idx::X] - xr, x[idx::Y] - yr);
+    // The 1-norm bounds the 2-norm, so a 1-norm inside the limit (with a margin of 1e-12 for
+    // the rounding of this sum and of the two hypot calls, a few ulps) proves the vehicle
+    // inside without the two hypot calls; NaN fails the test and takes the exact path.
+    if (ex.abs() + ey.abs() + ez.abs()) * (1.0 + 1e-12) <= limits.fly_away {
+        return None;
+    }
+    let d = ex.hypot(ey).hypot(ez);
     if d > limits.fly_away {
         return Some(ExitStatus::FlyAway {
             distance: d,
@@ -663,10 +676,13 @@ pub fn run_law_with<C: ControlLaw>(
             .expect("NC controller states");
         flags |= law.post_step(c);
         k += 1;
+        // The reference at t1 from the closed loop's time cache: the next step's first
+        // evaluation is at t1 too, so it is evaluated once for both (its z and xy are those
+        // of `References::eval_position`).
         if let Some(s) = check_state(
             &next,
             t1,
-            &cfg.references.eval_position(t1),
+            cl.reference_at(t1),
             &cfg.initial_state,
             limits,
         ) {

@@ -57,7 +57,7 @@ impl Ref3 {
     }
 
     fn is_finite(&self) -> bool {
-        self.r.is_finite() && self.rd.is_finite() && self.rdd.is_finite()
+        crate::math::all_finite(&[self.r, self.rd, self.rdd])
     }
 }
 
@@ -80,11 +80,12 @@ pub struct Reference {
 impl Reference {
     /// True when every value is finite.
     pub fn is_finite(&self) -> bool {
-        self.z.is_finite()
-            && self.phi.is_finite()
-            && self.theta.is_finite()
-            && self.psi.is_finite()
-            && self.xy.is_none_or(|[a, b]| a.is_finite() && b.is_finite())
+        // One branch-free pass (`math::all_finite`) over the 12 values, or 18 with xy.
+        let (z, f, t, p) = (&self.z, &self.phi, &self.theta, &self.psi);
+        let v = [
+            z.r, z.rd, z.rdd, f.r, f.rd, f.rdd, t.r, t.rd, t.rdd, p.r, p.rd, p.rdd,
+        ];
+        crate::math::all_finite(&v) && self.xy.is_none_or(|[a, b]| a.is_finite() && b.is_finite())
     }
 }
 
