@@ -65,22 +65,22 @@ pub fn norm(a: &[f64]) -> f64 {
 /// bad one, so a reduction over the whole slice is cheaper than an early exit per element.
 /// v − v is +0 for every finite v and NaN for ±∞ and NaN (IEEE 754: ∞ − ∞ is invalid), and a
 /// NaN survives every later addition, so the sum of the differences is 0 exactly when every
-/// element is finite (no term is ever ±∞, so the sum cannot overflow). Four independent
-/// partial sums let the compiler put them in SIMD lanes (two floating-point ops per value;
-/// the `is_finite` fold it replaces compared each value's exponent bits one by one).
+/// element is finite (no term is ever ±∞, so the sum cannot overflow). Two partial sums over
+/// adjacent pairs map onto one SSE2 register (one `subpd` and one `addpd` per two values;
+/// the `is_finite` fold it replaces compared each value's magnitude one by one, and four
+/// partial sums cost shuffles).
 #[inline]
 pub fn all_finite(a: &[f64]) -> bool {
-    let mut acc = [0.0f64; 4];
-    let mut chunks = a.chunks_exact(4);
-    for c in &mut chunks {
-        for j in 0..4 {
-            acc[j] += c[j] - c[j];
-        }
+    let mut acc = [0.0f64; 2];
+    let mut pairs = a.chunks_exact(2);
+    for c in &mut pairs {
+        acc[0] += c[0] - c[0];
+        acc[1] += c[1] - c[1];
     }
-    for (j, v) in chunks.remainder().iter().enumerate() {
-        acc[j] += v - v;
+    for v in pairs.remainder() {
+        acc[0] += v - v;
     }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) == 0.0
+    acc[0] + acc[1] == 0.0
 }
 
 /// Sine and cosine of one angle.
@@ -95,8 +95,8 @@ mod tests {
 
     #[test]
     fn all_finite_finds_every_non_finite_value_at_every_position() {
-        // Finiteness by definition (IEEE 754 classes), for every length up to 9 (every
-        // remainder of the four-lane loop) and every position of the bad value.
+        // Finiteness by definition (IEEE 754 classes), for every length up to 9 (both
+        // remainders of the two-lane loop) and every position of the bad value.
         assert!(all_finite(&[]));
         for n in 1..=9 {
             let ok = [f64::MAX, -f64::MAX, f64::MIN_POSITIVE, 5e-324, -0.0, 1.0, 0.0, 3.0, -7.5];
