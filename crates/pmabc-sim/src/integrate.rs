@@ -51,23 +51,23 @@ pub fn rk4_step_with_k1_into<S: System<N>, const N: usize>(
 ) {
     let th = t + 0.5 * h;
     // acc = k1 + 2(k2 + k3) + k4 is accumulated as k1 + 2·(k2 + k3) + k4 in this order:
-    // ksum holds k2 + k3 until k4 is known. y starts as the stage-2 point itself and k2 is
-    // written straight into ksum (no zero-fill of y, no copy of k2).
+    // ksum holds k2 + k3 until k4 is known. y starts as the stage-2 point itself, k2 is
+    // written straight into ksum, and k3 and k4 into `out` (read element by element before
+    // the final write), so no stage buffer is zero-filled or copied.
     let a = 0.5 * h;
     let mut y: [f64; N] = core::array::from_fn(|i| x[i] + a * k1[i]);
     let mut ksum = [0.0; N];
     sys.rhs_into(th, &y, &mut ksum); // k2
     axpy_into(&mut y, x, 0.5 * h, &ksum);
-    let mut k = [0.0; N];
-    sys.rhs_into(th, &y, &mut k); // k3
+    sys.rhs_into(th, &y, out); // k3
     for i in 0..N {
-        ksum[i] += k[i];
+        ksum[i] += out[i];
     }
-    axpy_into(&mut y, x, h, &k);
-    sys.rhs_into(t + h, &y, &mut k); // k4
+    axpy_into(&mut y, x, h, out);
+    sys.rhs_into(t + h, &y, out); // k4
     let h6 = h / 6.0;
     for i in 0..N {
-        out[i] = x[i] + h6 * (k1[i] + 2.0 * ksum[i] + k[i]);
+        out[i] = x[i] + h6 * (k1[i] + 2.0 * ksum[i] + out[i]);
     }
 }
 

@@ -613,8 +613,11 @@ pub fn run_law_with<C: ControlLaw>(
         }
         None
     };
-    // One capture for the whole run, overwritten at every step start (no copy per step).
+    // One capture, one k1 and one next-state buffer for the whole run, overwritten at every
+    // step (no zero-fill or copy per step).
     let mut cap = Capture::default();
+    let mut k1 = [0.0; N_CL];
+    let mut next = [0.0; N_CL];
     loop {
         let t = k as f64 * dt;
         cl.m_p = schedule.mass_at_step(k);
@@ -628,7 +631,6 @@ pub fn run_law_with<C: ControlLaw>(
             Some(s) => s.begin_step(k, &split(&x).0, &mut cl.env),
             None => false,
         };
-        let mut k1 = [0.0; N_CL];
         cl.eval_capture_into(t, &x, &mut k1, &mut cap);
         if latch {
             cl.env.command = Some(cap.cmd);
@@ -656,20 +658,16 @@ pub fn run_law_with<C: ControlLaw>(
             break;
         }
         let t1 = (k + 1) as f64 * dt;
-        let mut next = match dopri.as_mut() {
-            None => {
-                let mut o = [0.0; N_CL];
-                rk4_step_with_k1_into(&mut cl, t, &x, dt, &k1, &mut o);
-                o
-            }
+        match dopri.as_mut() {
+            None => rk4_step_with_k1_into(&mut cl, t, &x, dt, &k1, &mut next),
             Some(d) => match d.integrate(&mut cl, t, &x, t1) {
-                Ok(v) => v,
+                Ok(v) => next = v,
                 Err(_) => {
                     status = ExitStatus::IntegratorFailure { t };
                     break;
                 }
             },
-        };
+        }
         // The law's hook works on the controller slots in place; the rotor states are untouched.
         let c: &mut CtrlState = (&mut next[NX..ROTOR])
             .try_into()
