@@ -135,7 +135,20 @@ impl Mixer {
     /// Exact when U₂ = U₃ = 0; U₂, U₃ enter only at second order because
     /// √(A+u) + √(A−u) = 2√A − O(u²).
     pub fn omega_phi_from_u1u4(&self, u1: f64, u4: f64) -> f64 {
-        self.omega_phi_from_u(&[u1, 0.0, 0.0, u4])
+        // `inverse` at U₂ = U₃ = 0: its roll and pitch terms are 0/(2lk), a signed zero
+        // whenever 2lk is neither 0 nor NaN, and t ± 0 is t (up to the sign of a zero, which
+        // `saturated_speed`'s w2 > 0 test erases), so the squared speeds are t − y, t + y,
+        // t − y, t + y: two square roots and two divisions instead of four, bit for bit the
+        // same speeds as the general path (taken when 2lk is 0 or NaN).
+        let lk2 = 2.0 * self.l * self.k;
+        if lk2 == 0.0 || lk2.is_nan() {
+            return self.omega_phi_from_u(&[u1, 0.0, 0.0, u4]);
+        }
+        let t = u1 / (4.0 * self.k);
+        let y = u4 / (4.0 * self.b);
+        let w_a = self.saturated_speed(t - y);
+        let w_b = self.saturated_speed(t + y);
+        self.omega_phi_from_speeds(&[w_a, w_b, w_a, w_b])
     }
 }
 
@@ -146,6 +159,24 @@ mod tests {
 
     fn mixer() -> Mixer {
         Mixer::new(&VehicleParams::table1(), OmegaPhiDef::NetSpinPlusZ)
+    }
+
+    #[test]
+    fn omega_phi_from_u1u4_is_the_general_path_at_zero_roll_and_pitch_commands() {
+        // The shortcut must give exactly `omega_phi_from_u` at U₂ = U₃ = 0 (its doc's
+        // argument): over hover, climb, yaw of both signs, unrealisable and saturating
+        // commands, and signed zeros.
+        let m = mixer();
+        for u1 in [0.0, -0.0, 1e-9, 7.0, 14.7, 30.0, 1e4, -5.0] {
+            for u4 in [0.0, -0.0, 0.01, -0.01, 1.8, -1.8, 100.0, -100.0] {
+                let fast = m.omega_phi_from_u1u4(u1, u4);
+                let general = m.omega_phi_from_u(&[u1, 0.0, 0.0, u4]);
+                assert_eq!(fast.to_bits(), general.to_bits(), "u1 {u1}, u4 {u4}");
+            }
+        }
+        // NaN in, the same NaN-free saturated answer out of both paths.
+        let n = m.omega_phi_from_u1u4(f64::NAN, 1.0);
+        assert_eq!(n.to_bits(), m.omega_phi_from_u(&[f64::NAN, 0.0, 0.0, 1.0]).to_bits());
     }
 
     #[test]
