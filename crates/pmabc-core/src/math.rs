@@ -70,6 +70,7 @@ pub fn norm(a: &[f64]) -> f64 {
 /// the `is_finite` fold it replaces compared each value's magnitude one by one, and four
 /// partial sums cost shuffles).
 #[inline]
+#[allow(clippy::eq_op)] // v − v is the test itself (+0 when finite, NaN otherwise), not a typo
 pub fn all_finite(a: &[f64]) -> bool {
     let mut acc = [0.0f64; 2];
     let mut pairs = a.chunks_exact(2);
@@ -99,7 +100,17 @@ mod tests {
         // remainders of the two-lane loop) and every position of the bad value.
         assert!(all_finite(&[]));
         for n in 1..=9 {
-            let ok = [f64::MAX, -f64::MAX, f64::MIN_POSITIVE, 5e-324, -0.0, 1.0, 0.0, 3.0, -7.5];
+            let ok = [
+                f64::MAX,
+                -f64::MAX,
+                f64::MIN_POSITIVE,
+                5e-324,
+                -0.0,
+                1.0,
+                0.0,
+                3.0,
+                -7.5,
+            ];
             assert!(all_finite(&ok[..n]), "finite slice of length {n}");
             for i in 0..n {
                 for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN, -f64::NAN] {

@@ -20,8 +20,8 @@ use pmabc_core::control::{
     StatusFlags, Truth, NC,
 };
 use pmabc_core::model::{
-    idx, plant, ActuatorModel, AttitudeTrig, Coeffs, ExternalInputs, Mixer, PlantOptions, PlantState,
-    RotorResponse, VehicleParams, NX,
+    idx, plant, ActuatorModel, AttitudeTrig, Coeffs, ExternalInputs, Mixer, PlantOptions,
+    PlantState, RotorResponse, VehicleParams, NX,
 };
 
 /// Number of rotor states (Ω₁…Ω₄).

@@ -677,13 +677,7 @@ pub fn run_law_with<C: ControlLaw>(
         // The reference at t1 from the closed loop's time cache: the next step's first
         // evaluation is at t1 too, so it is evaluated once for both (its z and xy are those
         // of `References::eval_position`).
-        if let Some(s) = check_state(
-            &next,
-            t1,
-            cl.reference_at(t1),
-            &cfg.initial_state,
-            limits,
-        ) {
+        if let Some(s) = check_state(&next, t1, cl.reference_at(t1), &cfg.initial_state, limits) {
             // Observe the failing state as far as it is finite so the log shows the divergence.
             if s.time().is_some() && next.iter().all(|v| v.is_finite()) {
                 cl.m_p = schedule.mass_at_step(k);

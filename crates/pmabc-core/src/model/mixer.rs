@@ -176,7 +176,10 @@ mod tests {
         }
         // NaN in, the same NaN-free saturated answer out of both paths.
         let n = m.omega_phi_from_u1u4(f64::NAN, 1.0);
-        assert_eq!(n.to_bits(), m.omega_phi_from_u(&[f64::NAN, 0.0, 0.0, 1.0]).to_bits());
+        assert_eq!(
+            n.to_bits(),
+            m.omega_phi_from_u(&[f64::NAN, 0.0, 0.0, 1.0]).to_bits()
+        );
     }
 
     #[test]
