@@ -20,8 +20,8 @@ use pmabc_core::control::{
     StatusFlags, Truth, NC,
 };
 use pmabc_core::model::{
-    idx, plant, ActuatorModel, Coeffs, ExternalInputs, Mixer, PlantOptions, PlantState,
-    RotorResponse, VehicleParams, NX,
+    idx, plant, ActuatorModel, AttitudeTrig, Coeffs, ExternalInputs, Mixer, PlantOptions,
+    PlantState, RotorResponse, VehicleParams, NX,
 };
 
 /// Number of rotor states (Ω₁…Ω₄).
@@ -108,6 +108,11 @@ struct SimProbe<'a> {
     mass: f64,
     m_p: f64,
     x: &'a PlantState,
+    /// The sines and cosines of x's φ, θ, ψ, computed once for the plant and, when the
+    /// controller measures the true state, for the controller too.
+    trig: AttitudeTrig,
+    /// Whether the controller's measurement is x itself (no sensor model).
+    meas_is_truth: bool,
     omega: &'a [f64; 4],
     ext: &'a ExternalInputs,
     hold: bool,
@@ -134,12 +139,13 @@ impl Probe for SimProbe<'_> {
             self.actuator
                 .respond(self.mixer, &cmd.u, cmd.omega_phi, self.omega)
         };
-        let d = plant::derivative(
+        let d = plant::derivative_trig(
             self.coeffs,
             self.vehicle,
             self.opts,
             self.mass,
             self.x,
+            &self.trig,
             &a.u,
             a.omega_phi,
             self.ext,
@@ -155,6 +161,9 @@ impl Probe for SimProbe<'_> {
     }
     fn hold_adaptation(&self) -> bool {
         self.hold
+    }
+    fn measured_trig(&self) -> Option<AttitudeTrig> {
+        self.meas_is_truth.then_some(self.trig)
     }
 }
 
@@ -184,6 +193,13 @@ impl TimeTerms {
             sinusoid: cfg.disturbances.sinusoid.as_ref().map(|s| s.eval(t)),
         }
     }
+
+    /// [`TimeTerms::at`] written in place (the cache's slots; no copy of the reference).
+    #[inline]
+    fn fill(&mut self, cfg: &SimConfig, t: f64) {
+        cfg.references.eval_into(t, &mut self.reference);
+        self.sinusoid = cfg.disturbances.sinusoid.as_ref().map(|s| s.eval(t));
+    }
 }
 
 /// The [`TimeTerms`] of the last two distinct stage times. They depend on t alone, RK4's two
@@ -210,7 +226,7 @@ impl TimeCache {
         } else {
             let i = 1 - self.newest;
             self.key[i] = bits;
-            self.terms[i] = TimeTerms::at(cfg, t);
+            self.terms[i].fill(cfg, t);
             self.newest = i;
             i
         }
@@ -293,30 +309,49 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
     /// Evaluate the closed loop at (t, X), returning Ẋ and what was observed.
     pub fn eval(&self, t: f64, x: &ClState) -> (ClState, Capture) {
         let mut dx = [0.0; N_CL];
+        let mut cap = Capture::default();
         let tt = TimeTerms::at(self.cfg, t);
-        let cap = self.eval_with::<true>(t, x, &tt, &mut dx);
-        (dx, cap.unwrap_or_default())
+        self.eval_with(t, x, &tt, &mut dx, Some(&mut cap));
+        (dx, cap)
     }
 
     /// [`ClosedLoop::eval`] writing Ẋ into `dx`, with the time-only terms from the cache of
     /// the last two stage times (bit-identical to `eval`).
     #[inline]
     pub fn eval_into(&mut self, t: f64, x: &ClState, dx: &mut ClState) -> Capture {
-        let i = self.cache.slot(self.cfg, t);
-        self.eval_with::<true>(t, x, &self.cache.terms[i], dx)
-            .unwrap_or_default()
+        let mut cap = Capture::default();
+        self.eval_capture_into(t, x, dx, &mut cap);
+        cap
     }
 
-    /// The evaluation; the [`Capture`] is assembled only when `CAPTURE` (RK4's inner stages
-    /// need Ẋ alone, and moving the capture out of every stage cost a `memcpy` each).
+    /// The references at `t` from the time cache (bit-identical to `References::eval`); a
+    /// miss fills a slot, which the next evaluation at `t` then finds.
     #[inline]
-    fn eval_with<const CAPTURE: bool>(
+    pub fn reference_at(&mut self, t: f64) -> &Reference {
+        let i = self.cache.slot(self.cfg, t);
+        &self.cache.terms[i].reference
+    }
+
+    /// [`ClosedLoop::eval_into`] writing the [`Capture`] into `cap` too (every field is
+    /// overwritten), so that a step loop that keeps one capture copies nothing.
+    #[inline]
+    pub fn eval_capture_into(&mut self, t: f64, x: &ClState, dx: &mut ClState, cap: &mut Capture) {
+        let i = self.cache.slot(self.cfg, t);
+        self.eval_with(t, x, &self.cache.terms[i], dx, Some(cap));
+    }
+
+    /// The evaluation; the [`Capture`] is written field by field into `cap` when one is given
+    /// (RK4's inner stages need Ẋ alone, and moving a capture out of an evaluation cost a
+    /// `memcpy` each).
+    #[inline]
+    fn eval_with(
         &self,
         t: f64,
         x: &ClState,
         tt: &TimeTerms,
         dx: &mut ClState,
-    ) -> Option<Capture> {
+        cap: Option<&mut Capture>,
+    ) {
         let p: &PlantState = x[..NX].try_into().expect("NX plant states");
         let c: &CtrlState = x[NX..ROTOR].try_into().expect("NC controller states");
         let omega = rotors(x);
@@ -332,6 +367,7 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
                 ext.torque[i] += tq[i];
             }
         }
+        let meas_is_truth = self.env.measured.is_none() && self.env.offset.is_none();
         let meas = match (&self.env.measured, &self.env.offset) {
             (Some(m), _) => *m,
             (None, Some(o)) => {
@@ -352,6 +388,8 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             mass: self.cfg.vehicle.m_o + self.m_p,
             m_p: self.m_p,
             x: p,
+            trig: AttitudeTrig::of(p),
+            meas_is_truth,
             omega: &omega,
             ext: &ext,
             hold: self.hold,
@@ -390,21 +428,18 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
         dx[..NX].copy_from_slice(&pd);
         dx[NX..ROTOR].copy_from_slice(&out.dxc);
         dx[ROTOR..].copy_from_slice(&resp.omega_dot);
-        if !CAPTURE {
-            return None;
+        if let Some(c) = cap {
+            c.cmd = out.cmd;
+            c.u_applied = resp.u;
+            c.saturated = resp.saturated;
+            c.omega = resp.omega;
+            c.omega_phi_plant = resp.omega_phi;
+            c.ext = ext;
+            c.reference = *reference;
+            c.att_ref = out.att_ref;
+            c.plant_dot = pd;
+            c.flags = out.flags;
         }
-        Some(Capture {
-            cmd: out.cmd,
-            u_applied: resp.u,
-            saturated: resp.saturated,
-            omega: resp.omega,
-            omega_phi_plant: resp.omega_phi,
-            ext,
-            reference: *reference,
-            att_ref: out.att_ref,
-            plant_dot: pd,
-            flags: out.flags,
-        })
     }
 }
 
@@ -416,6 +451,6 @@ impl<C: ControlLaw> System<N_CL> for ClosedLoop<'_, C> {
     #[inline]
     fn rhs_into(&mut self, t: f64, x: &ClState, dx: &mut ClState) {
         let i = self.cache.slot(self.cfg, t);
-        let _ = self.eval_with::<false>(t, x, &self.cache.terms[i], dx);
+        self.eval_with(t, x, &self.cache.terms[i], dx, None);
     }
 }

@@ -354,7 +354,13 @@ pub fn check_state(
     x0: &PlantState,
     limits: &Limits,
 ) -> Option<ExitStatus> {
-    if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+    // One branch-free pass first (almost every step is finite); the position only on failure.
+    let first_bad = if pmabc_core::math::all_finite(x) {
+        None
+    } else {
+        x.iter().position(|v| !v.is_finite())
+    };
+    if let Some(i) = first_bad {
         let var = if i < NX {
             STATE_NAMES[i].to_string()
         } else if i >= crate::closed_loop::ROTOR {
@@ -394,7 +400,14 @@ pub fn check_state(
     };
     // hypot: no overflow to inf for large but finite errors.
     let ez = x[idx::Z] - reference.z.r;
-    let d = (x[idx::X] - xr).hypot(x[idx::Y] - yr).hypot(ez);
+    let (ex, ey) = (x[idx::X] - xr, x[idx::Y] - yr);
+    // The 1-norm bounds the 2-norm, so a 1-norm inside the limit (with a margin of 1e-12 for
+    // the rounding of this sum and of the two hypot calls, a few ulps) proves the vehicle
+    // inside without the two hypot calls; NaN fails the test and takes the exact path.
+    if (ex.abs() + ey.abs() + ez.abs()) * (1.0 + 1e-12) <= limits.fly_away {
+        return None;
+    }
+    let d = ex.hypot(ey).hypot(ez);
     if d > limits.fly_away {
         return Some(ExitStatus::FlyAway {
             distance: d,
@@ -600,6 +613,11 @@ pub fn run_law_with<C: ControlLaw>(
         }
         None
     };
+    // One capture, one k1 and one next-state buffer for the whole run, overwritten at every
+    // step (no zero-fill or copy per step).
+    let mut cap = Capture::default();
+    let mut k1 = [0.0; N_CL];
+    let mut next = [0.0; N_CL];
     loop {
         let t = k as f64 * dt;
         cl.m_p = schedule.mass_at_step(k);
@@ -613,8 +631,7 @@ pub fn run_law_with<C: ControlLaw>(
             Some(s) => s.begin_step(k, &split(&x).0, &mut cl.env),
             None => false,
         };
-        let mut k1 = [0.0; N_CL];
-        let cap = cl.eval_into(t, &x, &mut k1);
+        cl.eval_capture_into(t, &x, &mut k1, &mut cap);
         if latch {
             cl.env.command = Some(cap.cmd);
         }
@@ -641,33 +658,26 @@ pub fn run_law_with<C: ControlLaw>(
             break;
         }
         let t1 = (k + 1) as f64 * dt;
-        let mut next = match dopri.as_mut() {
-            None => {
-                let mut o = [0.0; N_CL];
-                rk4_step_with_k1_into(&mut cl, t, &x, dt, &k1, &mut o);
-                o
-            }
+        match dopri.as_mut() {
+            None => rk4_step_with_k1_into(&mut cl, t, &x, dt, &k1, &mut next),
             Some(d) => match d.integrate(&mut cl, t, &x, t1) {
-                Ok(v) => v,
+                Ok(v) => next = v,
                 Err(_) => {
                     status = ExitStatus::IntegratorFailure { t };
                     break;
                 }
             },
-        };
+        }
         // The law's hook works on the controller slots in place; the rotor states are untouched.
         let c: &mut CtrlState = (&mut next[NX..ROTOR])
             .try_into()
             .expect("NC controller states");
         flags |= law.post_step(c);
         k += 1;
-        if let Some(s) = check_state(
-            &next,
-            t1,
-            &cfg.references.eval_position(t1),
-            &cfg.initial_state,
-            limits,
-        ) {
+        // The reference at t1 from the closed loop's time cache: the next step's first
+        // evaluation is at t1 too, so it is evaluated once for both (its z and xy are those
+        // of `References::eval_position`).
+        if let Some(s) = check_state(&next, t1, cl.reference_at(t1), &cfg.initial_state, limits) {
             // Observe the failing state as far as it is finite so the log shows the divergence.
             if s.time().is_some() && next.iter().all(|v| v.is_finite()) {
                 cl.m_p = schedule.mass_at_step(k);

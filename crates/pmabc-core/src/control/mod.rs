@@ -57,7 +57,7 @@ impl Ref3 {
     }
 
     fn is_finite(&self) -> bool {
-        self.r.is_finite() && self.rd.is_finite() && self.rdd.is_finite()
+        crate::math::all_finite(&[self.r, self.rd, self.rdd])
     }
 }
 
@@ -80,11 +80,12 @@ pub struct Reference {
 impl Reference {
     /// True when every value is finite.
     pub fn is_finite(&self) -> bool {
-        self.z.is_finite()
-            && self.phi.is_finite()
-            && self.theta.is_finite()
-            && self.psi.is_finite()
-            && self.xy.is_none_or(|[a, b]| a.is_finite() && b.is_finite())
+        // One branch-free pass (`math::all_finite`) over the 12 values, or 18 with xy.
+        let (z, f, t, p) = (&self.z, &self.phi, &self.theta, &self.psi);
+        let v = [
+            z.r, z.rd, z.rdd, f.r, f.rd, f.rdd, t.r, t.rd, t.rdd, p.r, p.rd, p.rdd,
+        ];
+        crate::math::all_finite(&v) && self.xy.is_none_or(|[a, b]| a.is_finite() && b.is_finite())
     }
 }
 
@@ -168,6 +169,17 @@ pub trait Probe {
     /// Default: never.
     fn hold_adaptation(&self) -> bool {
         false
+    }
+    /// The sines and cosines of the *measurement's* φ, θ, ψ, when the caller has them already
+    /// (the simulator computes them once per evaluation for the plant, eq. (1), and hands them
+    /// over when the controller measures the true state), so that a law need not compute
+    /// them again (Δ_z = C_θC_φ of eq. (35)). A probe that returns `Some` must return exactly
+    /// [`AttitudeTrig::of`](crate::model::plant::AttitudeTrig::of) of the measured state, so
+    /// the law's outputs are bit-identical either way. Default: `None` (the law computes
+    /// them).
+    #[inline]
+    fn measured_trig(&self) -> Option<crate::model::plant::AttitudeTrig> {
+        None
     }
 }
 
