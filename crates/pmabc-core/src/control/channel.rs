@@ -16,7 +16,7 @@
 //! | ϱ̂, χ̂, d̂ | `rho_hat`, `chi_hat`, `d_hat` | rad/s², rad/(s²·m), N·m |
 //! | s₁ = sgn(β₁) = +1 (Remark 1) | `S1` | |
 
-use super::adaptation::di::{magnitude, update_law, Sign};
+use super::adaptation::di::{magnitude, signs, update_laws};
 use super::adaptation::disturbance::{rates, DistRates};
 use super::adaptation::projection::ConvexSet;
 use super::settings::{
@@ -174,52 +174,50 @@ impl<const N: usize> Channel<N> {
         let mut flags = StatusFlags::NONE;
         let accel_err = accel - inp.r.rdd;
         let rate_err = inp.x_r - inp.r.rd;
-        let mut raw = [0.0; N];
-        for j in 0..N {
-            let d = magnitude(g.kd[j], g.ki[j], accel_err, rate_err);
-            let needs_sign = matches!(self.di, DiForm::PaperLiteral | DiForm::LyapunovConsistent);
-            let s = if needs_sign {
-                let sign = Sign {
-                    truth: truth.map(|t| t[j]),
-                    nominal: self.nominal[j],
-                    estimate: inp.beta_hat[j],
-                    prediction_error: 0.0,
-                };
-                match sign.eval(self.sign) {
-                    Some(s) => s,
-                    None => {
-                        flags |= StatusFlags::ORACLE_MISSING;
-                        0.0
-                    }
-                }
-            } else {
-                0.0
-            };
-            raw[j] = update_law(
-                self.di,
-                g.gamma[j],
-                law.tau[j],
-                law.e.z_r,
-                s,
-                d,
-                self.literal_dir[j],
-                inp.beta_hat[j],
-                self.nominal[j],
-            );
-        }
+        // The gains of the first N parameters (Table 2 rows hold three for every channel).
         let mut gamma = [0.0; N];
         gamma.copy_from_slice(&g.gamma[..N]);
+        let mut d = [0.0; N];
+        for j in 0..N {
+            d[j] = magnitude(g.kd[j], g.ki[j], accel_err, rate_err);
+        }
+        // The sign source and the DI form are settings: resolved once per channel, not per j.
+        let needs_sign = matches!(self.di, DiForm::PaperLiteral | DiForm::LyapunovConsistent);
+        let s = if needs_sign {
+            signs(self.sign, truth, &self.nominal, &inp.beta_hat, 0.0).unwrap_or_else(|| {
+                flags |= StatusFlags::ORACLE_MISSING;
+                [0.0; N]
+            })
+        } else {
+            [0.0; N]
+        };
+        let raw = update_laws(
+            self.di,
+            &gamma,
+            &law.tau,
+            law.e.z_r,
+            &s,
+            &d,
+            &self.literal_dir,
+            &inp.beta_hat,
+            &self.nominal,
+        );
         // With projection off the set is only reported (M8), never enforced.
         let (beta_dot, active) = self
             .set
             .project(self.projection, &inp.beta_hat, &gamma, raw);
         flags.set_if(active, StatusFlags::PROJECTION_ACTIVE);
-        let s_tilde = truth.map(|t| crate::math::sgn(t[0] - inp.beta_hat[0]));
+        // sgn(β₁ − β̂₁) is read only by the printed laws with an oracle sign.
         let needs_oracle = matches!(
             self.dist,
             DistEstLaw::PaperPitchYaw { oracle_sign: true }
                 | DistEstLaw::Paper26 { oracle_sign: true }
         );
+        let s_tilde = if needs_oracle {
+            truth.map(|t| crate::math::sgn(t[0] - inp.beta_hat[0]))
+        } else {
+            None
+        };
         flags.set_if(
             needs_oracle && s_tilde.is_none(),
             StatusFlags::ORACLE_MISSING,

@@ -44,6 +44,42 @@ impl Sign {
     }
 }
 
+/// Sⱼ for every parameter of one channel at once: [`Sign::eval`] with the match on the
+/// source resolved once per channel instead of once per j (the same `sgn` of the same
+/// difference, so the same values). `None` when the source is the oracle and no truth was
+/// supplied (then no j has a sign, as with [`Sign::eval`] per j).
+#[inline]
+pub fn signs<const N: usize>(
+    src: crate::control::settings::SignSource,
+    truth: Option<&[f64; N]>,
+    nominal: &[f64; N],
+    estimate: &[f64; N],
+    prediction_error: f64,
+) -> Option<[f64; N]> {
+    use crate::control::settings::SignSource::*;
+    let mut s = [0.0; N];
+    match src {
+        Oracle => {
+            let t = truth?;
+            for j in 0..N {
+                s[j] = sgn(t[j] - estimate[j]);
+            }
+        }
+        Nominal => {
+            for j in 0..N {
+                s[j] = sgn(nominal[j] - estimate[j]);
+            }
+        }
+        Estimate => {
+            for j in 0..N {
+                s[j] = sgn(estimate[j]);
+            }
+        }
+        PredictionError => s = [sgn(-prediction_error); N],
+    }
+    Some(s)
+}
+
 /// One update law β̂̇ⱼ before projection, for a DI form (spec §2.3 table):
 ///
 /// * `Off`: γτ (23);
@@ -71,4 +107,46 @@ pub fn update_law(
         DiForm::LyapunovConsistent => gamma * (tau + s * d),
         DiForm::EModification { sigma } => gamma * (tau - sigma * d * (beta_hat - beta_nom)),
     }
+}
+
+/// [`update_law`] for every parameter of one channel, with the match on the DI form resolved
+/// once per channel instead of once per j (each element is the same expression as in
+/// [`update_law`], so the same value). `d` holds the magnitudes Dⱼ, `s` the signs Sⱼ.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn update_laws<const N: usize>(
+    form: DiForm,
+    gamma: &[f64; N],
+    tau: &[f64; N],
+    z_r: f64,
+    s: &[f64; N],
+    d: &[f64; N],
+    literal_dir: &[f64; N],
+    beta_hat: &[f64; N],
+    beta_nom: &[f64; N],
+) -> [f64; N] {
+    let mut raw = [0.0; N];
+    match form {
+        DiForm::Off => {
+            for j in 0..N {
+                raw[j] = gamma[j] * tau[j];
+            }
+        }
+        DiForm::PaperLiteral => {
+            for j in 0..N {
+                raw[j] = gamma[j] * (tau[j] + literal_dir[j] * z_r * s[j] * d[j]);
+            }
+        }
+        DiForm::LyapunovConsistent => {
+            for j in 0..N {
+                raw[j] = gamma[j] * (tau[j] + s[j] * d[j]);
+            }
+        }
+        DiForm::EModification { sigma } => {
+            for j in 0..N {
+                raw[j] = gamma[j] * (tau[j] - sigma * d[j] * (beta_hat[j] - beta_nom[j]));
+            }
+        }
+    }
+    raw
 }
