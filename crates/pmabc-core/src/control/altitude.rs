@@ -117,11 +117,9 @@ impl Altitude {
             }
             AltitudeStructure::Unified => (-z7 - gn.c_z2 * z8 + (self.m_o + b) * g_c) / inp.delta_z,
         };
-        AltitudeLaw {
-            u1,
-            e,
-            g_u: self.g + alpha_dot(self.form(), gn.c_z1, inp.vz, &inp.r, true),
-        }
+        // `form()` never returns `PaperMixed`, so α̇₄ in the update law is the same
+        // expression as in the control law: g_u = g_c.
+        AltitudeLaw { u1, e, g_u: g_c }
     }
 
     /// Estimated payload mass m̂_p [kg]: β̂_z2Δ_z for the split structures, m̂_p for `Unified`.

@@ -141,7 +141,13 @@ impl<const N: usize> Channel<N> {
         let g = &self.gains;
         let e = errors(g.c1, inp.x_a, inp.x_r, &inp.r);
         let ad_c = alpha_dot(self.alpha_dot, g.c1, inp.x_r, &inp.r, false);
-        let ad_u = alpha_dot(self.alpha_dot, g.c1, inp.x_r, &inp.r, true);
+        // Only `PaperMixed` prints a different α̇ in the update law; every other form gives
+        // the same expression for both, so it is evaluated once.
+        let ad_u = if matches!(self.alpha_dot, AlphaDotForm::PaperMixed) {
+            alpha_dot(self.alpha_dot, g.c1, inp.x_r, &inp.r, true)
+        } else {
+            ad_c
+        };
         let lumped = matches!(self.dist, DistEstLaw::Lumped { .. });
         let (dist_hat, dist_term) = if lumped {
             (0.0, inp.d_hat)
