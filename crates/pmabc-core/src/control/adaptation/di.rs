@@ -150,3 +150,81 @@ pub fn update_laws<const N: usize>(
     }
     raw
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::settings::SignSource;
+
+    #[test]
+    fn signs_are_the_signum_of_each_source() {
+        // sgn by definition (sgn 0 = 0): truth − estimate, nominal − estimate, estimate, −ε.
+        let est = [1.0, 1.0, 1.0];
+        let nom = [0.5, 2.0, 1.0];
+        let truth = [2.0, 1.0, 0.0];
+        let s = |src| signs(src, Some(&truth), &nom, &est, 2.0);
+        assert_eq!(s(SignSource::Oracle), Some([1.0, 0.0, -1.0]));
+        assert_eq!(s(SignSource::Nominal), Some([-1.0, 1.0, 0.0]));
+        assert_eq!(
+            signs(SignSource::Estimate, None, &nom, &[-3.0, 0.0, 4.0], 0.0),
+            Some([-1.0, 0.0, 1.0])
+        );
+        assert_eq!(s(SignSource::PredictionError), Some([-1.0; 3]));
+        // No truth: the oracle has no sign, the other sources do not need one.
+        assert_eq!(signs(SignSource::Oracle, None, &nom, &est, 0.0), None);
+        assert!(signs(SignSource::Nominal, None, &nom, &est, 0.0).is_some());
+        // Element by element the same as Sign::eval (what keeps the channel's bits).
+        for src in [
+            SignSource::Oracle,
+            SignSource::Nominal,
+            SignSource::Estimate,
+            SignSource::PredictionError,
+        ] {
+            let all = s(src).unwrap();
+            for j in 0..3 {
+                let one = Sign {
+                    truth: Some(truth[j]),
+                    nominal: nom[j],
+                    estimate: est[j],
+                    prediction_error: 2.0,
+                };
+                assert_eq!(one.eval(src), Some(all[j]));
+            }
+        }
+    }
+
+    #[test]
+    fn update_laws_follow_the_table_of_forms() {
+        // Hand-evaluated from the spec §2.3 table with γ = [2, 3, 4], τ = [1, −1, 0.5],
+        // z_r = 0.5, S = [1, −1, 0], D = [0.2, 0.4, 1], literal_dir = [−1, −1, 1],
+        // β̂ = [1, 2, 3], β_nom = [0.5, 2, 1].
+        let (g, tau, s, d) = (
+            [2.0, 3.0, 4.0],
+            [1.0, -1.0, 0.5],
+            [1.0, -1.0, 0.0],
+            [0.2, 0.4, 1.0],
+        );
+        let (dir, bh, bn) = ([-1.0, -1.0, 1.0], [1.0, 2.0, 3.0], [0.5, 2.0, 1.0]);
+        let cases = [
+            (DiForm::Off, [2.0, -3.0, 2.0]),
+            // γ(τ + dir·z_r·S·D): 2(1 − 0.1), 3(−1 + 0.2), 4(0.5 + 0).
+            (DiForm::PaperLiteral, [1.8, -2.4, 2.0]),
+            // γ(τ + S·D): 2(1 + 0.2), 3(−1 − 0.4), 4(0.5).
+            (DiForm::LyapunovConsistent, [2.4, -4.2, 2.0]),
+            // γ(τ − σD(β̂ − β_nom)), σ = 0.5: 2(1 − 0.05), 3(−1 − 0), 4(0.5 − 1).
+            (DiForm::EModification { sigma: 0.5 }, [1.9, -3.0, -2.0]),
+        ];
+        for (form, want) in cases {
+            let raw = update_laws(form, &g, &tau, 0.5, &s, &d, &dir, &bh, &bn);
+            for j in 0..3 {
+                assert!(
+                    (raw[j] - want[j]).abs() < 1e-12,
+                    "{form:?} j = {j}: {raw:?}"
+                );
+                // Element by element bit-equal to the scalar law.
+                let one = update_law(form, g[j], tau[j], 0.5, s[j], d[j], dir[j], bh[j], bn[j]);
+                assert_eq!(raw[j].to_bits(), one.to_bits());
+            }
+        }
+    }
+}
