@@ -6,70 +6,35 @@
 //! --test` runs each benchmark once (what CI does, so the benchmarks cannot rot).
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
-use pmabc_core::control::{Command, ControlLaw, Measurement, PlantResponse, Pmabc, Probe, Truth};
+use pmabc_core::control::{ControlLaw, Measurement};
 use pmabc_core::model::{plant, ExternalInputs, PlantOptions, VehicleParams};
 use pmabc_sim::closed_loop::{join, ClosedLoop};
-use pmabc_sim::config::{ControllerConfig, SimConfig};
 use pmabc_sim::integrate::rk4_step;
 use pmabc_sim::runner::run_law;
 use pmabc_sim::sweep::{run_sweep, SweepOptions, SweepSpec};
 use std::hint::black_box;
 
-fn s1() -> SimConfig {
-    pmabc_sim::scenario::builtin("S1")
-        .unwrap()
-        .scenario()
-        .resolve()
-        .unwrap()
-}
-
-fn law(cfg: &SimConfig) -> Pmabc {
-    match cfg.controller {
-        ControllerConfig::Pmabc(s) => Pmabc::new(s).unwrap(),
-        _ => unreachable!(),
-    }
-}
-
-/// A probe with fixed accelerations and truth: isolates the controller's own cost.
-struct FixedProbe(Truth);
-impl Probe for FixedProbe {
-    fn respond(&mut self, _cmd: &Command) -> PlantResponse {
-        PlantResponse {
-            accel: Some([1.0, -0.5, 0.2, 0.1]),
-            saturated: false,
-        }
-    }
-    fn truth(&self) -> Option<Truth> {
-        Some(self.0)
-    }
-}
+mod common;
+use common::{controller_case, s1, FixedProbe};
 
 fn benches(c: &mut Criterion) {
     let cfg = s1();
-    let pm = law(&cfg);
-    // A representative mid-flight state: tilted, rotating, estimates off the truth.
-    let mut x = [0.0; 12];
-    x[4] = 2.0;
-    x[6] = 0.1;
-    x[7] = 0.3;
-    x[8] = -0.05;
-    x[9] = 0.2;
-    x[10] = 0.2;
-    x[11] = -0.1;
-    let mut xc = pm.initial_state();
-    xc[0] = 0.008;
-    xc[5] = 0.009;
-    xc[13] = 0.5;
+    let common::ControllerCase {
+        pm,
+        t,
+        x,
+        xc,
+        reference,
+        truth,
+    } = controller_case(&cfg);
     let meas = Measurement::from_state(x);
-    let reference = cfg.references.eval(1.234);
-    let truth = Truth::from_vehicle(&cfg.vehicle, 1.0);
 
     let mut g = c.benchmark_group("controller");
     g.throughput(Throughput::Elements(1));
     g.bench_function("pmabc_corrected_rhs", |b| {
         b.iter(|| {
             black_box(pm.rhs(
-                1.234,
+                t,
                 black_box(&meas),
                 black_box(&xc),
                 &reference,
