@@ -33,21 +33,22 @@ pub struct Sign {
 impl Sign {
     /// Sⱼ for a sign source; `None` when the source is the oracle and no truth was supplied.
     pub fn eval(&self, src: crate::control::settings::SignSource) -> Option<f64> {
-        use crate::control::settings::SignSource::*;
-        match src {
-            Oracle => self.truth.map(|b| sgn(b - self.estimate)),
-            Nominal => Some(sgn(self.nominal - self.estimate)),
-            Estimate => Some(sgn(self.estimate)),
-            // ε ≈ −m̃_p φ_f with φ_f ≈ g > 0, so sgn(−ε) is a measurable surrogate for sgn(m̃).
-            PredictionError => Some(sgn(-self.prediction_error)),
-        }
+        // The one-parameter case of `signs`, so each source's formula is written once.
+        let truth = self.truth.map(|b| [b]);
+        signs(
+            src,
+            truth.as_ref(),
+            &[self.nominal],
+            &[self.estimate],
+            self.prediction_error,
+        )
+        .map(|[s]| s)
     }
 }
 
-/// Sⱼ for every parameter of one channel at once: [`Sign::eval`] with the match on the
-/// source resolved once per channel instead of once per j (the same `sgn` of the same
-/// difference, so the same values). `None` when the source is the oracle and no truth was
-/// supplied (then no j has a sign, as with [`Sign::eval`] per j).
+/// Sⱼ for every parameter of one channel at once, with the match on the source resolved
+/// once per channel instead of once per j ([`Sign::eval`] is its one-parameter case).
+/// `None` when the source is the oracle and no truth was supplied (then no j has a sign).
 #[inline]
 pub fn signs<const N: usize>(
     src: crate::control::settings::SignSource,
@@ -75,6 +76,7 @@ pub fn signs<const N: usize>(
                 s[j] = sgn(estimate[j]);
             }
         }
+        // ε ≈ −m̃_p φ_f with φ_f ≈ g > 0, so sgn(−ε) is a measurable surrogate for sgn(m̃).
         PredictionError => s = [sgn(-prediction_error); N],
     }
     Some(s)
@@ -101,17 +103,24 @@ pub fn update_law(
     beta_hat: f64,
     beta_nom: f64,
 ) -> f64 {
-    match form {
-        DiForm::Off => gamma * tau,
-        DiForm::PaperLiteral => gamma * (tau + literal_dir * z_r * s * d),
-        DiForm::LyapunovConsistent => gamma * (tau + s * d),
-        DiForm::EModification { sigma } => gamma * (tau - sigma * d * (beta_hat - beta_nom)),
-    }
+    // The one-parameter case of `update_laws`, so each form's formula is written once.
+    let [raw] = update_laws(
+        form,
+        &[gamma],
+        &[tau],
+        z_r,
+        &[s],
+        &[d],
+        &[literal_dir],
+        &[beta_hat],
+        &[beta_nom],
+    );
+    raw
 }
 
-/// [`update_law`] for every parameter of one channel, with the match on the DI form resolved
-/// once per channel instead of once per j (each element is the same expression as in
-/// [`update_law`], so the same value). `d` holds the magnitudes Dⱼ, `s` the signs Sⱼ.
+/// The update laws of every parameter of one channel (the forms of [`update_law`], which is
+/// its one-parameter case), with the match on the DI form resolved once per channel instead
+/// of once per j. `d` holds the magnitudes Dⱼ, `s` the signs Sⱼ.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn update_laws<const N: usize>(
