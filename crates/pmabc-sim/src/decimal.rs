@@ -56,15 +56,13 @@ fn push_exponent_form(out: &mut Vec<u8>, s: &[u8], v: f64) {
         Some((b'-', rest)) => (true, rest),
         _ => (false, s),
     };
-    // Split off the exponent.
-    let (mant, exp) = match s.iter().position(|&c| c == b'e') {
-        Some(i) => (&s[..i], parse_exp(&s[i + 1..])),
-        None => (s, Some(0)),
-    };
-    let Some(exp) = exp else {
+    // Split off the exponent (the caller found an `e`; anything else is not zmij's form).
+    let exp = s.iter().rposition(|&c| c == b'e');
+    let (Some(i), Some(exp)) = (exp, exp.and_then(|i| parse_exp(&s[i + 1..]))) else {
         // Not a form this function knows (a future zmij): the standard formatter is exact.
         return push_fallback(out, v);
     };
+    let mant = &s[..i];
     let (int_part, frac_part) = match mant.iter().position(|&c| c == b'.') {
         Some(i) => (&mant[..i], &mant[i + 1..]),
         None => (mant, &[][..]),
