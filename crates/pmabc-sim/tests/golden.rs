@@ -1,0 +1,219 @@
+//! Golden data from an independent implementation.
+//!
+//! `tests/golden/<case>.csv` was written by `tools/reference/pmabc_ref.py`, a Python
+//! implementation of the closed loop written from the implementation spec, the paper and
+//! docs/errata.md only, without reading this crate's or pmabc-core's sources (see
+//! `tools/reference/README.md`; regenerate with `tools/reference/make_golden.sh`). Each case
+//! `tests/golden/<case>.toml` is run here through the public API, logged by the same
+//! [`CsvLog`] as `pmabc run` writes `timeseries.csv`, and every golden column (plant states,
+//! references, U₁…U₄, Ω_Φ, all 14 adaptive estimates, the payload) is compared row by row.
+//!
+//! Cases: S1 under `corrected`, `abc` and `faithful` for 0.6 s with the payload picked up at
+//! 0.2 s and dropped at 0.5 s (so the pickup, the recoil at 0.4 s and the drop are all inside);
+//! S2 (the position loop) for 2.5 s; S1 under `corrected` for the full 10 s.
+//!
+//! Tolerance, from measured round-off growth (not from this crate's output):
+//!
+//! * Both sides integrate the same ODE with the same fixed-step RK4 at dt = 1e-4 s, so they
+//!   differ by round-off only, amplified by the closed loop. Measured on the 1 ms grid
+//!   (`tools/reference/make_golden.sh --compare`), as max |Δ| / max|column|: ≤ 3.3e-13 over
+//!   the 0.6 s and 2.5 s cases and 1.3e-11 over the 10 s case (worst column β̂_ψ1).
+//! * The reference alone, re-associating its RK4 sum (a ~1 ulp change of every step,
+//!   `tools/reference/roundoff.py`), drifts by up to 4.6e-12 (0.6 s), 3.0e-12 (S2 2.5 s) and
+//!   6.1e-11 (10 s): that is the closed loop's own round-off amplification, which a different
+//!   compiler, libm or FMA contraction could also produce.
+//! * TOL = 1e-8 of each column's largest magnitude is 160× that worst intrinsic drift, while
+//!   a 0.1 % change of one gain (γ_φ1, c_φ2, kd_z1, I_m, γ_χθ) moves some column by 1e-3 to
+//!   0.58 of its scale in the 0.6 s case (the recoil transient amplifies it): a changed sign
+//!   or gain fails by many orders of magnitude.
+
+use pmabc_sim::log::CsvLog;
+use pmabc_sim::runner::{run, Observer};
+use pmabc_sim::scenario::Scenario;
+use std::path::PathBuf;
+
+/// Agreement required, as a fraction of the column's largest |value| (the golden `#max` line).
+const TOL: f64 = 1e-8;
+
+/// A CSV table: header and rows (as text; parsed per compared column), and for a golden
+/// file the scale of each column after `t`.
+struct Table {
+    header: Vec<String>,
+    rows: Vec<Vec<String>>,
+    scale: Option<Vec<f64>>,
+}
+
+impl Table {
+    /// Lines starting with '#' are comments (the golden files' provenance header), except
+    /// `#max,…`: max|column| over the whole run on the 1 ms grid, as the reference computed
+    /// it (the golden rows are coarser and would miss the peaks of short transients).
+    fn parse(text: &str) -> Table {
+        let scale = text.lines().find_map(|l| l.strip_prefix("#max,")).map(|l| {
+            l.split(',')
+                .map(|v| v.parse::<f64>().unwrap_or_else(|e| panic!("#max {v:?}: {e}")))
+                .collect()
+        });
+        let mut lines = text
+            .lines()
+            .filter(|l| !l.starts_with('#') && !l.trim().is_empty());
+        let header = lines
+            .next()
+            .expect("a header line")
+            .split(',')
+            .map(str::to_owned)
+            .collect();
+        let rows = lines
+            .map(|l| l.split(',').map(str::to_owned).collect())
+            .collect();
+        Table {
+            header,
+            rows,
+            scale,
+        }
+    }
+
+    fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let i = self.header.iter().position(|h| h == name)?;
+        Some(
+            self.rows
+                .iter()
+                .map(|r| {
+                    r[i].parse::<f64>()
+                        .unwrap_or_else(|e| panic!("column {name}: {:?}: {e}", r[i]))
+                })
+                .collect(),
+        )
+    }
+}
+
+fn golden_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden")
+}
+
+/// Run `tests/golden/<case>.toml` and return its log (the `timeseries.csv` columns).
+fn simulate(case: &str) -> Table {
+    let path = golden_dir().join(format!("{case}.toml"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
+    let cfg = Scenario::from_toml(&text)
+        .unwrap_or_else(|e| panic!("{case}.toml: {e}"))
+        .resolve()
+        .unwrap_or_else(|e| panic!("{case}.toml: {e}"));
+    let mut log = CsvLog::new(Vec::new(), cfg.log_every, cfg.controller_q());
+    let r = {
+        let mut obs: [&mut dyn Observer; 1] = [&mut log];
+        run(&cfg, &mut obs).expect("valid settings")
+    };
+    assert!(r.status.is_ok(), "{case}: {:?}", r.status);
+    let bytes = log.into_inner().expect("Vec never fails");
+    Table::parse(&String::from_utf8(bytes).expect("the log is UTF-8"))
+}
+
+/// Compare every golden column of `want` with `got`: the worst |Δ|/scale (and where), and
+/// the first failures beyond [`TOL`].
+fn compare(case: &str, want: &Table, got: &Table) -> ((f64, String), Vec<String>) {
+    assert_eq!(
+        got.rows.len(),
+        want.rows.len(),
+        "{case}: number of rows (same duration and log interval)"
+    );
+    let (tg, tw) = (got.column("t").unwrap(), want.column("t").unwrap());
+    for (a, b) in tg.iter().zip(&tw) {
+        assert!((a - b).abs() < 1e-9, "{case}: row times {a} vs {b}");
+    }
+    let mut worst = (0.0_f64, String::new());
+    let mut failures = Vec::new();
+    let scales = want.scale.as_ref().expect("the golden file has a #max line");
+    assert_eq!(want.header[0], "t", "{case}: the first column is t");
+    assert_eq!(scales.len() + 1, want.header.len(), "{case}: #max line");
+    for (name, &scale) in want.header[1..].iter().zip(scales) {
+        let w = want.column(name).unwrap();
+        let g = got
+            .column(name)
+            .unwrap_or_else(|| panic!("{case}: column {name} is not in the log"));
+        for ((t, a), b) in tw.iter().zip(&g).zip(&w) {
+            let d = (a - b).abs();
+            // A column that is 0 throughout in the reference must be 0 here too.
+            let ratio = if d == 0.0 { 0.0 } else { d / scale };
+            if ratio > worst.0 || ratio.is_nan() {
+                worst = (ratio, format!("{name} at t = {t}"));
+            }
+            if !(ratio <= TOL) && failures.len() < 12 {
+                failures.push(format!(
+                    "  {name} at t = {t}: pmabc {a:e}, reference {b:e}, |Δ|/max|col| = {ratio:.3e}"
+                ));
+            }
+        }
+    }
+    (worst, failures)
+}
+
+fn golden(case: &str) -> Table {
+    let path = golden_dir().join(format!("{case}.csv"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
+    Table::parse(&text)
+}
+
+/// Run the case and require agreement with its golden file.
+fn check(case: &str) {
+    let want = golden(case);
+    let got = simulate(case);
+    let (worst, failures) = compare(case, &want, &got);
+    eprintln!("{case}: worst |Δ|/max|column| = {:.3e} ({})", worst.0, worst.1);
+    assert!(
+        failures.is_empty(),
+        "{case}: disagreement with the independent reference beyond {TOL:e}·max|column| \
+         (worst {:.3e}, {}):\n{}",
+        worst.0,
+        worst.1,
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn s1_corrected_matches_the_reference() {
+    check("s1_corrected");
+}
+
+#[test]
+fn s1_abc_matches_the_reference() {
+    check("s1_abc");
+}
+
+#[test]
+fn s1_faithful_matches_the_reference() {
+    check("s1_faithful");
+}
+
+#[test]
+fn s2_position_loop_matches_the_reference() {
+    check("s2_corrected");
+}
+
+#[test]
+fn s1_corrected_full_length_matches_the_reference() {
+    check("s1_corrected_10s");
+}
+
+#[test]
+fn the_comparison_detects_a_wrong_value() {
+    // The check itself, without a simulation: the golden table against itself passes; against
+    // a copy with one value of β̂_φ2 moved by 1e-6 of that column's scale (100× TOL) it fails,
+    // naming that column and time.
+    let want = golden("s1_corrected");
+    let (worst, failures) = compare("self", &want, &want);
+    assert_eq!(worst.0, 0.0);
+    assert!(failures.is_empty());
+    let col = want.header.iter().position(|h| h == "beta_phi2_hat").unwrap();
+    let scale = want.scale.as_ref().unwrap()[col - 1];
+    let mut bad = Table {
+        header: want.header.clone(),
+        rows: want.rows.clone(),
+        scale: None,
+    };
+    let v: f64 = bad.rows[90][col].parse().unwrap();
+    bad.rows[90][col] = format!("{:e}", v + 1e-6 * scale);
+    let (worst, failures) = compare("perturbed", &want, &bad);
+    assert_eq!(failures.len(), 1, "{failures:?}");
+    assert!(failures[0].contains("beta_phi2_hat at t = 0.45"), "{failures:?}");
+    assert!((worst.0 / 1e-6 - 1.0).abs() < 1e-6, "{}", worst.0);
+}

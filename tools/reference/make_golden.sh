@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Regenerate the golden data crates/pmabc-sim/tests/golden/*.csv with the independent Python
+# reference (tools/reference/pmabc_ref.py; numpy in a venv under tools/reference/.venv).
+#
+#   tools/reference/make_golden.sh              # write the golden CSVs
+#   tools/reference/make_golden.sh --compare    # also run pmabc on every case (release build
+#                                               # in $CARGO_TARGET_DIR or target/) and print the
+#                                               # agreement per column (tools/reference/compare.py)
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+root="$(cd "$here/../.." && pwd)"
+venv="$here/.venv"
+if [ ! -x "$venv/bin/python" ]; then
+    python3 -m venv "$venv"
+    "$venv/bin/pip" install --quiet numpy
+fi
+py="$venv/bin/python"
+gold="$root/crates/pmabc-sim/tests/golden"
+cases="s1_corrected s1_abc s1_faithful s2_corrected s1_corrected_10s"
+for c in $cases; do
+    echo "reference: $c"
+    "$py" "$here/pmabc_ref.py" --case "$c" --golden --out "$gold/$c.csv"
+done
+if [ "${1:-}" = "--compare" ]; then
+    bin="${CARGO_TARGET_DIR:-$root/target}/release/pmabc"
+    [ -x "$bin" ] || { echo "build it first: cargo build --release -p pmabc-cli" >&2; exit 1; }
+    tmp="$(mktemp -d)"
+    for c in $cases; do
+        "$bin" run "$gold/$c.toml" --log-every 10 --out "$tmp/$c" > /dev/null
+        "$py" "$here/pmabc_ref.py" --case "$c" --log-every 10 --out "$tmp/$c/ref.csv"
+        echo "== $c (1 ms grid)"
+        "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
+    done
+    rm -rf "$tmp"
+fi

@@ -1,0 +1,689 @@
+#!/usr/bin/env python3
+"""Independent reference implementation of the pmabc closed loop.
+
+Written ONLY from the implementation spec (/work/shared/spec/pmabc-spec.md, "spec §n"), the
+paper (equation numbers "(n)") and the project's recorded resolutions docs/errata.md (N-entries),
+without reading the Rust sources. Its purpose is golden data: the Rust simulator and this file
+integrate the same ODE with the same fixed-step RK4, so they must agree to round-off growth.
+
+Covered:
+  * plant, spec §1.2 (paper (1), (3) with erratum E1: ÿ uses −S_φC_ψ), Table 1 (spec §1.4);
+  * mixer (2) with E2, Ω_Φ = Ω₁ − Ω₂ + Ω₃ − Ω₄ evaluated from (U₁, U₄) (spec §1.5 gap 4);
+  * PMABC attitude channels (13)-(34) in the spec §2.2 template, roll §2.5, pitch §2.6, yaw §2.7;
+    DI term (29) (spec §2.3: Lyapunov-consistent or as printed), projection (32) (spec §2.4:
+    standard, or as printed, N1), discrete re-projection, disturbance estimators (26) [C];
+  * altitude (35)-(43) in the paper's split U₁ = U_o + U_p (spec §2.8);
+  * position loop (44) with the command filter (spec §2.9), for S2;
+  * the ABC baseline (spec §3);
+  * disturbances (45) (spec §4.2), recoil (spec §4.3), payload (spec §4.4, event at step
+    ceil(t/dt), N12), references (spec §4.6);
+  * fixed-step RK4 at dt on the joint plant + controller state, the controller evaluated at
+    every stage (spec §4.7), evaluation order spec §2.10.
+
+numpy is used only for the state arrays; the right-hand side is scalar Python (faster for a
+30-dimensional state than array operations).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import sys
+from dataclasses import dataclass, field
+
+import numpy as np
+
+# ---------------------------------------------------------------------------------------------
+# Table 1 (spec §1.4) and the gaps of spec §1.5
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass
+class Vehicle:
+    ix: float = 0.0085136  # [kg m²]
+    iy: float = 0.0085136
+    iz: float = 0.0085136
+    m_o: float = 1.5  # [kg]
+    k: float = 1.4865e-7  # [N s²]
+    b: float = 1.27513e-7  # [N m s²]
+    i_m: float = 8.5e-4  # [kg m²]
+    l: float = 0.225  # [m] gap 1 [A]
+    omega_min: float = 0.0  # [rad/s] gap 2 [A]
+    omega_max: float = 9077.0  # [rad/s] gap 2 [A]
+    g: float = 9.8  # [m/s²]
+    h_g: float = 0.12192  # [m]
+    m_b: float = 0.00635029  # [kg]
+    m_g: float = 0.907185  # [kg]
+    v_g: float = 1.88976  # [m/s]
+
+    # spec §1.2 coefficients
+    @property
+    def a1(self):
+        return (self.iy - self.iz) / self.ix
+
+    @property
+    def a2(self):
+        return self.i_m / self.ix
+
+    @property
+    def a3(self):
+        return (self.iz - self.ix) / self.iy
+
+    @property
+    def a4(self):
+        return self.i_m / self.iy
+
+    @property
+    def a5(self):
+        return (self.ix - self.iy) / self.iz
+
+    @property
+    def q(self):
+        # spec §1.5 gap 5, QDef::Eq3: Q = h_g m_b / m_g
+        return self.h_g * self.m_b / self.m_g
+
+
+def sgn(v: float) -> float:
+    """spec §2.3 implementation notes: sgn(0) = 0."""
+    return 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+
+
+def omega_phi_from_u1u4(veh: Vehicle, u1: float, u4: float) -> float:
+    """spec §1.5 gap 4, OmegaPhiEval::FromU1U4 with OmegaPhiDef::NetSpinPlusZ (E4).
+
+    Inverse mixer (2) at U₂ = U₃ = 0: Ω₁² = Ω₃² = U₁/(4k) − U₄/(4b) (rotors about +z_b),
+    Ω₂² = Ω₄² = U₁/(4k) + U₄/(4b); each speed saturated to [Ω_min, Ω_max].
+    """
+
+    def sat(w):
+        return min(max(w, veh.omega_min), veh.omega_max)
+
+    oa = sat(math.sqrt(max(0.0, u1 / (4.0 * veh.k) - u4 / (4.0 * veh.b))))
+    ob = sat(math.sqrt(max(0.0, u1 / (4.0 * veh.k) + u4 / (4.0 * veh.b))))
+    return 2.0 * (oa - ob)
+
+
+# ---------------------------------------------------------------------------------------------
+# References (spec §4.6) and disturbances (spec §4.2, §4.3)
+# ---------------------------------------------------------------------------------------------
+
+
+def quintic(t: float, frm: float, to: float, t0: float, dur: float):
+    """from + (to − from)·s((t − t0)/dur), s(τ) = 10τ³ − 15τ⁴ + 6τ⁵; value, rate, acceleration."""
+    if t <= t0:
+        return frm, 0.0, 0.0
+    if t >= t0 + dur:
+        return to, 0.0, 0.0
+    tau = (t - t0) / dur
+    h = to - frm
+    s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+    sd = 30.0 * tau * tau * (1.0 - 2.0 * tau + tau * tau)
+    sdd = 60.0 * tau * (1.0 - 3.0 * tau + 2.0 * tau * tau)
+    return frm + h * s, h * sd / dur, h * sdd / (dur * dur)
+
+
+def sine(t: float, amp: float, om: float):
+    return amp * math.sin(om * t), amp * om * math.cos(om * t), -amp * om * om * math.sin(om * t)
+
+
+@dataclass
+class Scenario:
+    duration: float = 0.6
+    dt: float = 1e-4
+    log_every: int = 10
+    # eq. (45): ϱ = A·sin(ω t) on all three axes
+    dist_amp: float = 1.0
+    dist_omega: float = 8.0 * math.pi / 25.0
+    # recoil, spec §4.3
+    recoil_t0: float = 0.4
+    recoil_width: float = 0.01
+    recoil_severity: float = 1.0
+    # payload events, spec §4.4: list of (t, mass)
+    payload: list = field(default_factory=lambda: [(2.0, 1.0), (5.0, 0.0)])
+    payload_initial: float = 0.0
+    # S2: position references on (spec §4.6 S2), psi_d = 0
+    position: bool = False
+
+
+def refs_s1(t: float):
+    """spec §4.6: z_d quintic 0 → 2 m on [0, 1.5] s; φ_d, θ_d, ψ_d sines."""
+    z = quintic(t, 0.0, 2.0, 0.0, 1.5)
+    phi = sine(t, 0.2, math.pi)
+    theta = sine(t, 0.2, 0.8 * math.pi)
+    psi = sine(t, 0.3, 2.0 * math.pi / 3.0)
+    return z, phi, theta, psi
+
+
+def refs_s2(t: float):
+    """spec §4.6 S2: z_d as S1, ψ_d = 0, x_d: 0 → 1 m on [0.5, 3.5], y_d: 0 → −1 m on [1, 4]."""
+    z = quintic(t, 0.0, 2.0, 0.0, 1.5)
+    x = quintic(t, 0.0, 1.0, 0.5, 3.0)
+    y = quintic(t, 0.0, -1.0, 1.0, 3.0)
+    return z, (0.0, 0.0, 0.0), x, y
+
+
+def recoil(veh: Vehicle, sc: Scenario, t: float):
+    """spec §4.3: d_axis(t) = s_r·w·(πΔω/(2T_r))·sin(π(t − t_r)/T_r) on [t_r, t_r + T_r].
+
+    Δω = h_g m_g v_g / I_axis, w_φ = w_θ = 1 ("both"). Returns (d_φ, d_θ).
+    """
+    tr, T = sc.recoil_t0, sc.recoil_width
+    if sc.recoil_severity == 0.0 or t < tr or t > tr + T:
+        return 0.0, 0.0
+    sh = math.sin(math.pi * (t - tr) / T)
+    j = veh.h_g * veh.m_g * veh.v_g
+    dphi = sc.recoil_severity * (math.pi * (j / veh.ix) / (2.0 * T)) * sh
+    dth = sc.recoil_severity * (math.pi * (j / veh.iy) / (2.0 * T)) * sh
+    return dphi, dth
+
+
+def event_step(t_e: float, dt: float) -> int:
+    """N12: an event at t_e acts from step k_e = ceil(t_e/dt), with relative tolerance 1e-12 so
+    that a grid time written in decimal is its grid point."""
+    q = t_e / dt
+    r = round(q)
+    if abs(q - r) <= 1e-12 * max(1.0, abs(q)):
+        return int(r)
+    return int(math.ceil(q))
+
+
+# ---------------------------------------------------------------------------------------------
+# Controller settings: Table 2 (spec §4.5) and the preset switches (spec §8)
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass
+class Gains:
+    # roll, pitch: gammas for β̂₁..β̂₃; yaw: β̂₁, β̂₂ (spec §4.5)
+    roll: dict = field(default_factory=lambda: dict(
+        c1=20.0, c2=4.776, gamma=[0.28, 4.98, 1.03], g_rho=10.0, g_chi=1.32,
+        kd=[0.045, 0.45, 0.35], ki=[0.1, 0.01, 0.01]))
+    pitch: dict = field(default_factory=lambda: dict(
+        c1=20.0, c2=5.98, gamma=[1.98, 4.82, 1.03], g_rho=1.2, g_chi=1.32,
+        kd=[0.21, 0.41, 0.35], ki=[1e-5, 0.001, 0.01]))
+    yaw: dict = field(default_factory=lambda: dict(
+        c1=20.0, c2=2.8, gamma=[12.98, 0.28], g_rho=10.0, g_chi=0.0,
+        kd=[0.2, 0.99], ki=[0.1, 0.5]))
+    # altitude (Z5/E29: kd_z1, ki_z1)
+    c_z1: float = 4.9
+    c_z2: float = 2.0
+    gamma_z1: float = 1.1
+    kd_z1: float = 4.8
+    ki_z1: float = 1.1
+    # position (S2 only, spec §2.9, T6/T7)
+    c_x1: float = 0.48
+    c_x2: float = 5.0
+    c_y1: float = 0.48
+    c_y2: float = 5.0
+    tilt_max: float = 0.5
+    filter_wn: float = 50.0
+    filter_zeta: float = 1.0
+    rho_m: float = 1.5  # β_M = 1.5‖β‖ (spec §2.4 [A])
+    m_p_max: float = 2.0
+
+
+@dataclass
+class Switches:
+    di: str = "lyapunov"  # "off" | "lyapunov" | "paper"          (spec §2.3 DiForm)
+    mass_di: str = "lyapunov"  # same, for β̂_z2
+    mass_sign: str = "oracle"  # "oracle" | "estimate"         (SignSource for mass)
+    dist: str = "corrected"  # "corrected" | "paper_pitch_yaw"  (DistEstLaw, oracle sign)
+    projection: str = "standard"  # "off" | "standard" | "paper_literal" (ProjectionMode)
+    reproject: bool = True
+    mass_bounds: tuple | None = (0.0, 2.0)
+    pitch_gyro: str = "corrected"  # "corrected" | "paper" (E23)
+
+
+def preset(name: str) -> Switches:
+    """spec §8 switch table (only the switches that differ between these presets)."""
+    if name == "corrected":
+        return Switches()
+    if name == "abc":
+        # spec §3: the corrected controller with DI off, projection off, no re-projection,
+        # no mass bounds; disturbance estimators kept with the same law.
+        return Switches(di="off", mass_di="off", projection="off", reproject=False,
+                        mass_bounds=None)
+    if name == "faithful":
+        return Switches(di="paper", mass_di="paper", mass_sign="estimate",
+                        dist="paper_pitch_yaw", projection="standard", reproject=True,
+                        mass_bounds=(0.0, 2.0), pitch_gyro="paper")
+    if name == "corrected_paper_projection":
+        # `Corrected` with the projection rule as printed (N1)
+        return Switches(projection="paper_literal")
+    raise ValueError(name)
+
+
+# controller-state layout (spec §4.7): 14 adaptive states (+4 command-filter states for S2)
+BR = slice(0, 3)  # β̂_φ1..3
+BP = slice(3, 6)  # β̂_θ1..3
+BY = slice(6, 8)  # β̂_ψ1..2
+RHO = 8  # ϱ̂_φ, ϱ̂_θ, ϱ̂_ψ at 8, 9, 10
+CHI = 11  # χ̂_φ, χ̂_θ at 11, 12
+BZ = 13  # β̂_z2
+FLT = 14  # command filters: φ_r, φ̇_r, θ_r, θ̇_r at 14..17
+NPLANT = 12
+
+
+# ---------------------------------------------------------------------------------------------
+# The spec §2.2 generic attitude channel
+# ---------------------------------------------------------------------------------------------
+
+
+def channel_law(xa, xr, r, rd, rdd, c1, c2, bh, Y, rho_h, chi_h, q):
+    """(14), (28) with α̇ [C]: returns U, z_r, rate error, Y′ (regressors of the τ functions).
+
+    z_a = x_a − r, α = −c₁z_a + ṙ, z_r = x_r − α, α̇ = −c₁(x_r − ṙ) + r̈ (E9)
+    U = −s₁z_a − c₂z_r − Σ_{j≥2} β̂ⱼYⱼ − β̂₁(ϱ̂ − Qχ̂ − α̇)   (s₁ = +1)
+    """
+    za = xa - r
+    alpha = -c1 * za + rd
+    zr = xr - alpha
+    alpha_dot = -c1 * (xr - rd) + rdd
+    y1 = rho_h - q * chi_h - alpha_dot
+    u = -za - c2 * zr - bh[0] * y1
+    for j in range(1, len(bh)):
+        u -= bh[j] * Y[j - 1]
+    return u, zr, [y1] + list(Y)
+
+
+BOUNDARY_TOL = 1e-12
+
+
+def project_ball(bh, rate, beta_m, mode):
+    """(32), spec §2.4: f = ‖β̂‖² − β_M², ∇f = 2β̂.
+
+    standard (E20): remove the ∇f component of β̂̇ if f ≥ 0 and ∇fᵀβ̂̇ > 0 (unweighted).
+    paper_literal (N1): remove it whenever β̂ᵀ∇f > 0, i.e. for every β̂ ≠ 0.
+    """
+    if mode == "off":
+        return rate
+    n2 = sum(b * b for b in bh)
+    if n2 <= 0.0:
+        return rate
+    dot = sum(b * r for b, r in zip(bh, rate))
+    if mode == "standard":
+        # "On the boundary": after the discrete re-projection β̂ lies on the sphere exactly in
+        # real arithmetic (f = 0, so the rule must act), but in floating point f is ±1 ulp of
+        # β_M² (±3e-20): a bare f ≥ 0 test would flip a coin at every step that starts on the
+        # sphere. The relative tolerance 1e-12 is far above that rounding (2e-16) and far below
+        # any physical distance from the sphere.
+        active = (n2 - beta_m * beta_m) >= -BOUNDARY_TOL * beta_m * beta_m and dot > 0.0
+    elif mode == "paper_literal":
+        active = True  # β̂ᵀ∇f = 2‖β̂‖² > 0
+    else:
+        raise ValueError(mode)
+    if not active:
+        return rate
+    return [r - dot / n2 * b for b, r in zip(bh, rate)]
+
+
+def adapt_channel(sw, gains, bh, truth, zr, yp, third_gyro, acc_err, rate_err, beta_m):
+    """β̂̇ = Proj(Γ(τ + DI)), spec §2.2-§2.4.
+
+    τⱼ = z_r Y′ⱼ (23); D = kd|ẋ_r − r̈| + ki|x_r − ṙ| (spec §2.3, E15); Sⱼ = sgn(βⱼ − β̂ⱼ) (oracle).
+    lyapunov [C] (E16): γⱼ(τⱼ + SⱼDⱼ); paper (29): γⱼz_r[Y′ⱼ − SⱼDⱼ], with the 3rd law of roll and
+    pitch printed as −γ₃z_r[Ω_Φx − S₃D₃] = γ₃z_r[Y₃ + S₃D₃] (Y₃ = −Ω_Φx).
+    """
+    rates = []
+    for j in range(len(bh)):
+        g = gains["gamma"][j]
+        tau = zr * yp[j]
+        if sw.di == "off":
+            rates.append(g * tau)
+            continue
+        d = gains["kd"][j] * abs(acc_err) + gains["ki"][j] * abs(rate_err)
+        s = sgn(truth[j] - bh[j])
+        if sw.di == "lyapunov":
+            rates.append(g * (tau + s * d))
+        elif sw.di == "paper":
+            if j == 2 and third_gyro:
+                rates.append(g * zr * (yp[j] + s * d))
+            else:
+                rates.append(g * zr * (yp[j] - s * d))
+        else:
+            raise ValueError(sw.di)
+    return project_ball(bh, rates, beta_m, sw.projection)
+
+
+def dist_rates(sw, g_rho, g_chi, zr, q, truth1, bh1):
+    """Disturbance estimators, spec §2.2 [C] (E13): ϱ̂̇ = (γ_ϱ/2)z_r, χ̂̇ = −(γ_χ/2)Qz_r.
+    paper_pitch_yaw: ϱ̂̇ = (γ_ϱ/2)Sz_r, χ̂̇ = +(γ_χ/2)SQz_r, S = sgn(β̃₁) (oracle)."""
+    if sw.dist == "corrected":
+        return 0.5 * g_rho * zr, -0.5 * g_chi * q * zr
+    if sw.dist == "paper_pitch_yaw":
+        s = sgn(truth1 - bh1)
+        return 0.5 * g_rho * s * zr, 0.5 * g_chi * s * q * zr
+    raise ValueError(sw.dist)
+
+
+# ---------------------------------------------------------------------------------------------
+# Closed loop
+# ---------------------------------------------------------------------------------------------
+
+
+class ClosedLoop:
+    def __init__(self, sc: Scenario, sw: Switches, veh: Vehicle | None = None,
+                 gains: Gains | None = None):
+        self.sc, self.sw = sc, sw
+        self.veh = veh or Vehicle()
+        self.gn = gains or Gains()
+        v = self.veh
+        self.q = v.q
+        gyro_sign = -1.0 if sw.pitch_gyro == "paper" else 1.0
+        # true parameter vectors (spec §2.5-§2.7); E23 Paper: pitch truth −I_m
+        self.beta_phi = [v.ix, v.iy - v.iz, v.i_m]
+        self.beta_theta = [v.iy, v.iz - v.ix, gyro_sign * v.i_m]
+        self.beta_psi = [v.iz, v.ix - v.iy]
+        self.gyro_sign = gyro_sign
+        rm = self.gn.rho_m
+        self.bm_phi = rm * math.sqrt(sum(b * b for b in self.beta_phi))
+        self.bm_theta = rm * math.sqrt(sum(b * b for b in self.beta_theta))
+        self.bm_psi = rm * math.sqrt(sum(b * b for b in self.beta_psi))
+        self.nc = 18 if sc.position else 14
+        self.events = sorted((event_step(t, sc.dt), m) for t, m in sc.payload)
+
+    def payload_at_step(self, k: int) -> float:
+        m = self.sc.payload_initial
+        for ke, mass in self.events:
+            if ke <= k:
+                m = mass
+        return m
+
+    def rhs(self, t: float, x, m_p: float, out: dict | None = None):
+        """One evaluation of the joint plant + controller ODE (spec §2.10 order)."""
+        v, gn, sw, sc = self.veh, self.gn, self.sw, self.sc
+        p = x[:NPLANT]
+        c = x[NPLANT:]
+        x1, x2, x3, x4, x5, x6, x7, x8, x9, x10, x11, x12 = p
+        q = self.q
+        cdot = [0.0] * self.nc
+
+        # 1. references
+        if sc.position:
+            zr_, psi_r, xr_, yr_ = refs_s2(t)
+        else:
+            zr_, phi_r, th_r, psi_r = refs_s1(t)
+
+        # 2. altitude (35)-(42), spec §2.8: split U₁ = U_o + U_p, sign(β_z) = +1 (E26)
+        cphi, sphi = math.cos(x7), math.sin(x7)
+        cth, sth = math.cos(x9), math.sin(x9)
+        cpsi, spsi = math.cos(x11), math.sin(x11)
+        dz = cth * cphi  # Δ_z (Remark 2)
+        zd, zdd, zddd = zr_
+        z7 = x5 - zd
+        a4 = -gn.c_z1 * z7 + zdd
+        z8 = x6 - a4
+        a4dot = -gn.c_z1 * (x6 - zdd) + zddd
+        bz = c[BZ]
+        u_o = -z7 + (v.m_o / dz) * (v.g + a4dot) - gn.c_z2 * z8  # (39)
+        u_p = -z7 + bz * (v.g + a4dot - gn.c_z2 * z8)  # (42), c_z2 inside (E27)
+        u1 = u_o + u_p
+
+        # 3. position loop (44), spec §2.9 (S2 only)
+        if sc.position:
+            xd, xdd, xddd = xr_
+            yd, ydd, yddd = yr_
+            z9 = x1 - xd
+            a5 = -gn.c_x1 * z9 + xdd
+            z10 = x2 - a5
+            a5dot = -gn.c_x1 * (x2 - xdd) + xddd
+            z11 = x3 - yd
+            a6 = -gn.c_y1 * z11 + ydd
+            z12 = x4 - a6
+            a6dot = -gn.c_y1 * (x4 - ydd) + yddd
+            m_hat = v.m_o + bz * dz  # X3: β̂ = m̂/U₁
+            beta_hat = m_hat / u1 if u1 != 0.0 else 0.0
+            smax = math.sin(gn.tilt_max)
+            ux = min(max(-z9 + beta_hat * a5dot - gn.c_x2 * z10, -smax), smax)
+            uy = min(max(-z11 + beta_hat * a6dot - gn.c_y2 * z12, -smax), smax)
+            s_phi = ux * spsi - uy * cpsi  # X1/X4: the y channel drives roll
+            phi_c = math.asin(min(max(s_phi, -1.0), 1.0))
+            cpc = math.cos(phi_c)
+            s_th = (ux * cpsi + uy * spsi) / cpc
+            th_c = math.asin(min(max(s_th, -1.0), 1.0))
+            wn, ze = gn.filter_wn, gn.filter_zeta
+            fr, frd, ftr, ftrd = c[FLT], c[FLT + 1], c[FLT + 2], c[FLT + 3]
+            frdd = wn * wn * (phi_c - fr) - 2.0 * ze * wn * frd
+            ftrdd = wn * wn * (th_c - ftr) - 2.0 * ze * wn * ftrd
+            cdot[FLT], cdot[FLT + 1], cdot[FLT + 2], cdot[FLT + 3] = frd, frdd, ftrd, ftrdd
+            phi_r = (fr, frd, frdd)
+            th_r = (ftr, ftrd, ftrdd)
+
+        # 4. yaw, spec §2.7: Y₂ = x₈x₁₀
+        bpsi = c[BY]
+        u4, zr_psi, yp_psi = channel_law(x11, x12, *psi_r, gn.yaw["c1"], gn.yaw["c2"], bpsi,
+                                         [x8 * x10], c[RHO + 2], 0.0, q)
+
+        # 5. Ω_Φ from (U₁, U₄), spec §1.5 gap 4
+        om = omega_phi_from_u1u4(v, u1, u4)
+
+        # 6. roll (spec §2.5): Y₂ = x₁₀x₁₂, Y₃ = −Ω_Φx₁₀;  pitch (spec §2.6): Y₂ = x₈x₁₂,
+        #    Y₃ = +Ω_Φx₈ [C] (E23 Paper: −Ω_Φx₈)
+        bphi = c[BR]
+        u2, zr_phi, yp_phi = channel_law(x7, x8, *phi_r, gn.roll["c1"], gn.roll["c2"], bphi,
+                                         [x10 * x12, -om * x10], c[RHO], c[CHI], q)
+        bth = c[BP]
+        u3, zr_th, yp_th = channel_law(x9, x10, *th_r, gn.pitch["c1"], gn.pitch["c2"], bth,
+                                       [x8 * x12, self.gyro_sign * om * x8], c[RHO + 1],
+                                       c[CHI + 1], q)
+
+        # 7. actuator: Ideal (spec §1.7)
+        # 8. plant (spec §1.2)
+        m = v.m_o + m_p
+        rho = sc.dist_amp * math.sin(sc.dist_omega * t)  # (45)
+        d_phi, d_th = recoil(v, sc, t)
+        pd = [0.0] * NPLANT
+        pd[0] = x2
+        pd[1] = (u1 / m) * (sth * cphi * cpsi + sphi * spsi)
+        pd[2] = x4
+        pd[3] = (u1 / m) * (sth * cphi * spsi - sphi * cpsi)  # E1
+        pd[4] = x6
+        pd[5] = (u1 / m) * cth * cphi - v.g
+        pd[6] = x8
+        pd[7] = v.a1 * x10 * x12 - v.a2 * om * x10 + u2 / v.ix + rho - d_phi
+        pd[8] = x10
+        pd[9] = v.a3 * x8 * x12 + v.a4 * om * x8 + u3 / v.iy + rho - d_th
+        pd[10] = x12
+        pd[11] = v.a5 * x8 * x10 + u4 / v.iz + rho
+
+        # 9.-10. adaptive derivatives with oracle accelerations (AccelSource::Oracle)
+        third = True  # 3rd law printed with the leading minus (roll; pitch as printed)
+        r_phi = adapt_channel(sw, gn.roll, bphi, self.beta_phi, zr_phi, yp_phi, third,
+                              pd[7] - phi_r[2], x8 - phi_r[1], self.bm_phi)
+        r_th = adapt_channel(sw, gn.pitch, bth, self.beta_theta, zr_th, yp_th, third,
+                             pd[9] - th_r[2], x10 - th_r[1], self.bm_theta)
+        r_psi = adapt_channel(sw, gn.yaw, bpsi, self.beta_psi, zr_psi, yp_psi, False,
+                              pd[11] - psi_r[2], x12 - psi_r[1], self.bm_psi)
+        cdot[0:3] = r_phi
+        cdot[3:6] = r_th
+        cdot[6:8] = r_psi
+        cdot[RHO], cdot[CHI] = dist_rates(sw, gn.roll["g_rho"], gn.roll["g_chi"], zr_phi, q,
+                                          self.beta_phi[0], bphi[0])
+        cdot[RHO + 1], cdot[CHI + 1] = dist_rates(sw, gn.pitch["g_rho"], gn.pitch["g_chi"],
+                                                  zr_th, q, self.beta_theta[0], bth[0])
+        cdot[RHO + 2], _ = dist_rates(sw, gn.yaw["g_rho"], 0.0, zr_psi, q, self.beta_psi[0],
+                                      bpsi[0])
+
+        # altitude update (42) [C] (E25): β̂̇_z2 = γ_z1[−z₈(g + α̇₄) + S_z D_z]
+        dzi = gn.kd_z1 * abs(pd[5] - zddd) + gn.ki_z1 * abs(x6 - zdd)
+        if sw.mass_sign == "oracle":
+            s_z = sgn(m_p / dz - bz)  # true β_z2 = m_p/Δ_z
+        else:
+            s_z = sgn(bz)  # Z4/E28 as printed: sgn(β̂_z2)
+        reg = v.g + a4dot
+        if sw.mass_di == "off":
+            rz = gn.gamma_z1 * (-z8 * reg)
+        elif sw.mass_di == "lyapunov":
+            rz = gn.gamma_z1 * (-z8 * reg + s_z * dzi)
+        elif sw.mass_di == "paper":
+            # (42) with β̃̇ read as β̂̇: −γ z₈[(g + α̇₄) − sgn·D]
+            rz = -gn.gamma_z1 * z8 * (reg - s_z * dzi)
+        else:
+            raise ValueError(sw.mass_di)
+        if sw.mass_bounds is not None:
+            lo, hi = sw.mass_bounds
+            if (bz >= hi and rz > 0.0) or (bz <= lo and rz < 0.0):
+                rz = 0.0
+        cdot[BZ] = rz
+
+        if out is not None:
+            out.update(u1=u1, u2=u2, u3=u3, u4=u4, omega_phi=om, d_phi=d_phi, d_theta=d_th,
+                       z_d=zd, phi_d=phi_r[0], theta_d=th_r[0], psi_d=psi_r[0])
+        return pd + cdot
+
+    def after_step(self, x):
+        """spec §2.4 discrete re-projection and the mass interval clamp (spec §2.10 step 11)."""
+        sw = self.sw
+        if sw.reproject:
+            for sl, bm in ((BR, self.bm_phi), (BP, self.bm_theta), (BY, self.bm_psi)):
+                s = slice(sl.start + NPLANT, sl.stop + NPLANT)
+                n = math.sqrt(sum(b * b for b in x[s]))
+                if n > bm:
+                    x[s] = [b * bm / n for b in x[s]]
+        if sw.mass_bounds is not None:
+            lo, hi = sw.mass_bounds
+            x[NPLANT + BZ] = min(max(x[NPLANT + BZ], lo), hi)
+        return x
+
+    def initial_state(self):
+        return [0.0] * (NPLANT + self.nc)
+
+    def run(self):
+        """Fixed-step classical RK4 (spec §4.7); log every log_every steps."""
+        sc = self.sc
+        dt = sc.dt
+        n = int(round(sc.duration / dt))
+        x = self.initial_state()
+        rows = []
+        for k in range(n + 1):
+            t = k * dt
+            m_p = self.payload_at_step(k)
+            if k % sc.log_every == 0:
+                out = {}
+                self.rhs(t, x, m_p, out)
+                rows.append(self.log_row(t, x, m_p, out))
+            if k == n:
+                break
+            k1 = self.rhs(t, x, m_p)
+            xa = [a + 0.5 * dt * b for a, b in zip(x, k1)]
+            k2 = self.rhs(t + 0.5 * dt, xa, m_p)
+            xb = [a + 0.5 * dt * b for a, b in zip(x, k2)]
+            k3 = self.rhs(t + 0.5 * dt, xb, m_p)
+            xc = [a + dt * b for a, b in zip(x, k3)]
+            k4 = self.rhs(t + dt, xc, m_p)
+            x = [a + dt / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+                 for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
+            x = self.after_step(x)
+            if not all(math.isfinite(v) for v in x):
+                print(f"non-finite state at t = {t + dt}", file=sys.stderr)
+                break
+        return rows
+
+    def log_row(self, t, x, m_p, out):
+        p, c = x[:NPLANT], x[NPLANT:]
+        # column names as in pmabc's timeseries.csv
+        names = ["x", "vx", "y", "vy", "z", "vz", "phi", "dphi", "theta", "dtheta", "psi",
+                 "dpsi"]
+        row = {"t": t}
+        row.update(zip(names, p))
+        row.update({k: out[k] for k in ("u1", "u2", "u3", "u4", "omega_phi")})
+        row.update({k + "_ref": out[k + "_d"] for k in ("z", "phi", "theta", "psi")})
+        est = ["beta_phi1", "beta_phi2", "beta_phi3", "beta_theta1", "beta_theta2",
+               "beta_theta3", "beta_psi1", "beta_psi2", "rho_phi", "rho_theta", "rho_psi",
+               "chi_phi", "chi_theta", "beta_z2"]
+        row.update({k + "_hat": c[i] for i, k in enumerate(est)})
+        row["m_p"] = m_p
+        return row
+
+
+# The golden cases: (scenario, preset). Each has a pmabc scenario file with the same settings,
+# crates/pmabc-sim/tests/golden/<name>.toml (payload events moved to 0.2 / 0.5 s in the short
+# S1 cases so that the pickup, the recoil at 0.4 s and the drop all fall inside 0.6 s).
+SHORT = dict(duration=0.6, payload=[(0.2, 1.0), (0.5, 0.0)], log_every=50)
+CASES = {
+    "s1_corrected": (SHORT, "corrected"),
+    "s1_abc": (SHORT, "abc"),
+    "s1_faithful": (SHORT, "faithful"),
+    "s2_corrected": (dict(duration=2.5, position=True, log_every=100), "corrected"),
+    "s1_corrected_10s": (dict(duration=10.0, log_every=500), "corrected"),
+}
+
+# Extra comparison cases (not golden): N1's printed projection rule, which is ill-posed under
+# round-off (see README.md), and the full-length ABC and Faithful runs.
+EXTRA = {
+    "s1_corrected_paper_projection": (dict(SHORT, log_every=10), "corrected_paper_projection"),
+    "s1_abc_10s": (dict(duration=10.0, log_every=10), "abc"),
+    "s1_faithful_10s": (dict(duration=10.0, log_every=10), "faithful"),
+}
+
+# Columns written to a golden file (names as in pmabc's timeseries.csv).
+GOLDEN_COLUMNS = [
+    "t", "x", "vx", "y", "vy", "z", "vz", "phi", "dphi", "theta", "dtheta", "psi", "dpsi",
+    "z_ref", "phi_ref", "theta_ref", "psi_ref", "u1", "u2", "u3", "u4", "omega_phi",
+    "beta_phi1_hat", "beta_phi2_hat", "beta_phi3_hat", "beta_theta1_hat", "beta_theta2_hat",
+    "beta_theta3_hat", "beta_psi1_hat", "beta_psi2_hat", "rho_phi_hat", "rho_theta_hat",
+    "rho_psi_hat", "chi_phi_hat", "chi_theta_hat", "beta_z2_hat", "m_p",
+]
+
+
+def write_csv(path, rows, columns=None, comment=None, scale=None):
+    columns = columns or list(rows[0].keys())
+    with open(path, "w", newline="") as fh:
+        if comment:
+            for line in comment:
+                fh.write("# " + line + "\n")
+        if scale is not None:
+            # repr: the shortest decimal that round-trips
+            fh.write("#max," + ",".join(repr(float(scale[c])) for c in columns[1:]) + "\n")
+        w = csv.writer(fh)
+        w.writerow(columns)
+        for r in rows:
+            # repr: the shortest decimal that round-trips, so no precision is lost
+            w.writerow([repr(float(r[c])) for c in columns])
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--case", choices=sorted(CASES) + sorted(EXTRA), help="a named case")
+    ap.add_argument("--preset", default="corrected",
+                    help="without --case: corrected | abc | faithful | corrected_paper_projection")
+    ap.add_argument("--duration", type=float, default=0.6)
+    ap.add_argument("--position", action="store_true", help="S2 references (position loop)")
+    ap.add_argument("--payload", default="2.0:1.0,5.0:0.0", help="t:mass,...")
+    ap.add_argument("--log-every", type=int, help="log interval [steps] (default: the case's)")
+    ap.add_argument("--golden", action="store_true", help="write only GOLDEN_COLUMNS")
+    ap.add_argument("--out", required=True, help="CSV output")
+    a = ap.parse_args(argv)
+    if a.case:
+        kw, pre = (CASES | EXTRA)[a.case]
+        sc = Scenario(**kw)
+    else:
+        pay = [tuple(float(v) for v in e.split(":")) for e in a.payload.split(",") if e]
+        sc = Scenario(duration=a.duration, position=a.position, payload=pay)
+        pre = a.preset
+    if a.log_every:
+        sc.log_every = a.log_every
+    if not a.golden:
+        write_csv(a.out, ClosedLoop(sc, preset(pre)).run())
+        return
+    # Golden file: every log_every-th step, plus the scale line "#max,…" = max|column| over
+    # the whole run on the 1 ms grid, the scale of the agreement test (a coarse row grid alone
+    # misses the peaks of short transients and would understate the scale).
+    every = sc.log_every
+    sc.log_every = 10
+    fine = ClosedLoop(sc, preset(pre)).run()
+    scale = {c: max(abs(r[c]) for r in fine) for c in GOLDEN_COLUMNS}
+    rows = [r for i, r in enumerate(fine) if (i * 10) % every == 0]
+    comment = [
+        f"golden data of case {a.case or 'custom'} (preset {pre}), written by "
+        "tools/reference/pmabc_ref.py",
+        "(an independent implementation written from the spec; regenerate with "
+        "tools/reference/make_golden.sh)",
+        f"duration {sc.duration} s, dt {sc.dt} s, a row every {every} steps; the #max line: "
+        "max|column| on the 1 ms grid",
+    ]
+    write_csv(a.out, rows, GOLDEN_COLUMNS, comment, scale)
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,77 @@
+#!/usr/bin/env python3
+"""Round-off growth of the closed loop itself, without pmabc: run a golden case twice in this
+reference, once as written and once with the RK4 update re-associated
+(x + (dt/6)k1 + (dt/3)k2 + (dt/3)k3 + (dt/6)k4 instead of x + dt/6·(k1 + 2k2 + 2k3 + k4)),
+which changes every step's result by ~1 ulp, and print how far the two runs drift apart
+(max |Δ| / max|column| per group of columns, and per time window).
+
+    tools/reference/.venv/bin/python tools/reference/roundoff.py s1_corrected_10s
+"""
+import math
+import sys
+
+import numpy as np
+
+import pmabc_ref as R
+
+
+def run_reassociated(cl):
+    sc = cl.sc
+    dt = sc.dt
+    n = int(round(sc.duration / dt))
+    x = cl.initial_state()
+    rows = []
+    for k in range(n + 1):
+        t = k * dt
+        m_p = cl.payload_at_step(k)
+        if k % sc.log_every == 0:
+            out = {}
+            cl.rhs(t, x, m_p, out)
+            rows.append(cl.log_row(t, x, m_p, out))
+        if k == n:
+            break
+        k1 = cl.rhs(t, x, m_p)
+        k2 = cl.rhs(t + 0.5 * dt, [a + 0.5 * dt * b for a, b in zip(x, k1)], m_p)
+        k3 = cl.rhs(t + 0.5 * dt, [a + 0.5 * dt * b for a, b in zip(x, k2)], m_p)
+        k4 = cl.rhs(t + dt, [a + dt * b for a, b in zip(x, k3)], m_p)
+        x = [a + (dt / 6.0) * b1 + (dt / 3.0) * b2 + (dt / 3.0) * b3 + (dt / 6.0) * b4
+             for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
+        x = cl.after_step(x)
+        if not all(math.isfinite(v) for v in x):
+            break
+    return rows
+
+
+def main(case, log_every=10):
+    kw, pre = (R.CASES | R.EXTRA)[case]
+    kw = dict(kw, log_every=int(log_every))
+    a = R.ClosedLoop(R.Scenario(**kw), R.preset(pre)).run()
+    b = run_reassociated(R.ClosedLoop(R.Scenario(**kw), R.preset(pre)))
+    n = min(len(a), len(b))
+    t = np.array([r["t"] for r in a[:n]])
+    groups = {
+        "plant states": ["x", "vx", "y", "vy", "z", "vz", "phi", "dphi", "theta", "dtheta",
+                         "psi", "dpsi"],
+        "U, Omega_Phi": ["u1", "u2", "u3", "u4", "omega_phi"],
+        "estimates": [c for c in a[0] if c.endswith("_hat")],
+    }
+    rel = {}
+    for cols in groups.values():
+        for c in cols:
+            va = np.array([r[c] for r in a[:n]])
+            vb = np.array([r[c] for r in b[:n]])
+            rel[c] = np.abs(va - vb) / max(np.max(np.abs(va)), 1e-300)
+    print(f"case {case}: re-associated RK4 vs as written, {n} rows")
+    for g, cols in groups.items():
+        m, c = max((np.max(rel[c]), c) for c in cols)
+        print(f"  {g:14s} max rel {m:9.2e} ({c})")
+    edges = [0.0, 0.4, 0.41, 1.0, 2.0, 3.0, 5.0, 6.0, 8.0, 10.01]
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        w = (t >= lo) & (t < hi)
+        if w.any():
+            m, c = max((np.max(r[w]), c) for c, r in rel.items())
+            print(f"  [{lo:5.2f}, {hi:5.2f}) {m:9.2e} ({c})")
+
+
+if __name__ == "__main__":
+    main(*sys.argv[1:])
