@@ -19,13 +19,15 @@
 //!   (`tools/reference/make_golden.sh --compare`), as max |Δ| / max|column|: ≤ 3.3e-13 over
 //!   the 0.6 s and 2.5 s cases and 1.3e-11 over the 10 s case (worst column β̂_ψ1).
 //! * The reference alone, re-associating its RK4 sum (a ~1 ulp change of every step,
-//!   `tools/reference/roundoff.py`), drifts by up to 4.6e-12 (0.6 s), 3.0e-12 (S2 2.5 s) and
+//!   `tools/reference/roundoff.py`), drifts by up to 4.6e-12 (0.6 s), 3.0e-12 (S2, 2.5 s) and
 //!   6.1e-11 (10 s): that is the closed loop's own round-off amplification, which a different
 //!   compiler, libm or FMA contraction could also produce.
-//! * TOL = 1e-8 of each column's largest magnitude is 160× that worst intrinsic drift, while
-//!   a 0.1 % change of one gain (γ_φ1, c_φ2, kd_z1, I_m, γ_χθ) moves some column by 1e-3 to
-//!   0.58 of its scale in the 0.6 s case (the recoil transient amplifies it): a changed sign
-//!   or gain fails by many orders of magnitude.
+//! * TOL = 1e-8 of each column's largest magnitude (the `#max` line: over the whole run on the
+//!   1 ms grid) is 160× that worst intrinsic drift, while a 0.1 % change of one gain or
+//!   parameter (γ_φ1, c_φ2, kd_z1, I_m, γ_χθ) moves some column by 1e-3 to 0.58 of its scale in
+//!   the 0.6 s case (the recoil transient amplifies it): a changed sign or gain fails by orders
+//!   of magnitude. (Checked: flipping the sign of the a₄Ω_Φx₈ term of θ̈ in the plant fails
+//!   every case by 8e-3 to 1.5; c_φ2 = 4.78 instead of 4.776 fails every case by 8e-4 to 1.8.)
 
 use pmabc_sim::log::CsvLog;
 use pmabc_sim::runner::{run, Observer};
@@ -50,7 +52,10 @@ impl Table {
     fn parse(text: &str) -> Table {
         let scale = text.lines().find_map(|l| l.strip_prefix("#max,")).map(|l| {
             l.split(',')
-                .map(|v| v.parse::<f64>().unwrap_or_else(|e| panic!("#max {v:?}: {e}")))
+                .map(|v| {
+                    v.parse::<f64>()
+                        .unwrap_or_else(|e| panic!("#max {v:?}: {e}"))
+                })
                 .collect()
         });
         let mut lines = text
@@ -122,7 +127,10 @@ fn compare(case: &str, want: &Table, got: &Table) -> ((f64, String), Vec<String>
     }
     let mut worst = (0.0_f64, String::new());
     let mut failures = Vec::new();
-    let scales = want.scale.as_ref().expect("the golden file has a #max line");
+    let scales = want
+        .scale
+        .as_ref()
+        .expect("the golden file has a #max line");
     assert_eq!(want.header[0], "t", "{case}: the first column is t");
     assert_eq!(scales.len() + 1, want.header.len(), "{case}: #max line");
     for (name, &scale) in want.header[1..].iter().zip(scales) {
@@ -137,7 +145,7 @@ fn compare(case: &str, want: &Table, got: &Table) -> ((f64, String), Vec<String>
             if ratio > worst.0 || ratio.is_nan() {
                 worst = (ratio, format!("{name} at t = {t}"));
             }
-            if !(ratio <= TOL) && failures.len() < 12 {
+            if (ratio > TOL || ratio.is_nan()) && failures.len() < 12 {
                 failures.push(format!(
                     "  {name} at t = {t}: pmabc {a:e}, reference {b:e}, |Δ|/max|col| = {ratio:.3e}"
                 ));
@@ -158,7 +166,10 @@ fn check(case: &str) {
     let want = golden(case);
     let got = simulate(case);
     let (worst, failures) = compare(case, &want, &got);
-    eprintln!("{case}: worst |Δ|/max|column| = {:.3e} ({})", worst.0, worst.1);
+    eprintln!(
+        "{case}: worst |Δ|/max|column| = {:.3e} ({})",
+        worst.0, worst.1
+    );
     assert!(
         failures.is_empty(),
         "{case}: disagreement with the independent reference beyond {TOL:e}·max|column| \
@@ -203,7 +214,11 @@ fn the_comparison_detects_a_wrong_value() {
     let (worst, failures) = compare("self", &want, &want);
     assert_eq!(worst.0, 0.0);
     assert!(failures.is_empty());
-    let col = want.header.iter().position(|h| h == "beta_phi2_hat").unwrap();
+    let col = want
+        .header
+        .iter()
+        .position(|h| h == "beta_phi2_hat")
+        .unwrap();
     let scale = want.scale.as_ref().unwrap()[col - 1];
     let mut bad = Table {
         header: want.header.clone(),
@@ -214,6 +229,9 @@ fn the_comparison_detects_a_wrong_value() {
     bad.rows[90][col] = format!("{:e}", v + 1e-6 * scale);
     let (worst, failures) = compare("perturbed", &want, &bad);
     assert_eq!(failures.len(), 1, "{failures:?}");
-    assert!(failures[0].contains("beta_phi2_hat at t = 0.45"), "{failures:?}");
+    assert!(
+        failures[0].contains("beta_phi2_hat at t = 0.45"),
+        "{failures:?}"
+    );
     assert!((worst.0 / 1e-6 - 1.0).abs() < 1e-6, "{}", worst.0);
 }
