@@ -242,7 +242,7 @@ impl Real for f64 {
     }
     #[inline]
     fn sqrt(self) -> Self {
-        libm::sqrt(self)
+        crate::math::sqrt(self)
     }
     #[inline]
     fn sincos(self) -> (Self, Self) {
@@ -434,7 +434,7 @@ impl<const L: usize> Real for Lanes<L> {
     }
     #[inline]
     fn sqrt(self) -> Self {
-        self.map(libm::sqrt)
+        self.map(crate::math::sqrt)
     }
     #[inline]
     fn sincos(self) -> (Self, Self) {

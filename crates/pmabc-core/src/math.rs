@@ -57,7 +57,42 @@ pub fn norm2(a: &[f64]) -> f64 {
 /// Euclidean norm.
 #[inline]
 pub fn norm(a: &[f64]) -> f64 {
-    libm::sqrt(norm2(a))
+    sqrt(norm2(a))
+}
+
+/// The correctly rounded square root (IEEE 754), as the CPU's square-root instruction gives it.
+///
+/// On x86_64 this goes through the `core::arch` intrinsic rather than `libm::sqrt`, which
+/// emits `sqrtsd` from inline assembly: the compiler cannot re-encode assembly, so in a build
+/// for AVX (`-C target-cpu=x86-64-v3` or `native`) that legacy-SSE instruction meets dirty
+/// upper vector state and pays the SSE/AVX transition penalty at every call. Measured on the
+/// project's machine (docs/performance.md, 15 December, session 5): it made an AVX2 build of
+/// the closed-loop step about 2x slower than the SSE2 build (0.34–0.48 s against 0.16 s
+/// for 200,000 S1 steps), with the samples on the instructions
+/// after each `sqrtsd` in Ω_Φ's mixer inverse. The intrinsic lets the compiler encode it as
+/// `vsqrtsd` there. Both are the IEEE square root, so the value is bit for bit the same.
+///
+/// ```
+/// // The correctly rounded √2 (IEEE 754 requires it of every square root).
+/// assert_eq!(pmabc_core::math::sqrt(2.0), 1.4142135623730951);
+/// assert_eq!(pmabc_core::math::sqrt(2.0), libm::sqrt(2.0));
+/// assert_eq!(pmabc_core::math::sqrt(-0.0).to_bits(), (-0.0f64).to_bits());
+/// assert!(pmabc_core::math::sqrt(-1.0).is_nan());
+/// ```
+#[inline]
+pub fn sqrt(x: f64) -> f64 {
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    {
+        use core::arch::x86_64::{_mm_cvtsd_f64, _mm_set_sd, _mm_sqrt_pd};
+        // SAFETY: the three intrinsics need SSE2, which the `cfg` above guarantees is enabled
+        // for the whole build (it is part of the x86_64 baseline); they only move and compute
+        // register values, with no memory access.
+        unsafe { _mm_cvtsd_f64(_mm_sqrt_pd(_mm_set_sd(x))) }
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
+    {
+        libm::sqrt(x)
+    }
 }
 
 /// True when every element is finite.

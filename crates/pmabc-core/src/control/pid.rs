@@ -415,7 +415,7 @@ impl ControlLaw for Pid {
         }
 
         // 3. Acceleration → thrust: horizontal acceleration limit, vertical thrust first.
-        let a_xy_n = libm::sqrt(a[0] * a[0] + a[1] * a[1]);
+        let a_xy_n = crate::math::sqrt(a[0] * a[0] + a[1] * a[1]);
         let mut a_xy = [a[0], a[1]];
         if a_xy_n > s.acc_xy_max {
             let k = s.acc_xy_max / a_xy_n;
@@ -430,7 +430,7 @@ impl ControlLaw for Pid {
         let f_xy_max = {
             let tilt = f_z * libm::tan(s.tilt_max);
             let left = s.thrust_max * s.thrust_max - f_z * f_z;
-            let left = libm::sqrt(if left > 0.0 { left } else { 0.0 });
+            let left = crate::math::sqrt(if left > 0.0 { left } else { 0.0 });
             if tilt < left {
                 tilt
             } else {
@@ -438,7 +438,7 @@ impl ControlLaw for Pid {
             }
         };
         let mut f_xy = [mass * a_xy[0], mass * a_xy[1]];
-        let f_xy_n = libm::sqrt(f_xy[0] * f_xy[0] + f_xy[1] * f_xy[1]);
+        let f_xy_n = crate::math::sqrt(f_xy[0] * f_xy[0] + f_xy[1] * f_xy[1]);
         if f_xy_n > f_xy_max {
             let k = f_xy_max / f_xy_n;
             f_xy = [f_xy[0] * k, f_xy[1] * k];
@@ -469,7 +469,7 @@ impl ControlLaw for Pid {
         let (att_sp, att_ff, u1) = match xy {
             Some(_) => {
                 let f = [f_xy[0], f_xy[1], f_z];
-                let n = libm::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+                let n = crate::math::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
                 // f_z ≥ thrust_min > 0, so n > 0.
                 let d = [f[0] / n, f[1] / n, f[2] / n];
                 let (sp, cp) = sincos(x[PSI]);

@@ -294,7 +294,7 @@ impl ControlLaw for Se3 {
                     a[i] = -kx * e_x[i] - kv * e_v[i] + mass * acc[i];
                 }
                 a[2] += mass * m.g;
-                let n = libm::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+                let n = crate::math::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
                 let b3d = if n > A_MIN_FRAC * mass * m.g {
                     [a[0] / n, a[1] / n, a[2] / n]
                 } else {

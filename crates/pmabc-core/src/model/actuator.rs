@@ -178,7 +178,7 @@ pub fn forward_with_efficiency(mixer: &Mixer, omega_sq: &[f64; 4], eta: &[f64; 4
 fn speeds(w2: &[f64; 4]) -> [f64; 4] {
     let mut w = [0.0; 4];
     for i in 0..4 {
-        w[i] = libm::sqrt(if w2[i] > 0.0 { w2[i] } else { 0.0 });
+        w[i] = crate::math::sqrt(if w2[i] > 0.0 { w2[i] } else { 0.0 });
     }
     w
 }
@@ -396,7 +396,7 @@ impl ActuatorModel {
                 for i in 0..4 {
                     // Ω_cmd ≥ 0 because Ω² ≥ Ω_min² ≥ 0; τ_m > 0 is validated, and a zero
                     // τ is guarded to "no lag" (rotor derivative held at 0).
-                    let cmd = libm::sqrt(a.omega_sq[i]);
+                    let cmd = crate::math::sqrt(a.omega_sq[i]);
                     omega_dot[i] = if tau_m[i] > 0.0 {
                         (cmd - omega[i]) / tau_m[i]
                     } else {
@@ -445,7 +445,7 @@ impl ActuatorModel {
                 let a = allocation.allocate(mixer, &[mass * g, 0.0, 0.0, 0.0]);
                 let mut w = [0.0; 4];
                 for i in 0..4 {
-                    w[i] = libm::sqrt(a.omega_sq[i]);
+                    w[i] = crate::math::sqrt(a.omega_sq[i]);
                 }
                 w
             }

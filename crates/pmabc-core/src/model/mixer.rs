@@ -104,7 +104,7 @@ impl Mixer {
     /// Saturate a squared rotor speed to `[Ω_min, Ω_max]` and return the speed Ω [rad/s].
     #[inline]
     pub fn saturated_speed(&self, w2: f64) -> f64 {
-        let w = libm::sqrt(if w2 > 0.0 { w2 } else { 0.0 });
+        let w = crate::math::sqrt(if w2 > 0.0 { w2 } else { 0.0 });
         clamp(w, self.omega_min, self.omega_max)
     }
 
@@ -205,7 +205,7 @@ mod tests {
         let w = m.omega_phi_from_u1u4(hover, 0.01);
         assert!(w < 0.0);
         // Near hover Ω_Φ ≈ −U₄/(2bΩ̄) with Ω̄ = √(U₁/4k) (spec §1.5 gap 4).
-        let approx = -0.01 / (2.0 * p.b * libm::sqrt(hover / (4.0 * p.k)));
+        let approx = -0.01 / (2.0 * p.b * crate::math::sqrt(hover / (4.0 * p.k)));
         assert!((w - approx).abs() < 1e-3 * approx.abs());
         let mb = Mixer {
             def: OmegaPhiDef::Bouabdallah,

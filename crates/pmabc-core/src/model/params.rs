@@ -266,7 +266,7 @@ impl VehicleParams {
 
     /// Hover rotor speed √(m g/(4k)) [rad/s] at total mass `mass` [kg].
     pub fn hover_rotor_speed(&self, mass: f64) -> f64 {
-        libm::sqrt(mass * self.g / (4.0 * self.k))
+        crate::math::sqrt(mass * self.g / (4.0 * self.k))
     }
 }
 
@@ -288,7 +288,7 @@ mod tests {
         assert!((p.hover_rotor_speed(1.5) - 4972.0).abs() < 1.0);
         assert!((VehicleParams::plausible_k().hover_rotor_speed(1.5) - 497.2).abs() < 0.5);
         // Ω_max is set by T/W = 2 at 2.5 kg: 4kΩ² = 2·2.5·g.
-        let om = libm::sqrt(2.0 * 2.5 * p.g / (4.0 * p.k));
+        let om = crate::math::sqrt(2.0 * 2.5 * p.g / (4.0 * p.k));
         assert!((om - p.omega_max).abs() < 1.0);
     }
 

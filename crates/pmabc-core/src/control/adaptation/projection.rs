@@ -63,7 +63,7 @@ impl<const N: usize> ConvexSet<N> {
             ConvexSet::Ball { radius } => {
                 let n2 = norm2(beta);
                 if n2 > radius * radius && n2.is_finite() {
-                    let s = radius / libm::sqrt(n2);
+                    let s = radius / crate::math::sqrt(n2);
                     for b in beta.iter_mut() {
                         *b *= s;
                     }
