@@ -97,14 +97,28 @@ pub fn sqrt(x: f64) -> f64 {
 
 /// True when every element is finite.
 ///
-/// Branch-free: the hot path checks up to 76 values per evaluation and almost never finds a
+/// Branch-free: the hot path checks up to 92 values per evaluation and almost never finds a
 /// bad one, so a reduction over the whole slice is cheaper than an early exit per element.
 /// v − v is +0 for every finite v and NaN for ±∞ and NaN (IEEE 754: ∞ − ∞ is invalid), and a
 /// NaN survives every later addition, so the sum of the differences is 0 exactly when every
 /// element is finite (no term is ever ±∞, so the sum cannot overflow). Two partial sums over
 /// adjacent pairs map onto one SSE2 register (one `subpd` and one `addpd` per two values;
 /// the `is_finite` fold it replaces compared each value's magnitude one by one, and four
-/// partial sums cost shuffles).
+/// partial sums cost shuffles in an SSE2 build; in the native AVX-512 build, eight partial
+/// sums measured no faster, 15 December).
+///
+/// ```
+/// use pmabc_core::math::all_finite;
+/// assert!(all_finite(&[0.0; 13]));
+/// assert!(all_finite(&[f64::MAX, -f64::MAX, f64::MIN_POSITIVE]));
+/// for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+///     for i in 0..13 {
+///         let mut a = [1.0; 13];
+///         a[i] = bad;
+///         assert!(!all_finite(&a));
+///     }
+/// }
+/// ```
 #[inline]
 #[allow(clippy::eq_op)] // v − v is the test itself (+0 when finite, NaN otherwise), not a typo
 pub fn all_finite(a: &[f64]) -> bool {

@@ -72,7 +72,8 @@ enum Job {
     Run {
         key: String,
         scenario: String,
-        preset: Preset,
+        /// The preset's name, or its ABC baseline's (`abc`, `abc-faithful`, …).
+        preset: String,
         cfg: Box<SimConfig>,
         trace: bool,
     },
@@ -86,6 +87,28 @@ enum Job {
 enum JobResult {
     Run(String, StudyRun),
     Lyapunov(bool, LyapunovReport),
+}
+
+/// The name of the ABC baseline a preset is compared with (spec §3: the same laws and
+/// disturbance estimators as the compared variant, without DI and projection): `abc` when
+/// that baseline is [`Preset::Abc`] (for `corrected` and `practical`), else `abc-<preset>`
+/// (for `faithful` and `literal`, whose printed estimator laws and pitch gyro sign it keeps).
+pub fn baseline_name(p: Preset) -> String {
+    if p == Preset::Abc || p.switches().abc_baseline() == Preset::Abc.switches() {
+        Preset::Abc.name().into()
+    } else {
+        format!("abc-{}", p.name())
+    }
+}
+
+/// A configuration flying `p`'s ABC baseline ([`baseline_name`]): `p`'s settings and plant
+/// with the switches of [`pmabc_core::control::settings::Switches::abc_baseline`].
+fn with_baseline(c: SimConfig, p: Preset) -> SimConfig {
+    let mut c = c.with_preset(p);
+    if let crate::config::ControllerConfig::Pmabc(s) = &mut c.controller {
+        s.switches = s.switches.abc_baseline();
+    }
+    c
 }
 
 fn builtin(name: &str) -> Result<SimConfig, String> {
@@ -121,28 +144,47 @@ pub fn run_study(
         presets.push(Preset::Abc);
     }
     let gated = presets[0];
-    let set = |mut c: SimConfig, p: Preset| {
+    // A variant is a preset or a preset's ABC baseline (`base`), named as in the run keys.
+    let set = |mut c: SimConfig, p: Preset, base: bool| {
         c.dt = opts.dt;
         c.log_every = opts.log_every;
-        c.with_preset(p)
+        if base {
+            with_baseline(c, p)
+        } else {
+            c.with_preset(p)
+        }
+    };
+    let name = |p: Preset, base: bool| {
+        if base {
+            baseline_name(p)
+        } else {
+            p.name().to_string()
+        }
     };
     let s1 = builtin("S1")?;
     let mut jobs = Vec::new();
+    // Every preset, and each compared preset's own baseline where it is not `abc`.
+    let mut s1_variants: Vec<(Preset, bool)> = presets.iter().map(|&p| (p, false)).collect();
     for &p in &presets {
+        if p != Preset::Abc && baseline_name(p) != Preset::Abc.name() {
+            s1_variants.push((p, true));
+        }
+    }
+    for &(p, base) in &s1_variants {
         jobs.push(Job::Run {
-            key: format!("S1/{}", p.name()),
+            key: format!("S1/{}", name(p, base)),
             scenario: "S1".into(),
-            preset: p,
-            cfg: Box::new(set(s1.clone(), p)),
-            trace: true,
+            preset: name(p, base),
+            cfg: Box::new(set(s1.clone(), p, base)),
+            trace: !base,
         });
     }
-    for p in [gated, Preset::Abc] {
+    for (p, base) in [(gated, false), (gated, true)] {
         jobs.push(Job::Run {
-            key: format!("S2/{}", p.name()),
+            key: format!("S2/{}", name(p, base)),
             scenario: "S2".into(),
-            preset: p,
-            cfg: Box::new(set(builtin("S2")?, p)),
+            preset: name(p, base),
+            cfg: Box::new(set(builtin("S2")?, p, base)),
             trace: true,
         });
         let severities: &[f64] = if opts.quick {
@@ -151,37 +193,37 @@ pub fn run_study(
             &[0.0, 0.1, 1.0]
         };
         for &sev in severities {
-            let mut c = set(builtin("S3")?, p);
+            let mut c = set(builtin("S3")?, p, base);
             for r in &mut c.disturbances.recoil {
                 r.severity = sev;
             }
             let scen = format!("S3-sr{sev}");
             jobs.push(Job::Run {
-                key: format!("{scen}/{}", p.name()),
+                key: format!("{scen}/{}", name(p, base)),
                 scenario: scen,
-                preset: p,
+                preset: name(p, base),
                 cfg: Box::new(c),
                 trace: false,
             });
         }
         if !opts.quick {
             jobs.push(Job::Run {
-                key: format!("S4/{}", p.name()),
+                key: format!("S4/{}", name(p, base)),
                 scenario: "S4".into(),
-                preset: p,
-                cfg: Box::new(set(builtin("S4")?, p)),
+                preset: name(p, base),
+                cfg: Box::new(set(builtin("S4")?, p, base)),
                 trace: false,
             });
         }
     }
     if !opts.quick {
-        let mut fine = set(s1.clone(), gated);
+        let mut fine = set(s1.clone(), gated, false);
         fine.dt = opts.dt / 2.0;
         fine.log_every = opts.log_every * 2;
         jobs.push(Job::Run {
             key: format!("S1-half-dt/{}", gated.name()),
             scenario: "S1-half-dt".into(),
-            preset: gated,
+            preset: gated.name().into(),
             cfg: Box::new(fine),
             trace: false,
         });
@@ -224,7 +266,7 @@ pub fn run_study(
                             key.clone(),
                             StudyRun {
                                 scenario,
-                                preset: preset.name().into(),
+                                preset,
                                 outcome: Outcome {
                                     status: res.status,
                                     metrics: m.into_result(),
@@ -280,7 +322,8 @@ pub fn run_study(
             .ok_or_else(|| format!("missing run {k}"))
     };
     let g = gated.name();
-    let abc = get("S1/abc")?;
+    let gb = baseline_name(gated);
+    let abc = get(&format!("S1/{gb}"))?;
     let mut claims = s1_claims(g, &get(&format!("S1/{g}"))?, &abc, true);
     claims.push(m10(&lyap.0, &lyap.1));
     if !opts.quick {
@@ -296,7 +339,7 @@ pub fn run_study(
             Ok((
                 s,
                 get(&format!("S3-sr{s}/{g}"))?,
-                get(&format!("S3-sr{s}/abc"))?,
+                get(&format!("S3-sr{s}/{gb}"))?,
             ))
         })
         .collect::<Result<Vec<_>, String>>()?;
@@ -309,7 +352,7 @@ pub fn run_study(
         claims.extend(s1_claims(
             p.name(),
             &get(&format!("S1/{}", p.name()))?,
-            &abc,
+            &get(&format!("S1/{}", baseline_name(p)))?,
             false,
         ));
     }
@@ -318,4 +361,46 @@ pub fn run_study(
         claims,
         lyapunov: lyap,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::ControllerConfig;
+    use pmabc_core::control::settings::{DiForm, DistEstLaw, PitchGyroSign, ProjectionMode};
+    use pmabc_core::model::YAccelSign;
+
+    fn switches(c: &SimConfig) -> pmabc_core::control::settings::Switches {
+        match &c.controller {
+            ControllerConfig::Pmabc(s) => s.switches,
+            _ => unreachable!("the study flies PMABC"),
+        }
+    }
+
+    #[test]
+    fn each_preset_is_compared_with_the_abc_of_its_own_laws() {
+        // Spec §3: ABC keeps the compared variant's laws and disturbance estimators and drops
+        // DI and PM. `corrected` and `practical` differ from `abc` only there; `faithful` and
+        // `literal` print other estimator laws and the other pitch gyro sign.
+        assert_eq!(baseline_name(Preset::Corrected), "abc");
+        assert_eq!(baseline_name(Preset::Practical), "abc");
+        assert_eq!(baseline_name(Preset::Abc), "abc");
+        assert_eq!(baseline_name(Preset::Faithful), "abc-faithful");
+        assert_eq!(baseline_name(Preset::Literal), "abc-literal");
+
+        let s1 = builtin("S1").unwrap();
+        let f = switches(&with_baseline(s1.clone(), Preset::Faithful));
+        assert_eq!((f.di, f.mass_di), (DiForm::Off, DiForm::Off));
+        assert_eq!(f.projection, ProjectionMode::Off);
+        assert!(!f.reproject);
+        assert_eq!(f.dist, DistEstLaw::PaperPitchYaw { oracle_sign: true });
+        assert_eq!(f.pitch_gyro, PitchGyroSign::Paper);
+        // `literal` also flies the printed ÿ sign, so its baseline must fly the same plant.
+        let l = with_baseline(s1.clone(), Preset::Literal);
+        assert_eq!(l.plant.y_accel, YAccelSign::Paper);
+        assert_eq!(
+            with_baseline(s1, Preset::Corrected).plant.y_accel,
+            YAccelSign::Standard
+        );
+    }
 }

@@ -141,6 +141,43 @@ impl Preset {
     }
 }
 
+impl Switches {
+    /// The ABC baseline of spec §3 for the PMABC variant with these switches: the same
+    /// control laws, disturbance and recoil estimators, altitude structure and signs, with the
+    /// DI term, the projection (and re-projection) and the mass bounds taken out and the mass
+    /// law the pure gradient `β̂̇_z2 = −γ_z1 z₈(g + α̇₄)`, so that the comparison isolates
+    /// DI + PM. The DI's own inputs (its sign sources and its acceleration) are set to those
+    /// of [`Preset::Abc`]: nothing reads them without a DI term, and a baseline that differs
+    /// only in unread fields is the same baseline.
+    ///
+    /// ```
+    /// use pmabc_core::control::{settings::DistEstLaw, Preset};
+    /// // `abc` is the baseline of the default `corrected`...
+    /// assert_eq!(Preset::Corrected.switches().abc_baseline(), Preset::Abc.switches());
+    /// // ... and of `practical` (which differs from it only in DI, projection and mass law).
+    /// assert_eq!(Preset::Practical.switches().abc_baseline(), Preset::Abc.switches());
+    /// // `faithful`'s baseline keeps its printed disturbance estimator law.
+    /// let f = Preset::Faithful.switches().abc_baseline();
+    /// assert_eq!(f.dist, DistEstLaw::PaperPitchYaw { oracle_sign: true });
+    /// assert_ne!(f, Preset::Abc.switches());
+    /// ```
+    pub fn abc_baseline(self) -> Switches {
+        let abc = Preset::Abc.switches();
+        Switches {
+            di: DiForm::Off,
+            mass_di: DiForm::Off,
+            projection: ProjectionMode::Off,
+            reproject: false,
+            mass_bounds: MassBounds::None,
+            mass_law: MassLaw::Gradient,
+            sign: abc.sign,
+            mass_sign: abc.mass_sign,
+            accel: abc.accel,
+            ..self
+        }
+    }
+}
+
 impl PmabcSettings {
     /// Settings of a preset for a controller whose model of the vehicle is `model`, with the
     /// Table 2 gains (spec §4.5).
