@@ -94,6 +94,25 @@ fn max3(a: [f64; 3]) -> f64 {
     a[0].max(a[1]).max(a[2])
 }
 
+/// How a run that did not complete is shown in place of its metrics: `stopped at t = … s
+/// (kind)`. Its windowed metrics (M2 on [T − 2, T], M4 on [1, T], M9 on [T/2, T], …) are
+/// empty or partial and read as perfect (an empty RMS is 0), so a claim is never judged on
+/// them.
+pub fn stopped(status: &ExitStatus) -> Option<String> {
+    if status.is_ok() {
+        return None;
+    }
+    Some(match status.time() {
+        Some(t) => format!("stopped at t = {t:.4} s ({})", status.kind()),
+        None => format!("stopped ({})", status.kind()),
+    })
+}
+
+/// A claim's value for one run: `v`, or the [`stopped`] text when the run did not complete.
+fn or_stopped(o: &Outcome, v: Value) -> Value {
+    stopped(&o.status).map_or(v, Value::from)
+}
+
 /// The claims that compare one PMABC preset's S1 run with ABC's.
 pub fn s1_claims(preset: &str, pm: &Outcome, abc: &Outcome, gate: bool) -> Vec<Claim> {
     let p = &pm.metrics;
@@ -115,7 +134,7 @@ pub fn s1_claims(preset: &str, pm: &Outcome, abc: &Outcome, gate: bool) -> Vec<C
         claim: "Asymptotic attitude tracking, both very acceptable (Figs. 9-11)",
         metric: "max over axes of RMS(e_phi, e_theta, e_psi) on [T-2, T] (rad)",
         preset: both.clone(),
-        value: json!({ preset: p.rms_att, "abc": a.rms_att }),
+        value: json!({ preset: or_stopped(pm, json!(p.rms_att)), "abc": or_stopped(abc, json!(a.rms_att)) }),
         threshold: format!("{preset} < {M2_PMABC:e}; abc < {M2_ABC:e}"),
         pass: pm.status.is_ok()
             && abc.status.is_ok()
@@ -128,9 +147,9 @@ pub fn s1_claims(preset: &str, pm: &Outcome, abc: &Outcome, gate: bool) -> Vec<C
         claim: "Parameter estimates converge in < 0.1 s (Figs. 5-7)",
         metric: "attitude parameters (of 8) within tolerance at t = 0.1 s",
         preset: both.clone(),
-        value: json!({ preset: p.params_converged, "abc": a.params_converged }),
+        value: json!({ preset: or_stopped(pm, json!(p.params_converged)), "abc": or_stopped(abc, json!(a.params_converged)) }),
         threshold: format!("{preset} >= {M3_MIN}; abc reported (expected <= 2)"),
-        pass: p.params_converged >= M3_MIN,
+        pass: pm.status.is_ok() && p.params_converged >= M3_MIN,
         gate,
     });
     v.push(Claim {
@@ -138,7 +157,7 @@ pub fn s1_claims(preset: &str, pm: &Outcome, abc: &Outcome, gate: bool) -> Vec<C
         claim: "Effectively and accurately estimates all parameters",
         metric: "mean over parameters of mean over [1, T] of |beta_hat - beta|/||beta||",
         preset: both.clone(),
-        value: json!({ preset: p.param_error, "abc": a.param_error }),
+        value: json!({ preset: or_stopped(pm, json!(p.param_error)), "abc": or_stopped(abc, json!(a.param_error)) }),
         threshold: format!("{preset} < {M4_MAX}"),
         pass: pm.status.is_ok() && p.param_error < M4_MAX,
         gate,
@@ -166,7 +185,7 @@ pub fn s1_claims(preset: &str, pm: &Outcome, abc: &Outcome, gate: bool) -> Vec<C
         claim: "PMABC mass estimate faster than ABC's (Fig. 4)",
         metric: "t90 of the mass estimate after each payload event (s); overshoot after pick-up (fraction)",
         preset: both.clone(),
-        value: json!({ preset: {"t90": t90(p), "overshoot": ov(p)}, "abc": {"t90": t90(a), "overshoot": ov(a)} }),
+        value: json!({ preset: or_stopped(pm, json!({"t90": t90(p), "overshoot": ov(p)})), "abc": or_stopped(abc, json!({"t90": t90(a), "overshoot": ov(a)})) }),
         threshold: format!("{preset}: t90 <= {M5_T90} s and <= {M5_RATIO} x abc for every event, overshoot <= {M5_OVERSHOOT}; abc overshoot expected > 0.3"),
         pass: pm.status.is_ok() && m5_pass,
         gate,
@@ -187,7 +206,7 @@ pub fn s1_claims(preset: &str, pm: &Outcome, abc: &Outcome, gate: bool) -> Vec<C
         claim: "Smaller altitude deviation under PMABC at the payload change (Fig. 3)",
         metric: "max |z - z_d| on [t_e, t_e + 1] for each payload event (m)",
         preset: both.clone(),
-        value: json!({ preset: dev(p), "abc": dev(a) }),
+        value: json!({ preset: or_stopped(pm, json!(dev(p))), "abc": or_stopped(abc, json!(dev(a))) }),
         threshold: format!("{preset} <= {M6_MAX} m and <= {M6_RATIO} x abc for every event"),
         pass: pm.status.is_ok() && m6_pass,
         gate,
@@ -204,7 +223,7 @@ pub fn s1_claims(preset: &str, pm: &Outcome, abc: &Outcome, gate: bool) -> Vec<C
         claim: "Recoil at 0.4 s successfully damped",
         metric: "peak |e_phi|, |e_theta| on [t_r, t_r + 0.5] (rad); settle = last time |e| > 1e-3 rad on [t_r, t_r + 1.6] minus t_r (s)",
         preset: both.clone(),
-        value: json!({ preset: rec(p), "abc": rec(a) }),
+        value: json!({ preset: or_stopped(pm, json!(rec(p))), "abc": or_stopped(abc, json!(rec(a))) }),
         threshold: format!("{preset}: peak <= {M7_PEAK} rad, settle <= {M7_SETTLE} s; abc reported (ideal actuators only)"),
         pass: pm.status.is_ok() && m7_pass,
         gate,
@@ -214,9 +233,9 @@ pub fn s1_claims(preset: &str, pm: &Outcome, abc: &Outcome, gate: bool) -> Vec<C
         claim: "Estimates evolve inside the convex set",
         metric: "max over t of f(beta_hat) per channel, and of the mass-interval violation",
         preset: both.clone(),
-        value: json!({ preset: {"f": p.max_f, "mass": p.max_f_mass}, "abc": {"f": a.max_f, "mass": a.max_f_mass} }),
+        value: json!({ preset: or_stopped(pm, json!({"f": p.max_f, "mass": p.max_f_mass})), "abc": or_stopped(abc, json!({"f": a.max_f, "mass": a.max_f_mass})) }),
         threshold: format!("{preset} <= {M8_MAX:e}; abc reported"),
-        pass: max3(p.max_f) <= M8_MAX && p.max_f_mass <= M8_MAX,
+        pass: pm.status.is_ok() && max3(p.max_f) <= M8_MAX && p.max_f_mass <= M8_MAX,
         gate,
     });
     v.push(Claim {
@@ -224,18 +243,25 @@ pub fn s1_claims(preset: &str, pm: &Outcome, abc: &Outcome, gate: bool) -> Vec<C
         claim: "Disturbances are traced after the parameters converge (Fig. 8)",
         metric: "RMS(rho_hat_phi - rho_phi) on [T/2, T] (rad/s^2); rho_hat = 0 scores 0.707",
         preset: both,
-        value: json!({ preset: p.rho_rms, "abc": a.rho_rms }),
+        value: json!({ preset: or_stopped(pm, json!(p.rho_rms)), "abc": or_stopped(abc, json!(a.rho_rms)) }),
         threshold: format!(
             "< {M9_MAX} (report only: expected to fail with Table 2 gains, spec §5)"
         ),
-        pass: p.rho_rms < M9_MAX,
+        pass: pm.status.is_ok() && p.rho_rms < M9_MAX,
         gate: false,
     });
     v
 }
 
-/// M10 from Lyapunov monitors (attitude from S0, altitude from the unified-structure check).
-pub fn m10(attitude: &LyapunovReport, altitude: &LyapunovReport) -> Claim {
+/// M10 from Lyapunov monitors (attitude from S0, altitude from the unified-structure check),
+/// each with the exit status of its run: a check that stopped early is judged on part of the
+/// run only, so it cannot pass.
+pub fn m10(
+    attitude: (&ExitStatus, &LyapunovReport),
+    altitude: (&ExitStatus, &LyapunovReport),
+) -> Claim {
+    let (att_status, attitude) = attitude;
+    let (alt_status, altitude) = altitude;
     let att = attitude.max_rel_increase[0]
         .max(attitude.max_rel_increase[1])
         .max(attitude.max_rel_increase[2]);
@@ -245,9 +271,17 @@ pub fn m10(attitude: &LyapunovReport, altitude: &LyapunovReport) -> Claim {
         claim: "Lyapunov derivation (sign check; no paper figure)",
         metric: "S0: max per-sample increase of each attitude channel's V over V(0); altitude (unified, z0 = 0.5 m, m_p_hat(0) = 0.3 kg) likewise",
         preset: "abc (S0 settings) / unified altitude".into(),
-        value: json!({"attitude": attitude.max_rel_increase[..3], "altitude": alt}),
-        threshold: format!("<= {M10_MAX:e}"),
-        pass: att <= M10_MAX && altitude.altitude_monitored && alt <= M10_MAX,
+        value: json!({
+            "attitude": attitude.max_rel_increase[..3],
+            "altitude": alt,
+            "status": {"attitude": att_status.to_string(), "altitude": alt_status.to_string()},
+        }),
+        threshold: format!("<= {M10_MAX:e}, both runs completed"),
+        pass: att_status.is_ok()
+            && alt_status.is_ok()
+            && att <= M10_MAX
+            && altitude.altitude_monitored
+            && alt <= M10_MAX,
         gate: true,
     }
 }
@@ -338,5 +372,71 @@ pub fn m13(preset: &str, s2: &Outcome) -> Claim {
         threshold: format!("< {M13_MAX} m"),
         pass: s2.status.is_ok() && e[0] < M13_MAX && e[1] < M13_MAX,
         gate: true,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn outcome(status: ExitStatus) -> Outcome {
+        Outcome {
+            status,
+            metrics: RunMetrics::default(),
+        }
+    }
+
+    fn stopped_early() -> Outcome {
+        // `literal` under S1: |φ| past the limit after six steps.
+        outcome(ExitStatus::AttitudeLimit {
+            var: "phi",
+            value: 1.3e5,
+            limit: 1.5,
+            t: 0.0006,
+        })
+    }
+
+    #[test]
+    fn a_run_that_stopped_before_its_windows_holds_no_claim() {
+        // A run that ended at 0.6 ms has no sample in any claim's window (M2: [8, 10] s, M4:
+        // [1, 10] s, M9: [5, 10] s, M3 at 0.1 s, the events at 0.4, 2 and 5 s), so none of the
+        // paper's claims can hold for it, whatever its (empty, hence zero) metrics read.
+        let abc = outcome(ExitStatus::Ok);
+        for c in s1_claims("literal", &stopped_early(), &abc, false) {
+            assert!(
+                !c.pass,
+                "{} passes for a run that stopped: {}",
+                c.id, c.value
+            );
+            if c.id != "M1" {
+                assert_eq!(
+                    c.value["literal"], "stopped at t = 0.0006 s (attitude_limit)",
+                    "{}",
+                    c.id
+                );
+            }
+        }
+        // The control: the same empty metrics on a completed run read as perfect on M8 and M9,
+        // so it is the exit status, not the numbers, that decides above.
+        let ok = s1_claims("corrected", &abc, &abc, true);
+        for id in ["M8", "M9"] {
+            assert!(ok.iter().any(|c| c.id == id && c.pass), "{id}");
+        }
+    }
+
+    #[test]
+    fn m10_needs_both_lyapunov_runs_to_complete() {
+        let rep = LyapunovReport {
+            v0: [1.0; 4],
+            max_rel_increase: [-1e-12; 4],
+            altitude_monitored: true,
+        };
+        let ok = ExitStatus::Ok;
+        assert!(m10((&ok, &rep), (&ok, &rep)).pass);
+        // V decreased on every sample that was reached, but the run stopped: the sign check
+        // covers part of the flight only.
+        let st = stopped_early().status;
+        assert!(!m10((&st, &rep), (&ok, &rep)).pass);
+        assert!(!m10((&ok, &rep), (&st, &rep)).pass);
     }
 }

@@ -9,7 +9,7 @@ use crate::config::SimConfig;
 use crate::log::{Trace, TraceRecorder};
 use crate::lyapunov::{altitude_check, attitude_check, LyapunovReport};
 use crate::metrics::Metrics;
-use crate::runner::{run, Observer};
+use crate::runner::{run, ExitStatus, Observer};
 use crate::scenario;
 use pmabc_core::control::Preset;
 use rayon::prelude::*;
@@ -66,6 +66,8 @@ pub struct Study {
     pub claims: Vec<Claim>,
     /// M10 reports (attitude, altitude).
     pub lyapunov: (LyapunovReport, LyapunovReport),
+    /// Exit statuses of the two M10 runs (attitude, altitude).
+    pub lyapunov_status: (ExitStatus, ExitStatus),
 }
 
 enum Job {
@@ -85,7 +87,7 @@ enum Job {
 #[allow(clippy::large_enum_variant)]
 enum JobResult {
     Run(String, StudyRun),
-    Lyapunov(bool, LyapunovReport),
+    Lyapunov(bool, ExitStatus, LyapunovReport),
 }
 
 fn builtin(name: &str) -> Result<SimConfig, String> {
@@ -244,7 +246,7 @@ pub fn run_study(
                         attitude_check
                     };
                     let r = f(&cfg)
-                        .map(|(_, rep)| JobResult::Lyapunov(altitude, rep))
+                        .map(|(st, rep)| JobResult::Lyapunov(altitude, st, rep))
                         .map_err(|e| e.to_string());
                     (
                         if altitude {
@@ -265,13 +267,20 @@ pub fn run_study(
 
     let mut runs = BTreeMap::new();
     let mut lyap = (LyapunovReport::default(), LyapunovReport::default());
+    let mut lyap_status = (ExitStatus::Ok, ExitStatus::Ok);
     for r in results {
         match r? {
             JobResult::Run(k, run) => {
                 runs.insert(k, run);
             }
-            JobResult::Lyapunov(false, rep) => lyap.0 = rep,
-            JobResult::Lyapunov(true, rep) => lyap.1 = rep,
+            JobResult::Lyapunov(false, st, rep) => {
+                lyap.0 = rep;
+                lyap_status.0 = st;
+            }
+            JobResult::Lyapunov(true, st, rep) => {
+                lyap.1 = rep;
+                lyap_status.1 = st;
+            }
         }
     }
     let get = |k: &str| {
@@ -282,7 +291,7 @@ pub fn run_study(
     let g = gated.name();
     let abc = get("S1/abc")?;
     let mut claims = s1_claims(g, &get(&format!("S1/{g}"))?, &abc, true);
-    claims.push(m10(&lyap.0, &lyap.1));
+    claims.push(m10((&lyap_status.0, &lyap.0), (&lyap_status.1, &lyap.1)));
     if !opts.quick {
         claims.push(m11(
             g,
@@ -317,5 +326,6 @@ pub fn run_study(
         runs,
         claims,
         lyapunov: lyap,
+        lyapunov_status: lyap_status,
     })
 }

@@ -23,11 +23,11 @@ fn s0_settings() -> PmabcSettings {
 #[test]
 fn lyapunov_functions_never_increase_under_s0() {
     let cfg = config("S0");
-    let (st, att) = attitude_check(&cfg).unwrap();
-    assert!(st.is_ok(), "{st}");
-    let (st, alt) = altitude_check(&cfg).unwrap();
-    assert!(st.is_ok(), "{st}");
-    let c = m10(&att, &alt);
+    let (st_att, att) = attitude_check(&cfg).unwrap();
+    assert!(st_att.is_ok(), "{st_att}");
+    let (st_alt, alt) = altitude_check(&cfg).unwrap();
+    assert!(st_alt.is_ok(), "{st_alt}");
+    let c = m10((&st_att, &att), (&st_alt, &alt));
     assert!(c.pass, "{}", c.value);
     // V decreases strictly in every channel (the reference implementation: attitude
     // −2.5e-12, altitude −4e-6): the largest per-sample change is negative.
