@@ -4,8 +4,11 @@
 //! SE(3) on the realism scenarios S5 and S6 (`comparison.csv`, figures `beyond_s5`/`beyond_s6`
 //! and a section of `report.md`).
 //!
+//! `--dt` and `--presets` apply to the paper's study (S0-S4); the comparison flies S5 and S6 at
+//! their own dt with its fixed controllers.
+//!
 //! Exit codes: 0 every gated claim passes; 1 a gated claim fails (or a file could not be
-//! written); 2 invalid input.
+//! written; the output directory is checked before anything runs); 2 invalid input.
 
 use crate::{parse_preset, Failure};
 use anyhow::{anyhow, Context};
@@ -36,6 +39,15 @@ const BEYOND_SEEDS: u64 = 5;
 
 /// Arguments of `pmabc reproduce`.
 #[derive(Args, Debug)]
+#[command(
+    long_about = "Reproduce the paper's simulation study (S0-S4): figures 3-11 (PNG and SVG), \
+claims.json and report.md in DIR. Then, beyond the paper, fly PMABC (practical), ABC, PID and \
+SE(3) on S5 (5 seeds; 1 with --quick) and S6: comparison.csv, beyond_s5/beyond_s6 and a \
+section of report.md. --dt and --presets apply to the study only; the comparison flies S5 and \
+S6 at their own dt with its fixed controllers.",
+    after_help = "Exit codes: 0 every gated claim passes; 1 a gated claim fails or a file cannot \
+be written (DIR is checked before anything runs); 2 invalid input (nothing is written)."
+)]
 pub struct ReproduceArgs {
     /// Output directory (created if needed).
     #[arg(long, value_name = "DIR", default_value = "out/reproduce")]
@@ -44,8 +56,14 @@ pub struct ReproduceArgs {
     /// abc is always run [default: corrected,faithful,practical,abc; with --quick: corrected].
     #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_preset)]
     presets: Option<Vec<Preset>>,
-    /// Integration step [s], in (0, 0.01].
-    #[arg(long, value_name = "S", default_value_t = 1e-4)]
+    /// Integration step of the study (S0-S4) [s], in (0, 0.01]; the S5/S6 comparison keeps
+    /// its scenarios' dt.
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 1e-4,
+        allow_negative_numbers = true
+    )]
     dt: f64,
     /// CI mode: only the gated preset (unless --presets is given), without the dt/2 run of M11
     /// and the informational S3 (s_r = 1) and S4 runs.
@@ -66,7 +84,9 @@ pub fn run(a: ReproduceArgs) -> Result<ExitCode, Failure> {
         )));
     }
     if a.jobs == Some(0) {
-        return Err(Failure::Input("--jobs must be at least 1".into()));
+        return Err(Failure::Input(
+            "--jobs 0 is not allowed (must be >= 1)".into(),
+        ));
     }
     let requested = a.presets.clone().unwrap_or_else(|| {
         if a.quick {
@@ -86,6 +106,8 @@ pub fn run(a: ReproduceArgs) -> Result<ExitCode, Failure> {
             "--presets needs at least one PMABC preset besides abc (abc is always run)".into(),
         ));
     }
+    // The output directory must be writable before the study spends its seconds.
+    check_writable(&a.out)?;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let jobs = a.jobs.unwrap_or(cores);
     let opts = StudyOptions {
@@ -135,6 +157,8 @@ pub fn run(a: ReproduceArgs) -> Result<ExitCode, Failure> {
     let meta = Meta {
         command,
         dt: a.dt,
+        log_every: opts.log_every,
+        comparison_dt: None,
         presets: names.clone(),
         quick: a.quick,
         study_wall_s,
@@ -150,6 +174,10 @@ pub fn run(a: ReproduceArgs) -> Result<ExitCode, Failure> {
         let b = builtin(name).ok_or_else(|| anyhow!("no built-in scenario {name}"))?;
         scenarios.extend(seeded(&b.scenario(), seeds));
     }
+    let meta = Meta {
+        comparison_dt: scenarios.first().map(|s| s.dt),
+        ..meta
+    };
     let table = pool
         .install(|| compare(&scenarios, &Contender::ALL))
         .map_err(|e| anyhow!("the comparison failed: {e}"))?;
@@ -214,6 +242,16 @@ pub fn run(a: ReproduceArgs) -> Result<ExitCode, Failure> {
         eprintln!("error: gated claims fail: {}", failed.join(", "));
         Ok(ExitCode::from(1))
     }
+}
+
+/// Create `dir` and write (then remove) a probe file in it, so that an unwritable output
+/// directory fails at once, not after the study.
+fn check_writable(dir: &std::path::Path) -> Result<(), Failure> {
+    let probe = dir.join(".pmabc-write-probe");
+    std::fs::create_dir_all(dir)
+        .and_then(|()| std::fs::write(&probe, b""))
+        .and_then(|()| std::fs::remove_file(&probe))
+        .map_err(|e| Failure::Run(anyhow!("cannot write to {}: {e}", dir.display())))
 }
 
 /// One row per comparison run: scenario, controller, seed, exit status, success and the

@@ -51,6 +51,65 @@ fn same(a: &Value, b: &Value, at: &str) -> Result<(), String> {
     }
 }
 
+/// The README's claims table (between its `claims-table` markers) is the table `reproduce`
+/// wrote, row for row, except M11 (the quick study does not measure it: its row must then be
+/// the full run's, a percentage with a verdict); and the README's S6 comparison rows are the
+/// report's (S6 is deterministic, so `--quick` flies the same runs; S5's rows are means over
+/// five seeds, `--quick` flies one).
+fn readme_is_what_was_measured(out: &Path, report_md: &str) {
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md")).unwrap();
+    let begin = readme
+        .find("<!-- claims-table begin")
+        .expect("README has no claims-table begin marker");
+    let end = readme[begin..]
+        .find("<!-- claims-table end -->")
+        .expect("README has no claims-table end marker")
+        + begin;
+    let in_readme: Vec<&str> = readme[begin..end].lines().skip(1).collect();
+    let generated = std::fs::read_to_string(out.join("readme_claims.md")).unwrap();
+    let generated: Vec<&str> = generated.lines().collect();
+    assert_eq!(
+        in_readme.len(),
+        generated.len(),
+        "README claims table:\n{in_readme:#?}"
+    );
+    let mut ids = Vec::new();
+    for (r, g) in in_readme.iter().zip(&generated) {
+        if g.starts_with("| M11 |") {
+            assert!(
+                r.starts_with("| M11 | numerical convergence | ")
+                    && r.contains(" % change at dt/2 | ")
+                    && r.ends_with(" | PASS |"),
+                "README M11 row: {r}"
+            );
+        } else {
+            assert_eq!(
+                r,
+                g,
+                "the README's claims table is stale: put the table that `pmabc reproduce` writes to \
+                 readme_claims.md between its markers (the M11 row from a full run); measured now:\n{}",
+                generated.join("\n")
+            );
+        }
+        if let Some(id) = r.strip_prefix("| M").and_then(|x| x.split(' ').next()) {
+            ids.push(id.parse::<u32>().unwrap());
+        }
+    }
+    assert_eq!(ids, (1..=13).collect::<Vec<_>>(), "README claims rows");
+    let s6: Vec<&str> = report_md
+        .lines()
+        .filter(|l| l.starts_with("| S6 |"))
+        .collect();
+    assert_eq!(s6.len(), 4, "{report_md}");
+    for row in s6 {
+        assert!(
+            readme.lines().any(|l| l == row),
+            "the README's S6 comparison row is stale; report.md has\n{row}"
+        );
+    }
+}
+
 fn run_quick(out: &Path) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_pmabc"))
         .args(["reproduce", "--quick", "--out"])
@@ -159,6 +218,8 @@ fn quick_reproduction_writes_every_file_and_the_claims_of_the_study() {
         }
     }
 
+    readme_is_what_was_measured(&out, &md);
+
     // One source of truth: the same study in-process gives the same claims, value for value.
     let study = run_study(
         &StudyOptions {
@@ -209,5 +270,99 @@ fn invalid_arguments_are_rejected_before_anything_is_written() {
             .unwrap();
         assert_eq!(o.status.code(), Some(2), "{args:?}: {o:?}");
         assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+}
+
+/// No claim holds for a run that stopped before its window, and the report says where it
+/// stopped instead of scoring the empty window as perfect. `literal` leaves the attitude limit
+/// within the first steps of S1 (docs/errata.md); at dt = 5 ms RK4 is outside the stability
+/// region of the gated preset's stiff gains, so its S1 run stops at once too.
+#[test]
+fn runs_that_stop_early_hold_no_claim_and_the_report_says_where_they_stopped() {
+    for (presets, dt) in [
+        (vec![Preset::Corrected, Preset::Literal], 1e-4),
+        (vec![Preset::Corrected], 5e-3),
+    ] {
+        let opts = StudyOptions {
+            presets: presets.clone(),
+            dt,
+            quick: true,
+            ..StudyOptions::default()
+        };
+        let study = run_study(&opts, &|_, _, _| {}).unwrap();
+        let mut stopped = Vec::new();
+        for p in &presets {
+            let run = &study.runs[&format!("S1/{}", p.name())];
+            if run.outcome.status.is_ok() {
+                continue;
+            }
+            let t = run.outcome.status.time().unwrap();
+            assert!(t < 5.0, "{}: stopped at {t}", p.name());
+            stopped.push(p.name());
+            for c in study
+                .claims
+                .iter()
+                .filter(|c| c.preset.starts_with(p.name()))
+            {
+                if c.id.len() > 2 {
+                    continue; // M12, M13: other scenarios
+                }
+                assert!(
+                    !c.pass,
+                    "{} holds for {} stopped at t = {t}: {}",
+                    c.id,
+                    p.name(),
+                    c.value
+                );
+                if c.id != "M1" {
+                    let v = c.value[p.name()].as_str().unwrap_or_default();
+                    assert!(v.starts_with("stopped at t = "), "{}: {}", c.id, c.value);
+                }
+            }
+        }
+        assert!(
+            !stopped.is_empty(),
+            "{presets:?} at dt = {dt}: nothing stopped early"
+        );
+        if dt > 1e-3 {
+            // The gated preset stopped: the reproduction fails, on M8 and M9 too.
+            assert!(!study.gated_pass());
+        }
+        let meta = pmabc_report::report::Meta {
+            command: "test".into(),
+            dt,
+            log_every: opts.log_every,
+            comparison_dt: None,
+            presets: presets.iter().map(|p| p.name().to_string()).collect(),
+            quick: true,
+            study_wall_s: 0.0,
+            figures_wall_s: 0.0,
+            cores: 1,
+            jobs: 1,
+        };
+        let claims = pmabc_report::report::claims(&study, &meta);
+        let text = pmabc_report::report::not_holding(&study, &claims, &meta);
+        assert!(!text.contains("every variant"), "{text}");
+        for p in &stopped {
+            assert!(text.contains(&format!("{p} stopped at t = ")), "{text}");
+            let clause = text
+                .split(['.', ';'])
+                .find(|c| c.contains("stopped before the window"))
+                .unwrap_or_else(|| panic!("no stopped-before-the-window clause: {text}"));
+            assert!(clause.contains(&format!("`{p}`")), "{clause}");
+        }
+        if presets.len() == 2 {
+            // The gated preset completed: M7's paragraph quotes its measured torque.
+            assert!(text.contains("The claim holds in S1"), "{text}");
+        } else {
+            assert!(text.contains("so M7 was not measured"), "{text}");
+        }
+        // The header states the real log interval: 10 steps of dt.
+        let md = pmabc_report::report::markdown(&study, &claims, &meta, &[]);
+        let every = format!(
+            "logged every 10 steps ({} s)",
+            (10.0 * dt * 1e9).round() / 1e9
+        );
+        assert!(md.contains(&every), "no `{every}` in the header");
     }
 }

@@ -166,11 +166,15 @@ pub fn write_figures(t: &ComparisonTable, dir: &Path) -> Result<Vec<Saved>, Stri
 
 /// The report section: what was compared, the Monte Carlo table, and the figures.
 pub fn markdown(t: &ComparisonTable, figures: &[Saved], seeds: u64) -> String {
+    let s5_row = match seeds {
+        0 | 1 => "seed 0".to_string(),
+        n => format!("the mean over seeds 0-{}", n - 1),
+    };
     let mut s = String::from(
         "\n## Beyond the paper: realistic flight against the controllers users fly\n\n",
     );
     s.push_str(&format!(
-        "PMABC under the flyable `practical` preset (no oracle, dirty-derivative accelerations), the paper's ABC baseline, a PX4-style cascaded PID and SE(3) geometric tracking (Lee, Leok & McClamroch 2010) fly the same scenarios, S5 over {seeds} seed(s) of its wind and sensor noise (S6 is deterministic: one run). S5: a 1 m circle in mean wind with Dryden turbulence and a gust, noisy sensors and first-order motor lag. S6: a figure-eight with a 1 kg payload picked up and dropped and rotor 4 at 80 % efficiency. Success: the run completes and the position error stays below 1 m. `pmabc run S5 --controller pid` (or `se3`, or `--preset abc`) repeats any row.\n\n"
+        "PMABC under the flyable `practical` preset (no oracle, dirty-derivative accelerations), the paper's ABC baseline, a PX4-style cascaded PID and SE(3) geometric tracking (Lee, Leok & McClamroch 2010) fly the same scenarios, S5 over {seeds} seed(s) of its wind and sensor noise (S6 is deterministic: one run). S5: a 1 m circle in mean wind with Dryden turbulence and a gust, noisy sensors and first-order motor lag. S6: a figure-eight with a 1 kg payload picked up and dropped and rotor 4 at 80 % efficiency. Success: the run completes and the position error stays below 1 m. An S6 row is one command: `pmabc run S6 --controller pid --out out/S6-pid` (or `--controller se3`, or `--preset abc`; without either it flies `pmabc/practical`). An S5 row is {s5_row}: `pmabc run S5 …` flies seed 0; for seed k, set `seed = k` in the file `pmabc scenario print S5 > s5.toml` writes and run `pmabc run s5.toml --controller pid`.\n\n"
     ));
     s.push_str(&t.summary_markdown());
     s.push('\n');

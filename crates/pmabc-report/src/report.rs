@@ -1,12 +1,15 @@
 //! `claims.json` and `report.md` from a [`Study`].
 //!
-//! Every number comes from the study: the claims (values, thresholds, verdicts) from
+//! Every measured number comes from the study: the claims (values, thresholds, verdicts) from
 //! [`pmabc_sim::claims`] exactly as the study computed them, the rest from the runs' metrics
-//! and traces. Both files are written to a temporary name and renamed into place.
+//! and traces. The explanatory paragraphs also quote figures of the spec's analysis that are
+//! not measured (the M9 paragraph's estimator time constants 2c₂/(γ_ϱ·I) for the Table 2 gains
+//! and the 6.25 s disturbance period of S1). Both files are written to a temporary name and
+//! renamed into place.
 
 use crate::plot::Saved;
 use pmabc_core::model::VehicleParams;
-use pmabc_sim::claims::{Claim, M11_MAX};
+use pmabc_sim::claims::{Claim, M11_MAX, M8_MAX, M9_MAX};
 use pmabc_sim::metrics::param_within_tolerance;
 use pmabc_sim::study::Study;
 use serde_json::Value;
@@ -18,8 +21,13 @@ use std::path::{Path, PathBuf};
 pub struct Meta {
     /// The command line that produced it.
     pub command: String,
-    /// Integration step [s].
+    /// Integration step of the paper's study [s].
     pub dt: f64,
+    /// Log decimation of the study's traces [steps].
+    pub log_every: u64,
+    /// Integration step of the comparison beyond the paper (its scenarios' own, which `--dt`
+    /// does not change) [s]; `None` when it was not run.
+    pub comparison_dt: Option<f64>,
     /// The PMABC presets, the gated one first (ABC is always run beside them).
     pub presets: Vec<String>,
     /// `--quick`.
@@ -126,6 +134,11 @@ fn join_nums(v: &Value, unit: &str) -> String {
     }
 }
 
+/// A step or interval [s] without round-off digits (10 × 1e-4 → 0.001).
+fn short(x: f64) -> String {
+    format!("{}", (x * 1e9).round() / 1e9)
+}
+
 fn pct(x: f64) -> String {
     format!("{:.1} %", 100.0 * x)
 }
@@ -135,9 +148,11 @@ pub fn measurement(c: &Claim) -> String {
     let p = claim_preset(c);
     let v = &c.value;
     let both = |g: &dyn Fn(&Value) -> String| -> String {
+        // A run that did not complete carries `stopped at t = … s (kind)` instead of numbers.
+        let show = |x: &Value| x.as_str().map_or_else(|| g(x), str::to_string);
         match (v.get(p), v.get("abc")) {
-            (Some(a), Some(b)) if p != "abc" => format!("{p}: {}; abc: {}", g(a), g(b)),
-            _ => g(v),
+            (Some(a), Some(b)) if p != "abc" => format!("{p}: {}; abc: {}", show(a), show(b)),
+            _ => show(v),
         }
     };
     match c.id {
@@ -220,7 +235,7 @@ pub fn measurement(c: &Claim) -> String {
                         };
                         format!(
                             "s_r = {}: {p} {}, abc {}",
-                            num(f(&r["severity"])),
+                            short(f(&r["severity"])),
                             st(p),
                             st("abc")
                         )
@@ -267,7 +282,166 @@ pub fn split_claims<'a>(claims: &'a [Claim], extra: &[String]) -> (Vec<&'a Claim
         .partition(|c| !extra.iter().any(|p| p == claim_preset(c)))
 }
 
-/// The markdown claims table of the gated preset (for the README and report.md).
+/// The paper's claim in a few words, for [`readme_table`].
+fn paper_words(id: &str) -> &'static str {
+    match id {
+        "M1" => "bounded signals, U₁ > 0",
+        "M2" => "asymptotic attitude tracking (Figs. 9–11)",
+        "M3" => "parameters converge in < 0.1 s (Figs. 5–7)",
+        "M4" => "accurate parameter estimates",
+        "M5" => "faster mass estimate (Fig. 4)",
+        "M6" => "smaller altitude deviation at payload change (Fig. 3)",
+        "M7" => "recoil at 0.4 s damped",
+        "M8" => "estimates stay in the convex set",
+        "M9" => "disturbances traced (Fig. 8)",
+        "M10" => "Lyapunov derivation",
+        "M11" => "numerical convergence",
+        "M12" => "drift prevented under saturation",
+        "M13" => "position loop (not in the paper)",
+        _ => "",
+    }
+}
+
+/// The README's short verdict.
+fn short_verdict(c: &Claim) -> &'static str {
+    match verdict(c) {
+        "PASS" => "PASS",
+        "FAIL" => "FAIL",
+        "REPORTED: holds" => "holds (reported)",
+        "REPORTED: does not hold" => "does not hold (reported)",
+        _ => "not run",
+    }
+}
+
+/// The README's condensed claims table (`| Claim | Paper | Measured | Verdict |`) of the gated
+/// preset against ABC, from the claims exactly as `claims.json` holds them. `pmabc reproduce`
+/// writes it to `readme_claims.md`; the README carries it between the `claims-table` markers,
+/// and the reproduce test compares the two row by row.
+pub fn readme_table(claims: &[Claim], meta: &Meta) -> String {
+    let gated = meta.presets.first().map_or("corrected", String::as_str);
+    let mut s =
+        format!("| Claim | Paper | Measured (`{gated}` vs `abc`) | Verdict |\n|---|---|---|---|\n");
+    let (g, _) = split_claims(claims, meta.presets.get(1..).unwrap_or(&[]));
+    for c in g {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} |",
+            c.id,
+            paper_words(c.id),
+            cell(&readme_measured(c, gated)),
+            short_verdict(c)
+        );
+    }
+    s
+}
+
+/// A value, or the `stopped at …` text of a run that did not complete.
+fn shown(v: &Value, g: impl Fn(&Value) -> String) -> String {
+    v.as_str().map_or_else(|| g(v), str::to_string)
+}
+
+fn max_of(v: &Value) -> f64 {
+    v.as_array().map_or(f64::NAN, |a| {
+        a.iter().map(f).fold(f64::NEG_INFINITY, f64::max)
+    })
+}
+
+fn readme_measured(c: &Claim, p: &str) -> String {
+    let v = &c.value;
+    if v.is_null() {
+        return "not measured (`--quick`)".into();
+    }
+    let (a, b) = (&v[p], &v["abc"]);
+    let vs = |g: &dyn Fn(&Value) -> String| format!("{} vs {}", shown(a, g), shown(b, g));
+    match c.id {
+        "M1" => {
+            let u = |x: &Value| {
+                format!(
+                    "[{}, {}] N",
+                    num(f(&x["u1_range"][0])),
+                    num(f(&x["u1_range"][1]))
+                )
+            };
+            format!(
+                "{}; U₁ ∈ {}",
+                if c.pass {
+                    "both bounded"
+                } else {
+                    "not both bounded"
+                },
+                vs(&u)
+            )
+        }
+        "M2" => format!(
+            "RMS e on [8, 10] s, worst axis: {} rad",
+            vs(&|x| num(max_of(x)))
+        ),
+        "M3" => format!("{} within 10 % at 0.1 s", vs(&|x| format!("{x}/8"))),
+        "M4" => format!("mean normalised error {}", vs(&|x| num(f(x)))),
+        "M5" => format!(
+            "t90 {}; overshoot {}",
+            vs(&|x| join_nums(&x["t90"], " s")),
+            vs(&|x| pct(f(&x["overshoot"])))
+        ),
+        "M6" => vs(&|x| join_nums(x, " m")),
+        "M7" => {
+            let first = |x: &Value| x.get(0).cloned().unwrap_or(Value::Null);
+            let settle = |e: &Value| {
+                if e["settle"].is_null() {
+                    "never resettles".to_string()
+                } else {
+                    format!("settled in {} s", num(f(&e["settle"])))
+                }
+            };
+            let pm = shown(a, |x| {
+                let e = first(x);
+                format!("peak {} rad, {}", num(f(&e["peak"])), settle(&e))
+            });
+            let abc = shown(b, |x| settle(&first(x)));
+            format!("{pm} (ABC {abc}) — ideal actuators only")
+        }
+        "M8" => {
+            let g = |x: &Value| num(max_of(&x["f"]).max(f(&x["mass"])));
+            format!("max f(β̂) = {} (ABC {})", shown(a, g), shown(b, g))
+        }
+        "M9" => format!("RMS(ϱ̂_φ − ϱ_φ) {} (threshold {M9_MAX})", vs(&|x| num(f(x)))),
+        "M10" => {
+            let all_negative = max_of(&v["attitude"]) < 0.0 && f(&v["altitude"]) < 0.0;
+            format!(
+                "max relative V increase: attitude {}, altitude {}{}",
+                join_nums(&v["attitude"], ""),
+                num(f(&v["altitude"])),
+                if all_negative {
+                    " (all < 0: V decreases strictly)"
+                } else {
+                    ""
+                }
+            )
+        }
+        "M11" => format!("{} change at dt/2", pct(f(&v["max_relative_change"]))),
+        "M12" => {
+            let at = |k: &str| {
+                let s: Vec<String> = v
+                    .as_array()
+                    .into_iter()
+                    .flatten()
+                    .filter(|r| r[k]["bounded"].as_bool() == Some(true))
+                    .map(|r| short(f(&r["severity"])))
+                    .collect();
+                if s.is_empty() {
+                    "none".to_string()
+                } else {
+                    s.join(", ")
+                }
+            };
+            format!("bounded at s_r = {} vs {}", at(p), at("abc"))
+        }
+        "M13" => format!("max |e_x| {} m, |e_y| {} m", num(f(&v[0])), num(f(&v[1]))),
+        _ => v.to_string(),
+    }
+}
+
+/// The markdown claims table of the gated preset, as report.md prints it.
 pub fn gated_table(claims: &[Claim], meta: &Meta) -> String {
     let mut s = String::new();
     let (g, _) = split_claims(claims, meta.presets.get(1..).unwrap_or(&[]));
@@ -288,28 +462,57 @@ pub fn not_holding(study: &Study, claims: &[Claim], meta: &Meta) -> String {
     let presets: Vec<&str> = meta.presets.iter().map(String::as_str).collect();
 
     // M9.
-    let m9: Vec<String> = presets
-        .iter()
-        .filter_map(|p| claim(claims, "M9", p))
-        .flat_map(|c| {
-            let p = claim_preset(c).to_string();
-            let mut v = vec![format!("{p} {}", num(f(&c.value[&p])))];
-            if p == gated {
-                v.push(format!("abc {}", num(f(&c.value["abc"]))));
+    let mut m9 = Vec::new();
+    let (mut traced, mut not_traced, mut stopped) = (Vec::new(), Vec::new(), Vec::new());
+    for c in presets.iter().filter_map(|p| claim(claims, "M9", p)) {
+        let p = claim_preset(c).to_string();
+        let mut who = vec![p.clone()];
+        if p == gated {
+            who.push("abc".into());
+        }
+        for w in who {
+            let x = &c.value[&w];
+            if let Some(st) = x.as_str() {
+                m9.push(format!("{w} {st}"));
+                stopped.push(format!("`{w}`"));
+            } else {
+                m9.push(format!("{w} {}", num(f(x))));
+                if f(x) < M9_MAX {
+                    traced.push(format!("`{w}`"));
+                } else {
+                    not_traced.push(format!("`{w}`"));
+                }
             }
-            v
-        })
-        .collect();
+        }
+    }
+    let mut verdict_text = if traced.is_empty() && stopped.is_empty() {
+        "It does not hold for any variant measured here".to_string()
+    } else {
+        let mut parts = Vec::new();
+        if !not_traced.is_empty() {
+            parts.push(format!("It does not hold for {}", not_traced.join(", ")));
+        }
+        if !traced.is_empty() {
+            parts.push(format!("it holds for {}", traced.join(", ")));
+        }
+        if !stopped.is_empty() {
+            parts.push(format!(
+                "{} stopped before the window, so it cannot hold there",
+                stopped.join(", ")
+            ));
+        }
+        parts.join("; ")
+    };
+    verdict_text.push_str(". M9 is reported, not gated (spec §5, §2.2, §6.5).");
     let _ = writeln!(
         s,
         "### M9: the disturbances are not traced (Fig. 8)\n\n\
-         RMS(ϱ̂_φ − ϱ_φ) on [5, 10] s: {} (threshold < 0.3; ϱ̂ ≡ 0 would score 0.707). \
+         RMS(ϱ̂_φ − ϱ_φ) on [5, 10] s: {} (threshold < {M9_MAX}; ϱ̂ ≡ 0 would score 0.707). \
          With the Table 2 gains the disturbance estimator's time constant is 2c₂/(γ_ϱ·I) ≈ 112 s \
          (roll), 1171 s (pitch) and 66 s (yaw), against a disturbance period of 6.25 s, and the \
          recoil at 0.4 s leaves a lasting offset (ϱ̂_φ ≈ −0.2, visible in Fig. 8). Raising γ_ϱ \
          about 1000× exposes the bilinear β̂₁ϱ̂ ill-conditioning instead (ϱ̂ absorbs the recoil \
-         while β̂_φ1 → 0). This holds for every variant, so M9 is reported, not gated (spec §5, \
-         §2.2, §6.5).\n",
+         while β̂_φ1 → 0). {verdict_text}\n",
         m9.join(", ")
     );
 
@@ -352,28 +555,40 @@ pub fn not_holding(study: &Study, claims: &[Claim], meta: &Meta) -> String {
     let m7 = claim(claims, "M7", gated)
         .map(measurement)
         .unwrap_or_default();
+    let gated_completed = study
+        .runs
+        .get(&format!("S1/{gated}"))
+        .is_some_and(|r| r.outcome.status.is_ok());
     let _ = write!(
         s,
-        "### M7: \"successfully damped\" only with ideal actuators\n\n\
-         {m7}. The claim holds in S1, whose actuators are ideal: the peak commanded roll torque is \
-         {} N·m, against l·k·Ω_max² = {} N·m that the rotors can give (spec §4.3: the 10 ms \
-         pulse needs about 30 N·m). ",
-        peak_u2.map_or("n/a".into(), num),
-        num(u2_avail)
+        "### M7: \"successfully damped\" only with ideal actuators\n\n{m7}. "
     );
+    if gated_completed {
+        let _ = write!(
+            s,
+            "The claim holds in S1, whose actuators are ideal: the peak commanded roll torque is \
+             {} N·m, against l·k·Ω_max² = {} N·m that the rotors can give (spec §4.3: the 10 ms \
+             pulse needs about 30 N·m). ",
+            peak_u2.map_or("n/a".into(), num),
+            num(u2_avail)
+        );
+    } else {
+        let _ = write!(
+            s,
+            "The S1 run of `{gated}` stopped early, so M7 was not measured. "
+        );
+    }
     if let Some(r) = study.runs.get(&format!("S3-sr1/{gated}")) {
+        let m12 = claim(claims, "M12", gated).is_some_and(|c| c.pass);
         let _ = write!(
             s,
             "With rotor limits (S3) at full recoil severity `{gated}` ends with `{}`; at s_r = 0 and \
-             0.1 it stays bounded (M12). ",
-            r.outcome.status
+             0.1 it {} (M12). ",
+            r.outcome.status,
+            if m12 { "stays bounded" } else { "does not stay bounded" }
         );
     }
-    let _ = writeln!(
-        s,
-        "ABC's smaller peak comes with estimates that burst at the recoil (Figs. 5-7): it never \
-         settles back to 1e-3 rad within 1.6 s, and its estimates leave the convex set (M8).\n"
-    );
+    let _ = writeln!(s, "{}\n", abc_recoil(claims, gated));
 
     // GAS vs UUB.
     let _ = writeln!(
@@ -386,8 +601,12 @@ pub fn not_holding(study: &Study, claims: &[Claim], meta: &Meta) -> String {
          increases).\n"
     );
 
-    // Estimates do not stay converged.
-    if let Some(r) = study.runs.get(&format!("S1/{gated}")) {
+    // Estimates do not stay converged (measured on a completed run only).
+    if let Some(r) = study
+        .runs
+        .get(&format!("S1/{gated}"))
+        .filter(|r| r.outcome.status.is_ok())
+    {
         let m = &r.outcome.metrics;
         let stay = stay_converged(r.trace.as_ref());
         let _ = writeln!(
@@ -413,6 +632,36 @@ pub fn not_holding(study: &Study, claims: &[Claim], meta: &Meta) -> String {
          that switches back to the printed form, is listed in `docs/errata.md` of the repository.\n"
     );
     s
+}
+
+/// The sentence on ABC at the recoil, from its M7 and M8 values.
+fn abc_recoil(claims: &[Claim], gated: &str) -> String {
+    let m7 = claim(claims, "M7", gated).map(|c| &c.value["abc"]);
+    let m8 = claim(claims, "M8", gated).map(|c| &c.value["abc"]);
+    if let Some(st) = m7.and_then(Value::as_str) {
+        return format!("ABC {st}.");
+    }
+    let settle = m7
+        .and_then(|v| v.get(0))
+        .map(|e| {
+            if e["settle"].is_null() {
+                "it never settles back to 1e-3 rad within 1.6 s".to_string()
+            } else {
+                format!("it settles back to 1e-3 rad in {} s", num(f(&e["settle"])))
+            }
+        })
+        .unwrap_or_else(|| "it has no recoil event".into());
+    let outside = m8.is_some_and(|v| {
+        let fmax = v["f"].as_array().map_or(f64::NAN, |a| {
+            a.iter().map(f).fold(f64::NEG_INFINITY, f64::max)
+        });
+        fmax.max(f(&v["mass"])) > M8_MAX
+    });
+    format!(
+        "ABC's peak comes with estimates that burst at the recoil (Figs. 5-7): {settle}, and its \
+         estimates {} the convex set (M8).",
+        if outside { "leave" } else { "stay in" }
+    )
 }
 
 struct Stay {
@@ -479,15 +728,25 @@ pub fn markdown(study: &Study, claims: &[Claim], meta: &Meta, figures: &[Saved])
     let _ = writeln!(s, "- Command: `{}`", meta.command);
     let _ = writeln!(
         s,
-        "- Integration: fixed-step RK4, dt = {} s{}; traces logged every 1 ms; peaks at full step \
-         resolution",
+        "- Integration: fixed-step RK4, dt = {} s{}; traces logged every {} steps ({} s); peaks at \
+         full step resolution",
         meta.dt,
         if meta.quick {
             " (`--quick`: the dt/2 run of M11 and the informational S3 s_r = 1 and S4 runs are skipped)"
         } else {
             ""
-        }
+        },
+        meta.log_every,
+        short(meta.log_every as f64 * meta.dt)
     );
+    if let Some(cdt) = meta.comparison_dt {
+        let _ = writeln!(
+            s,
+            "- dt and the presets above apply to the paper's study (S0-S4); the comparison beyond \
+             the paper flies S5 and S6 at their own dt = {} s with its fixed controllers",
+            short(cdt)
+        );
+    }
     let mut all = meta.presets.clone();
     all.push("abc".into());
     let _ = writeln!(
@@ -583,9 +842,11 @@ pub struct Written {
     pub claims_json: PathBuf,
     /// report.md.
     pub report_md: PathBuf,
+    /// readme_claims.md: [`readme_table`], for the README.
+    pub readme_claims_md: PathBuf,
 }
 
-/// Write `dir/claims.json` and `dir/report.md` (atomically); `extra` (markdown, e.g. the
+/// Write `dir/claims.json`, `dir/report.md` and `dir/readme_claims.md` (atomically); `extra` (markdown, e.g. the
 /// [`crate::beyond`] section) is appended to the report.
 pub fn write(
     dir: &Path,
@@ -602,9 +863,13 @@ pub fn write(
     let md = markdown(study, &cl, meta, figures) + extra;
     let report_md = dir.join("report.md");
     pmabc_sim::output::write_atomic(&report_md, md.as_bytes()).map_err(|e| e.to_string())?;
+    let readme_claims_md = dir.join("readme_claims.md");
+    pmabc_sim::output::write_atomic(&readme_claims_md, readme_table(&cl, meta).as_bytes())
+        .map_err(|e| e.to_string())?;
     Ok(Written {
         claims_json,
         report_md,
+        readme_claims_md,
     })
 }
 
