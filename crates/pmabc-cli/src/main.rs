@@ -1,7 +1,7 @@
 //! `pmabc`: run the paper's quadcopter scenarios and inspect scenario files.
 //!
 //! ```text
-//! pmabc run SCENARIO --out DIR [--controller pmabc|pid|se3] [--preset NAME] [--dt S]
+//! pmabc run SCENARIO [--out DIR] [--controller pmabc|pid|se3] [--preset NAME] [--dt S]
 //!           [--duration S] [--log-every N]
 //! pmabc scenario list
 //! pmabc scenario print SCENARIO [--explicit] [overrides]
@@ -62,12 +62,18 @@ struct Cli {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Run a scenario and write DIR/timeseries.csv and DIR/summary.json.
+    #[command(
+        after_help = "Exit codes: 0 the flight completed; 1 the flight stopped early (its \
+exit status is in summary.json) or the outputs could not be written; 2 invalid input (nothing \
+is written)."
+    )]
     Run {
         /// Scenario file (TOML) or built-in name (S0-S6).
         scenario: String,
-        /// Output directory (created if needed).
+        /// Output directory (created if needed) [default: out/NAME, NAME the built-in's name or
+        /// the file's name without .toml].
         #[arg(long, value_name = "DIR")]
-        out: PathBuf,
+        out: Option<PathBuf>,
         #[command(flatten)]
         overrides: OverrideArgs,
     },
@@ -118,13 +124,16 @@ struct OverrideArgs {
     #[arg(long, value_name = "KIND", value_parser = parse_controller)]
     controller: Option<ControllerKind>,
     /// Integration step [s], in (0, 0.01].
-    #[arg(long, value_name = "S")]
+    // Negative numbers are values here, so that `--dt -1` reaches the scenario's validation
+    // (which names the field, the value and the allowed range) instead of clap's "unexpected
+    // argument".
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     dt: Option<f64>,
     /// Simulated time [s]; events after the new end are dropped (with a note).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     duration: Option<f64>,
     /// Log every N steps (>= 1).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = parse_log_every)]
     log_every: Option<u64>,
 }
 
@@ -145,6 +154,33 @@ fn parse_preset(s: &str) -> Result<Preset, String> {
         let names: Vec<&str> = Preset::ALL.iter().map(|p| p.name()).collect();
         format!("unknown preset `{s}` (allowed: {})", names.join(", "))
     })
+}
+
+/// `--log-every`: an integer >= 1; 0 passes through to the scenario's validation, which names
+/// the field and the allowed range with the others (a negative value cannot be a `u64`, so it is
+/// named here, in the same words).
+fn parse_log_every(s: &str) -> Result<u64, String> {
+    match s.trim().parse::<i128>() {
+        Ok(n) if n < 0 => Err(format!("log_every = {n} is not allowed (must be >= 1)")),
+        Ok(n) => u64::try_from(n).map_err(|_| format!("log_every = {n} is too large")),
+        Err(_) => Err(format!(
+            "log_every = {s} is not allowed (must be an integer >= 1)"
+        )),
+    }
+}
+
+/// `pmabc run`'s output directory when `--out` is not given: `out/NAME`, NAME the built-in's
+/// name (`S6`) or the scenario file's name without its extension (`circle` for
+/// `examples/scenarios/circle.toml`).
+fn default_out(scenario: &str) -> PathBuf {
+    let path = std::path::Path::new(scenario);
+    let name = if path.is_file() {
+        path.file_stem()
+            .map_or_else(|| "run".into(), |n| n.to_string_lossy().into_owned())
+    } else {
+        builtin(scenario).map_or_else(|| "run".into(), |b| b.name.to_owned())
+    };
+    PathBuf::from("out").join(name)
 }
 
 fn parse_controller(s: &str) -> Result<ControllerKind, String> {
@@ -187,6 +223,9 @@ fn read_scenario(arg: &str) -> Result<Source, Failure> {
             origin: format!("built-in {}", b.name),
         });
     }
+    if arg.contains('/') || arg.contains(std::path::MAIN_SEPARATOR) || arg.ends_with(".toml") {
+        return Err(Failure::Input(format!("cannot read {arg}: no such file")));
+    }
     let names: Vec<&str> = builtin_names().collect();
     Err(Failure::Input(format!(
         "`{arg}` is neither a scenario file nor a built-in scenario (built-ins: {})",
@@ -225,12 +264,15 @@ fn run(cli: Cli) -> Result<ExitCode, Failure> {
         } => {
             // Everything is parsed and validated before anything is created on disk.
             let loaded = load_scenario(&scenario, &overrides)?;
+            let out = out.unwrap_or_else(|| default_out(&scenario));
             let cfg = &loaded.config;
             let summary = run_to_dir(cfg, &out).map_err(|e| match e {
                 OutputError::Settings(msg) => Failure::Input(msg),
-                other => Failure::Run(
-                    anyhow::Error::new(other).context(format!("writing {}", out.display())),
-                ),
+                // The I/O error once: OutputError's message already holds it, and as a
+                // `source` anyhow's `{:#}` would print it a second time.
+                OutputError::Io { path, source } => {
+                    Failure::Run(anyhow::anyhow!("writing {}: {source}", path.display()))
+                }
             })?;
             let r = &summary.result;
             say!(
@@ -329,6 +371,121 @@ mod tests {
             e.contains("literal, faithful, corrected, practical, abc"),
             "{e}"
         );
+    }
+
+    /// Every `pmabc …` (or `cargo run --release -- …`) command line in inline code and in code
+    /// blocks of `text`, cut at the first shell operator.
+    fn documented_commands(text: &str) -> Vec<String> {
+        let mut spans = Vec::new();
+        let mut prose = String::new();
+        let mut fenced = false;
+        for line in text.lines() {
+            if line.trim_start().starts_with("```") {
+                fenced = !fenced;
+                continue;
+            }
+            if fenced {
+                spans.push(line.trim().to_string());
+            } else {
+                prose.push_str(line);
+                prose.push(' ');
+            }
+        }
+        // Inline code: the odd pieces between backticks (a span may wrap over lines).
+        spans.extend(prose.split('`').skip(1).step_by(2).map(str::to_string));
+        spans
+            .into_iter()
+            .filter_map(|s| {
+                let s = s.trim();
+                let rest = s
+                    .strip_prefix("cargo run --release -- ")
+                    .or_else(|| s.strip_prefix("pmabc "))?;
+                let cut = [" > ", " | ", " && ", " < ", ";"]
+                    .iter()
+                    .filter_map(|op| rest.find(op))
+                    .min()
+                    .unwrap_or(rest.len());
+                Some(format!(
+                    "pmabc {}",
+                    rest[..cut].trim_end_matches('\\').trim()
+                ))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn every_documented_command_line_parses() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let mut files = vec![root.join("README.md")];
+        let mut docs: Vec<_> = std::fs::read_dir(root.join("docs"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "md"))
+            .collect();
+        docs.sort();
+        files.extend(docs);
+        // Names of commands, not invocations (`pmabc run`, `pmabc scenario print` in prose).
+        let names = [
+            "run",
+            "scenario",
+            "print",
+            "check",
+            "list",
+            "reproduce",
+            "sweep",
+        ];
+        let mut checked = 0;
+        for f in &files {
+            let text = std::fs::read_to_string(f).unwrap();
+            for cmd in documented_commands(&text) {
+                // Synopses with optional parts (`[--jobs N]`) or alternatives (`NAME|FILE`).
+                if cmd.contains('[') || cmd.contains('|') || cmd.contains("...") {
+                    continue;
+                }
+                let words: Vec<&str> = cmd.split_whitespace().collect();
+                match Cli::try_parse_from(&words) {
+                    Ok(_) => checked += 1,
+                    Err(_) if words[1..].iter().all(|w| names.contains(w)) => {}
+                    Err(e) => panic!("{}: `{cmd}` does not parse:\n{e}", f.display()),
+                }
+            }
+        }
+        // The README alone shows a dozen; an extractor that found none would prove nothing.
+        assert!(checked >= 12, "only {checked} command lines found");
+    }
+
+    #[test]
+    fn the_extractor_finds_inline_wrapped_and_fenced_commands() {
+        let md = "Run `pmabc run S1 --out\nout/S1` or\n```sh\ncargo run --release -- reproduce --quick && cp a b\n```\nand `pmabc scenario print S1 > my.toml`.";
+        assert_eq!(
+            documented_commands(md),
+            [
+                "pmabc reproduce --quick",
+                "pmabc run S1 --out out/S1",
+                "pmabc scenario print S1"
+            ]
+        );
+    }
+
+    #[test]
+    fn run_without_out_defaults_to_out_slash_the_name() {
+        assert_eq!(default_out("s6"), PathBuf::from("out/S6"));
+        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../examples/scenarios/circle.toml");
+        assert_eq!(
+            default_out(p.to_str().unwrap()),
+            PathBuf::from("out/circle")
+        );
+    }
+
+    #[test]
+    fn negative_log_every_is_named_with_the_allowed_range() {
+        assert_eq!(
+            parse_log_every("-1"),
+            Err("log_every = -1 is not allowed (must be >= 1)".into())
+        );
+        assert_eq!(parse_log_every("10"), Ok(10));
+        assert_eq!(parse_log_every("0"), Ok(0)); // rejected by the scenario's validation
     }
 
     #[test]

@@ -96,6 +96,32 @@ const BAD_RUNS: &[(&str, Option<&str>, &[&str], &str)] = &[
         &["S1", "--preset", "fast"],
         "unknown preset `fast` (allowed: literal, faithful, corrected, practical, abc)",
     ),
+    // Negative numbers are values: they reach the scenario's validation (field, value, allowed
+    // range), the same message as the `--dt=-1` spelling, not clap's "unexpected argument".
+    (
+        "--dt negative",
+        None,
+        &["S1", "--dt", "-1"],
+        "built-in S1: dt = -1 is not allowed (must be in (0, 0.01] s) (set by --dt)",
+    ),
+    (
+        "--duration negative, separate value",
+        None,
+        &["S1", "--duration", "-3"],
+        "duration = -3 is not allowed (must be finite and > 0 s) (set by --duration)",
+    ),
+    (
+        "--log-every negative",
+        None,
+        &["S1", "--log-every", "-1"],
+        "log_every = -1 is not allowed (must be >= 1)",
+    ),
+    (
+        "a scenario path that does not exist",
+        None,
+        &["missing/case.toml"],
+        "cannot read missing/case.toml: no such file",
+    ),
     (
         "unknown scenario",
         None,
@@ -366,4 +392,71 @@ fn a_closed_output_pipe_ends_the_program_quietly() {
         assert_eq!(o.status.code(), Some(0), "{args:?}: {}", text(&o.stderr));
         assert!(!text(&o.stderr).contains("panicked"), "{}", text(&o.stderr));
     }
+}
+
+#[test]
+fn negative_values_get_the_same_message_in_both_spellings() {
+    let dir = tempfile::tempdir().unwrap();
+    for (flag, value) in [("--dt", "-1"), ("--duration", "-3")] {
+        let apart = pmabc(&["run", "S1", flag, value, "--out", "out"], dir.path());
+        let joined = pmabc(
+            &["run", "S1", &format!("{flag}={value}"), "--out", "out"],
+            dir.path(),
+        );
+        assert_eq!(apart.status.code(), Some(2), "{flag} {value}");
+        assert_eq!(text(&apart.stderr), text(&joined.stderr), "{flag} {value}");
+    }
+}
+
+#[test]
+fn run_without_out_writes_to_out_slash_the_scenario_name() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("case.toml"), "duration = 0.01\n").unwrap();
+    for (scenario, out) in [
+        ("S1", "out/S1"),
+        ("s0", "out/S0"),
+        ("case.toml", "out/case"),
+    ] {
+        let o = pmabc(&["run", scenario, "--duration", "0.01"], dir.path());
+        assert!(o.status.success(), "{scenario}: {}", text(&o.stderr));
+        for f in ["timeseries.csv", "summary.json"] {
+            assert!(
+                dir.path().join(out).join(f).is_file(),
+                "{scenario}: no {out}/{f}"
+            );
+        }
+    }
+}
+
+/// The OS error appears exactly once in the message (it used to be chained twice).
+fn os_error_once(err: &str) {
+    assert_eq!(err.matches("(os error").count(), 1, "{err}");
+    let errors = err.lines().filter(|l| !l.starts_with("note: ")).count();
+    assert_eq!(errors, 1, "{err}");
+}
+
+#[test]
+fn an_unwritable_output_directory_is_reported_once_and_reproduce_checks_it_first() {
+    let dir = tempfile::tempdir().unwrap();
+    // A regular file where a directory is needed: create_dir_all fails with ENOTDIR.
+    std::fs::write(dir.path().join("blocker"), "").unwrap();
+    let o = pmabc(
+        &["run", "S1", "--duration", "0.01", "--out", "blocker/sub"],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(1));
+    let err = text(&o.stderr);
+    assert!(err.contains("blocker/sub"), "{err}");
+    os_error_once(&err);
+
+    let o = pmabc(
+        &["reproduce", "--quick", "--out", "blocker/sub"],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(1));
+    let err = text(&o.stderr);
+    assert!(err.contains("cannot write to blocker/sub"), "{err}");
+    os_error_once(&err);
+    // Nothing ran: the study prints its summary line only after its runs.
+    assert!(text(&o.stdout).is_empty(), "{}", text(&o.stdout));
 }
