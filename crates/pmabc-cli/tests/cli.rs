@@ -404,7 +404,11 @@ fn negative_values_get_the_same_message_in_both_spellings() {
             dir.path(),
         );
         assert_eq!(apart.status.code(), Some(2), "{flag} {value}");
-        assert_eq!(text(&apart.stderr), text(&joined.stderr), "{flag} {value}");
+        let err = text(&apart.stderr);
+        assert_eq!(err, text(&joined.stderr), "{flag} {value}");
+        // One error: the invalid value itself, not also every event it would leave "outside"
+        // a negative duration.
+        assert_eq!(err.lines().count(), 1, "{flag} {value}: {err}");
     }
 }
 

@@ -711,9 +711,12 @@ impl Scenario {
         x
     }
 
-    /// True when `t` is a valid event time, in [0, duration].
+    /// True when `t` is a valid event time, in [0, duration]. An invalid duration (not finite,
+    /// or <= 0) is reported on its own, so it bounds nothing here: a wrong `--duration` gives
+    /// one error, not one per event as well.
     fn within(&self, t: f64) -> bool {
-        t.is_finite() && t >= 0.0 && (!self.duration.is_finite() || t <= self.duration)
+        let bounded = self.duration.is_finite() && self.duration > 0.0;
+        t.is_finite() && t >= 0.0 && (!bounded || t <= self.duration)
     }
 
     fn in_run(&self, key: String, t: f64, errs: &mut Vec<ScenarioError>) -> bool {
