@@ -9,7 +9,7 @@
 
 use crate::plot::Saved;
 use pmabc_core::model::VehicleParams;
-use pmabc_sim::claims::{Claim, M11_MAX, M8_MAX, M9_MAX};
+use pmabc_sim::claims::{Claim, M11_MAX, M11_METRIC, M8_MAX, M9_MAX};
 use pmabc_sim::metrics::param_within_tolerance;
 use pmabc_sim::study::Study;
 use serde_json::Value;
@@ -48,7 +48,7 @@ pub fn m11_not_run(preset: &str) -> Claim {
     Claim {
         id: "M11",
         claim: "Numerical convergence",
-        metric: "halve dt; max relative change of the M-metrics",
+        metric: M11_METRIC,
         preset: preset.into(),
         value: Value::Null,
         threshold: format!("< {M11_MAX} (not measured: --quick skips the dt/2 run)"),
@@ -664,6 +664,42 @@ fn abc_recoil(claims: &[Claim], gated: &str) -> String {
     )
 }
 
+/// The S4 section (spec §4.4, §7 `PlausibleK`): S1 with k = 1.4865e-5 and Ω_max = 908 rad/s,
+/// M3, M4 and the peak commanded roll torque of the gated preset and ABC; empty when the study
+/// did not fly S4 (`--quick`).
+pub fn s4_section(study: &Study, gated: &str) -> String {
+    let rows: Vec<(&str, &pmabc_sim::study::StudyRun)> = [gated, "abc"]
+        .into_iter()
+        .filter_map(|p| study.runs.get(&format!("S4/{p}")).map(|r| (p, r)))
+        .collect();
+    if rows.is_empty() {
+        return String::new();
+    }
+    let mut s = String::from(
+        "## S4: plausible rotor constant (report only)\n\n\
+         S1 with k = 1.4865e-5 and Ω_max = 908 rad/s (spec §4.4). k enters only through Ω_Φ and \
+         the rotor limits, and S4's actuators are ideal, so spec §7 expects the same conclusions \
+         as S1 (its prototype: `corrected` M3 7/8, M4 0.07; ABC M4 7.8, |U₂| up to 28 N·m).\n\n\
+         | Preset | Status | M3: parameters within tolerance at 0.1 s | M4: mean normalised error | max \\|U₂\\| [N·m] |\n\
+         |---|---|---:|---:|---:|\n",
+    );
+    for (p, r) in rows {
+        let m = &r.outcome.metrics;
+        let (m3, m4) = match pmabc_sim::claims::stopped(&r.outcome.status) {
+            Some(st) => (st.clone(), st),
+            None => (format!("{}/8", m.params_converged), num(m.param_error)),
+        };
+        let _ = writeln!(
+            s,
+            "| {p} | {} | {m3} | {m4} | {} |",
+            r.outcome.status.kind(),
+            num(m.bounded.max_abs_torque[0])
+        );
+    }
+    s.push('\n');
+    s
+}
+
 struct Stay {
     at_end: usize,
     worst: f64,
@@ -808,6 +844,8 @@ pub fn markdown(study: &Study, claims: &[Claim], meta: &Meta, figures: &[Saved])
     let _ = writeln!(s, "## Claims that do not hold, and why\n");
     s.push_str(&not_holding(study, claims, meta));
 
+    s.push_str(&s4_section(study, gated));
+
     let _ = writeln!(s, "## Runs\n");
     let _ = writeln!(s, "| Run | Status | Steps | Wall (s) |\n|---|---|---|---|");
     for (k, r) in &study.runs {
@@ -884,6 +922,51 @@ mod tests {
         assert_eq!(num(0.11361), "0.114");
         assert_eq!(num(11.26), "11.3");
         assert_eq!(num(0.0), "0");
+    }
+
+    #[test]
+    fn s4_section_lists_the_measured_s4_runs_and_is_absent_without_them() {
+        use pmabc_sim::claims::Outcome;
+        use pmabc_sim::study::StudyRun;
+        let run = |converged: u32, err: f64, u2: f64| {
+            let mut metrics = pmabc_sim::metrics::RunMetrics {
+                params_converged: converged,
+                param_error: err,
+                ..Default::default()
+            };
+            metrics.bounded.max_abs_torque = [u2, 0.0, 0.0];
+            StudyRun {
+                scenario: "S4".into(),
+                preset: String::new(),
+                outcome: Outcome {
+                    status: pmabc_sim::runner::ExitStatus::Ok,
+                    metrics,
+                },
+                trace: None,
+                wall_s: 0.0,
+                steps: 0,
+            }
+        };
+        let mut study = Study {
+            runs: Default::default(),
+            claims: Vec::new(),
+            lyapunov: Default::default(),
+            lyapunov_status: (
+                pmabc_sim::runner::ExitStatus::Ok,
+                pmabc_sim::runner::ExitStatus::Ok,
+            ),
+        };
+        assert_eq!(s4_section(&study, "corrected"), "");
+        study
+            .runs
+            .insert("S4/corrected".into(), run(7, 0.0702, 29.5));
+        study.runs.insert("S4/abc".into(), run(1, 7.75, 48.6));
+        let s = s4_section(&study, "corrected");
+        assert!(
+            s.contains("| corrected | ok | 7/8 | 0.0702 | 29.5 |"),
+            "{s}"
+        );
+        assert!(s.contains("| abc | ok | 1/8 | 7.75 | 48.6 |"), "{s}");
     }
 
     #[test]

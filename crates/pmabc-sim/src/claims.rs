@@ -308,6 +308,11 @@ pub fn convergence_metrics(m: &RunMetrics) -> Vec<(&'static str, f64)> {
     v
 }
 
+/// What M11 compares: the S1 metrics of [`convergence_metrics`] (M1's bounds, M8, M10, M12 and
+/// M13 are not re-run at dt/2).
+pub const M11_METRIC: &str =
+    "halve dt; max relative change of S1's M2-M7 and M9 metrics (M1, M8, M10, M12, M13 not compared)";
+
 /// M11: relative change of every metric between a run at dt and one at dt/2.
 pub fn m11(preset: &str, coarse: &Outcome, fine: &Outcome) -> Claim {
     let a = convergence_metrics(&coarse.metrics);
@@ -333,7 +338,7 @@ pub fn m11(preset: &str, coarse: &Outcome, fine: &Outcome) -> Claim {
     Claim {
         id: "M11",
         claim: "Numerical convergence",
-        metric: "halve dt; max relative change of the M-metrics",
+        metric: M11_METRIC,
         preset: preset.into(),
         value: json!({"max_relative_change": worst, "worst": worst_name, "changes": changes}),
         threshold: format!("< {M11_MAX}"),
