@@ -2,10 +2,11 @@
 //!
 //! Every measured number comes from the study: the claims (values, thresholds, verdicts) from
 //! [`pmabc_sim::claims`] exactly as the study computed them, the rest from the runs' metrics
-//! and traces. The explanatory paragraphs also quote figures of the spec's analysis that are
-//! not measured (the M9 paragraph's estimator time constants 2c₂/(γ_ϱ·I) for the Table 2 gains
-//! and the 6.25 s disturbance period of S1). Both files are written to a temporary name and
-//! renamed into place.
+//! and traces, the M9 paragraph's estimator time constants 2c₂/(γ_ϱ·I) from the preset's
+//! gains ([`rho_time_constants`]). The explanatory paragraphs also quote a few figures that are
+//! not measured: S1's disturbance period (6.25 s), the lasting offset ϱ̂_φ ≈ −0.2 seen in Fig. 8,
+//! and the spec's prototype values. Both files are written to a temporary name and renamed into
+//! place.
 
 use crate::plot::Saved;
 use pmabc_core::model::VehicleParams;
@@ -504,16 +505,20 @@ pub fn not_holding(study: &Study, claims: &[Claim], meta: &Meta) -> String {
         parts.join("; ")
     };
     verdict_text.push_str(". M9 is reported, not gated (spec §5, §2.2, §6.5).");
+    let tau = rho_time_constants(gated);
     let _ = writeln!(
         s,
         "### M9: the disturbances are not traced (Fig. 8)\n\n\
          RMS(ϱ̂_φ − ϱ_φ) on [5, 10] s: {} (threshold < {M9_MAX}; ϱ̂ ≡ 0 would score 0.707). \
-         With the Table 2 gains the disturbance estimator's time constant is 2c₂/(γ_ϱ·I) ≈ 112 s \
-         (roll), 1171 s (pitch) and 66 s (yaw), against a disturbance period of 6.25 s, and the \
+         With the Table 2 gains the disturbance estimator's time constant is 2c₂/(γ_ϱ·I) ≈ {} s \
+         (roll), {} s (pitch) and {} s (yaw), against a disturbance period of 6.25 s, and the \
          recoil at 0.4 s leaves a lasting offset (ϱ̂_φ ≈ −0.2, visible in Fig. 8). Raising γ_ϱ \
          about 1000× exposes the bilinear β̂₁ϱ̂ ill-conditioning instead (ϱ̂ absorbs the recoil \
          while β̂_φ1 → 0). {verdict_text}\n",
-        m9.join(", ")
+        m9.join(", "),
+        num(tau[0]),
+        num(tau[1]),
+        num(tau[2])
     );
 
     // M3/M5/M6 for presets whose DI is as printed.
@@ -662,6 +667,35 @@ fn abc_recoil(claims: &[Claim], gated: &str) -> String {
          estimates {} the convex set (M8).",
         if outside { "leave" } else { "stay in" }
     )
+}
+
+/// The disturbance estimators' time constants 2c₂/(γ_ϱ·I) [s] (roll, pitch, yaw) of `preset`
+/// on S1: with z_r ≈ 0 the estimate follows ϱ̂̇ ≈ −(γ_ϱ·I/(2c₂))·ϱ̃ (spec §2.2); NaN when the
+/// preset has no disturbance estimator.
+pub fn rho_time_constants(preset: &str) -> [f64; 3] {
+    let settings = pmabc_core::control::Preset::from_name(preset).and_then(|p| {
+        let b = pmabc_sim::scenario::builtin("S1")?;
+        let cfg = b.scenario().resolve().ok()?.with_preset(p);
+        match cfg.controller {
+            pmabc_sim::config::ControllerConfig::Pmabc(s) => Some(s),
+            _ => None,
+        }
+    });
+    let Some(s) = settings else {
+        return [f64::NAN; 3];
+    };
+    let tau = |g: &pmabc_core::control::settings::AttitudeGains, i: f64| {
+        if g.gamma_rho > 0.0 && i > 0.0 {
+            2.0 * g.c2 / (g.gamma_rho * i)
+        } else {
+            f64::NAN
+        }
+    };
+    [
+        tau(&s.roll, s.model.ix),
+        tau(&s.pitch, s.model.iy),
+        tau(&s.yaw, s.model.iz),
+    ]
 }
 
 /// The S4 section (spec §4.4, §7 `PlausibleK`): S1 with k = 1.4865e-5 and Ω_max = 908 rad/s,
@@ -967,6 +1001,17 @@ mod tests {
             "{s}"
         );
         assert!(s.contains("| abc | ok | 1/8 | 7.75 | 48.6 |"), "{s}");
+    }
+
+    #[test]
+    fn m9_time_constants_are_those_of_table_2() {
+        // Table 2: c₂ = 4.776 / 5.98 / 2.8 and γ_ϱ = 10 / 1.2 / 10 (roll / pitch / yaw), with
+        // Table 1's inertias; the report audit computed 2c₂/(γ_ϱ·I) by hand: 112.2, 1170.7 and
+        // 65.8 s (to the 0.1 s it printed).
+        let t = rho_time_constants("corrected");
+        for (got, want) in t.iter().zip([112.2, 1170.7, 65.8]) {
+            assert!((got - want).abs() < 0.06, "{t:?}");
+        }
     }
 
     #[test]
