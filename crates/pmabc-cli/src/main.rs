@@ -80,7 +80,9 @@ is written)."
     /// List, print or check scenarios.
     #[command(subcommand)]
     Scenario(ScenarioCommand),
-    /// Reproduce the paper's simulation study: figures 3-11, claims.json and report.md in DIR.
+    /// Reproduce the paper's simulation study (S0-S4): figures 3-11, claims.json and report.md
+    /// in DIR; then, beyond the paper, PMABC (practical), ABC, PID and SE(3) on S5 and S6
+    /// (comparison.csv, beyond_s5/beyond_s6, a section of report.md).
     Reproduce(reproduce::ReproduceArgs),
     /// Monte Carlo sweep over a base scenario: DIR/runs.csv (one row per run, appended as runs
     /// finish) and DIR/summary.json.

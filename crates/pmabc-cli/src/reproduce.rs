@@ -40,11 +40,6 @@ const BEYOND_SEEDS: u64 = 5;
 /// Arguments of `pmabc reproduce`.
 #[derive(Args, Debug)]
 #[command(
-    long_about = "Reproduce the paper's simulation study (S0-S4): figures 3-11 (PNG and SVG), \
-claims.json and report.md in DIR. Then, beyond the paper, fly PMABC (practical), ABC, PID and \
-SE(3) on S5 (5 seeds; 1 with --quick) and S6: comparison.csv, beyond_s5/beyond_s6 and a \
-section of report.md. --dt and --presets apply to the study only; the comparison flies S5 and \
-S6 at their own dt with its fixed controllers.",
     after_help = "Exit codes: 0 every gated claim passes; 1 a gated claim fails or a file cannot \
 be written (DIR is checked before anything runs); 2 invalid input (nothing is written)."
 )]
@@ -54,6 +49,7 @@ pub struct ReproduceArgs {
     out: PathBuf,
     /// Comma-separated presets; the first PMABC preset is the one whose claims are gated, and
     /// abc is always run [default: corrected,faithful,practical,abc; with --quick: corrected].
+    /// The S5/S6 comparison flies its fixed controllers whatever this says.
     #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_preset)]
     presets: Option<Vec<Preset>>,
     /// Integration step of the study (S0-S4) [s], in (0, 0.01]; the S5/S6 comparison keeps
