@@ -1,12 +1,16 @@
 //! `claims.json` and `report.md` from a [`Study`].
 //!
-//! Every number comes from the study: the claims (values, thresholds, verdicts) from
+//! Every measured number comes from the study: the claims (values, thresholds, verdicts) from
 //! [`pmabc_sim::claims`] exactly as the study computed them, the rest from the runs' metrics
-//! and traces. Both files are written to a temporary name and renamed into place.
+//! and traces, the M9 paragraph's estimator time constants 2c₂/(γ_ϱ·I) from the preset's
+//! gains ([`rho_time_constants`]). The explanatory paragraphs also quote a few figures that are
+//! not measured: S1's disturbance period (6.25 s), the lasting offset ϱ̂_φ ≈ −0.2 seen in Fig. 8,
+//! and the spec's prototype values. Both files are written to a temporary name and renamed into
+//! place.
 
 use crate::plot::Saved;
 use pmabc_core::model::VehicleParams;
-use pmabc_sim::claims::{Claim, M11_MAX};
+use pmabc_sim::claims::{Claim, M11_MAX, M11_METRIC, M8_MAX, M9_MAX};
 use pmabc_sim::metrics::param_within_tolerance;
 use pmabc_sim::study::Study;
 use serde_json::Value;
@@ -18,8 +22,13 @@ use std::path::{Path, PathBuf};
 pub struct Meta {
     /// The command line that produced it.
     pub command: String,
-    /// Integration step [s].
+    /// Integration step of the paper's study [s].
     pub dt: f64,
+    /// Log decimation of the study's traces [steps].
+    pub log_every: u64,
+    /// Integration step of the comparison beyond the paper (its scenarios' own, which `--dt`
+    /// does not change) [s]; `None` when it was not run.
+    pub comparison_dt: Option<f64>,
     /// The PMABC presets, the gated one first (ABC is always run beside them).
     pub presets: Vec<String>,
     /// `--quick`.
@@ -40,7 +49,7 @@ pub fn m11_not_run(preset: &str) -> Claim {
     Claim {
         id: "M11",
         claim: "Numerical convergence",
-        metric: "halve dt; max relative change of the M-metrics",
+        metric: M11_METRIC,
         preset: preset.into(),
         value: Value::Null,
         threshold: format!("< {M11_MAX} (not measured: --quick skips the dt/2 run)"),
@@ -126,6 +135,11 @@ fn join_nums(v: &Value, unit: &str) -> String {
     }
 }
 
+/// A step or interval [s] without round-off digits (10 × 1e-4 → 0.001).
+fn short(x: f64) -> String {
+    format!("{}", (x * 1e9).round() / 1e9)
+}
+
 fn pct(x: f64) -> String {
     format!("{:.1} %", 100.0 * x)
 }
@@ -135,9 +149,11 @@ pub fn measurement(c: &Claim) -> String {
     let p = claim_preset(c);
     let v = &c.value;
     let both = |g: &dyn Fn(&Value) -> String| -> String {
+        // A run that did not complete carries `stopped at t = … s (kind)` instead of numbers.
+        let show = |x: &Value| x.as_str().map_or_else(|| g(x), str::to_string);
         match (v.get(p), v.get("abc")) {
-            (Some(a), Some(b)) if p != "abc" => format!("{p}: {}; abc: {}", g(a), g(b)),
-            _ => g(v),
+            (Some(a), Some(b)) if p != "abc" => format!("{p}: {}; abc: {}", show(a), show(b)),
+            _ => show(v),
         }
     };
     match c.id {
@@ -220,7 +236,7 @@ pub fn measurement(c: &Claim) -> String {
                         };
                         format!(
                             "s_r = {}: {p} {}, abc {}",
-                            num(f(&r["severity"])),
+                            short(f(&r["severity"])),
                             st(p),
                             st("abc")
                         )
@@ -267,7 +283,166 @@ pub fn split_claims<'a>(claims: &'a [Claim], extra: &[String]) -> (Vec<&'a Claim
         .partition(|c| !extra.iter().any(|p| p == claim_preset(c)))
 }
 
-/// The markdown claims table of the gated preset (for the README and report.md).
+/// The paper's claim in a few words, for [`readme_table`].
+fn paper_words(id: &str) -> &'static str {
+    match id {
+        "M1" => "bounded signals, U₁ > 0",
+        "M2" => "asymptotic attitude tracking (Figs. 9–11)",
+        "M3" => "parameters converge in < 0.1 s (Figs. 5–7)",
+        "M4" => "accurate parameter estimates",
+        "M5" => "faster mass estimate (Fig. 4)",
+        "M6" => "smaller altitude deviation at payload change (Fig. 3)",
+        "M7" => "recoil at 0.4 s damped",
+        "M8" => "estimates stay in the convex set",
+        "M9" => "disturbances traced (Fig. 8)",
+        "M10" => "Lyapunov derivation",
+        "M11" => "numerical convergence",
+        "M12" => "drift prevented under saturation",
+        "M13" => "position loop (not in the paper)",
+        _ => "",
+    }
+}
+
+/// The README's short verdict.
+fn short_verdict(c: &Claim) -> &'static str {
+    match verdict(c) {
+        "PASS" => "PASS",
+        "FAIL" => "FAIL",
+        "REPORTED: holds" => "holds (reported)",
+        "REPORTED: does not hold" => "does not hold (reported)",
+        _ => "not run",
+    }
+}
+
+/// The README's condensed claims table (`| Claim | Paper | Measured | Verdict |`) of the gated
+/// preset against ABC, from the claims exactly as `claims.json` holds them. `pmabc reproduce`
+/// writes it to `readme_claims.md`; the README carries it between the `claims-table` markers,
+/// and the reproduce test compares the two row by row.
+pub fn readme_table(claims: &[Claim], meta: &Meta) -> String {
+    let gated = meta.presets.first().map_or("corrected", String::as_str);
+    let mut s =
+        format!("| Claim | Paper | Measured (`{gated}` vs `abc`) | Verdict |\n|---|---|---|---|\n");
+    let (g, _) = split_claims(claims, meta.presets.get(1..).unwrap_or(&[]));
+    for c in g {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} |",
+            c.id,
+            paper_words(c.id),
+            cell(&readme_measured(c, gated)),
+            short_verdict(c)
+        );
+    }
+    s
+}
+
+/// A value, or the `stopped at …` text of a run that did not complete.
+fn shown(v: &Value, g: impl Fn(&Value) -> String) -> String {
+    v.as_str().map_or_else(|| g(v), str::to_string)
+}
+
+fn max_of(v: &Value) -> f64 {
+    v.as_array().map_or(f64::NAN, |a| {
+        a.iter().map(f).fold(f64::NEG_INFINITY, f64::max)
+    })
+}
+
+fn readme_measured(c: &Claim, p: &str) -> String {
+    let v = &c.value;
+    if v.is_null() {
+        return "not measured (`--quick`)".into();
+    }
+    let (a, b) = (&v[p], &v["abc"]);
+    let vs = |g: &dyn Fn(&Value) -> String| format!("{} vs {}", shown(a, g), shown(b, g));
+    match c.id {
+        "M1" => {
+            let u = |x: &Value| {
+                format!(
+                    "[{}, {}] N",
+                    num(f(&x["u1_range"][0])),
+                    num(f(&x["u1_range"][1]))
+                )
+            };
+            format!(
+                "{}; U₁ ∈ {}",
+                if c.pass {
+                    "both bounded"
+                } else {
+                    "not both bounded"
+                },
+                vs(&u)
+            )
+        }
+        "M2" => format!(
+            "RMS e on [8, 10] s, worst axis: {} rad",
+            vs(&|x| num(max_of(x)))
+        ),
+        "M3" => format!("{} within 10 % at 0.1 s", vs(&|x| format!("{x}/8"))),
+        "M4" => format!("mean normalised error {}", vs(&|x| num(f(x)))),
+        "M5" => format!(
+            "t90 {}; overshoot {}",
+            vs(&|x| join_nums(&x["t90"], " s")),
+            vs(&|x| pct(f(&x["overshoot"])))
+        ),
+        "M6" => vs(&|x| join_nums(x, " m")),
+        "M7" => {
+            let first = |x: &Value| x.get(0).cloned().unwrap_or(Value::Null);
+            let settle = |e: &Value| {
+                if e["settle"].is_null() {
+                    "never resettles".to_string()
+                } else {
+                    format!("settled in {} s", num(f(&e["settle"])))
+                }
+            };
+            let pm = shown(a, |x| {
+                let e = first(x);
+                format!("peak {} rad, {}", num(f(&e["peak"])), settle(&e))
+            });
+            let abc = shown(b, |x| settle(&first(x)));
+            format!("{pm} (ABC {abc}) — ideal actuators only")
+        }
+        "M8" => {
+            let g = |x: &Value| num(max_of(&x["f"]).max(f(&x["mass"])));
+            format!("max f(β̂) = {} (ABC {})", shown(a, g), shown(b, g))
+        }
+        "M9" => format!("RMS(ϱ̂_φ − ϱ_φ) {} (threshold {M9_MAX})", vs(&|x| num(f(x)))),
+        "M10" => {
+            let all_negative = max_of(&v["attitude"]) < 0.0 && f(&v["altitude"]) < 0.0;
+            format!(
+                "max relative V increase: attitude {}, altitude {}{}",
+                join_nums(&v["attitude"], ""),
+                num(f(&v["altitude"])),
+                if all_negative {
+                    " (all < 0: V decreases strictly)"
+                } else {
+                    ""
+                }
+            )
+        }
+        "M11" => format!("{} change at dt/2", pct(f(&v["max_relative_change"]))),
+        "M12" => {
+            let at = |k: &str| {
+                let s: Vec<String> = v
+                    .as_array()
+                    .into_iter()
+                    .flatten()
+                    .filter(|r| r[k]["bounded"].as_bool() == Some(true))
+                    .map(|r| short(f(&r["severity"])))
+                    .collect();
+                if s.is_empty() {
+                    "none".to_string()
+                } else {
+                    s.join(", ")
+                }
+            };
+            format!("bounded at s_r = {} vs {}", at(p), at("abc"))
+        }
+        "M13" => format!("max |e_x| {} m, |e_y| {} m", num(f(&v[0])), num(f(&v[1]))),
+        _ => v.to_string(),
+    }
+}
+
+/// The markdown claims table of the gated preset, as report.md prints it.
 pub fn gated_table(claims: &[Claim], meta: &Meta) -> String {
     let mut s = String::new();
     let (g, _) = split_claims(claims, meta.presets.get(1..).unwrap_or(&[]));
@@ -288,29 +463,62 @@ pub fn not_holding(study: &Study, claims: &[Claim], meta: &Meta) -> String {
     let presets: Vec<&str> = meta.presets.iter().map(String::as_str).collect();
 
     // M9.
-    let m9: Vec<String> = presets
-        .iter()
-        .filter_map(|p| claim(claims, "M9", p))
-        .flat_map(|c| {
-            let p = claim_preset(c).to_string();
-            let mut v = vec![format!("{p} {}", num(f(&c.value[&p])))];
-            if p == gated {
-                v.push(format!("abc {}", num(f(&c.value["abc"]))));
+    let mut m9 = Vec::new();
+    let (mut traced, mut not_traced, mut stopped) = (Vec::new(), Vec::new(), Vec::new());
+    for c in presets.iter().filter_map(|p| claim(claims, "M9", p)) {
+        let p = claim_preset(c).to_string();
+        let mut who = vec![p.clone()];
+        if p == gated {
+            who.push("abc".into());
+        }
+        for w in who {
+            let x = &c.value[&w];
+            if let Some(st) = x.as_str() {
+                m9.push(format!("{w} {st}"));
+                stopped.push(format!("`{w}`"));
+            } else {
+                m9.push(format!("{w} {}", num(f(x))));
+                if f(x) < M9_MAX {
+                    traced.push(format!("`{w}`"));
+                } else {
+                    not_traced.push(format!("`{w}`"));
+                }
             }
-            v
-        })
-        .collect();
+        }
+    }
+    let mut verdict_text = if traced.is_empty() && stopped.is_empty() {
+        "It does not hold for any variant measured here".to_string()
+    } else {
+        let mut parts = Vec::new();
+        if !not_traced.is_empty() {
+            parts.push(format!("It does not hold for {}", not_traced.join(", ")));
+        }
+        if !traced.is_empty() {
+            parts.push(format!("it holds for {}", traced.join(", ")));
+        }
+        if !stopped.is_empty() {
+            parts.push(format!(
+                "{} stopped before the window, so it cannot hold there",
+                stopped.join(", ")
+            ));
+        }
+        parts.join("; ")
+    };
+    verdict_text.push_str(". M9 is reported, not gated (spec §5, §2.2, §6.5).");
+    let tau = rho_time_constants(gated);
     let _ = writeln!(
         s,
         "### M9: the disturbances are not traced (Fig. 8)\n\n\
-         RMS(ϱ̂_φ − ϱ_φ) on [5, 10] s: {} (threshold < 0.3; ϱ̂ ≡ 0 would score 0.707). \
-         With the Table 2 gains the disturbance estimator's time constant is 2c₂/(γ_ϱ·I) ≈ 112 s \
-         (roll), 1171 s (pitch) and 66 s (yaw), against a disturbance period of 6.25 s, and the \
+         RMS(ϱ̂_φ − ϱ_φ) on [5, 10] s: {} (threshold < {M9_MAX}; ϱ̂ ≡ 0 would score 0.707). \
+         With the Table 2 gains the disturbance estimator's time constant is 2c₂/(γ_ϱ·I) ≈ {} s \
+         (roll), {} s (pitch) and {} s (yaw), against a disturbance period of 6.25 s, and the \
          recoil at 0.4 s leaves a lasting offset (ϱ̂_φ ≈ −0.2, visible in Fig. 8). Raising γ_ϱ \
          about 1000× exposes the bilinear β̂₁ϱ̂ ill-conditioning instead (ϱ̂ absorbs the recoil \
-         while β̂_φ1 → 0). This holds for every variant, so M9 is reported, not gated (spec §5, \
-         §2.2, §6.5).\n",
-        m9.join(", ")
+         while β̂_φ1 → 0). {verdict_text}\n",
+        m9.join(", "),
+        num(tau[0]),
+        num(tau[1]),
+        num(tau[2])
     );
 
     // M3/M5/M6 for presets whose DI is as printed.
@@ -352,28 +560,40 @@ pub fn not_holding(study: &Study, claims: &[Claim], meta: &Meta) -> String {
     let m7 = claim(claims, "M7", gated)
         .map(measurement)
         .unwrap_or_default();
+    let gated_completed = study
+        .runs
+        .get(&format!("S1/{gated}"))
+        .is_some_and(|r| r.outcome.status.is_ok());
     let _ = write!(
         s,
-        "### M7: \"successfully damped\" only with ideal actuators\n\n\
-         {m7}. The claim holds in S1, whose actuators are ideal: the peak commanded roll torque is \
-         {} N·m, against l·k·Ω_max² = {} N·m that the rotors can give (spec §4.3: the 10 ms \
-         pulse needs about 30 N·m). ",
-        peak_u2.map_or("n/a".into(), num),
-        num(u2_avail)
+        "### M7: \"successfully damped\" only with ideal actuators\n\n{m7}. "
     );
+    if gated_completed {
+        let _ = write!(
+            s,
+            "The claim holds in S1, whose actuators are ideal: the peak commanded roll torque is \
+             {} N·m, against l·k·Ω_max² = {} N·m that the rotors can give (spec §4.3: the 10 ms \
+             pulse needs about 30 N·m). ",
+            peak_u2.map_or("n/a".into(), num),
+            num(u2_avail)
+        );
+    } else {
+        let _ = write!(
+            s,
+            "The S1 run of `{gated}` stopped early, so M7 was not measured. "
+        );
+    }
     if let Some(r) = study.runs.get(&format!("S3-sr1/{gated}")) {
+        let m12 = claim(claims, "M12", gated).is_some_and(|c| c.pass);
         let _ = write!(
             s,
             "With rotor limits (S3) at full recoil severity `{gated}` ends with `{}`; at s_r = 0 and \
-             0.1 it stays bounded (M12). ",
-            r.outcome.status
+             0.1 it {} (M12). ",
+            r.outcome.status,
+            if m12 { "stays bounded" } else { "does not stay bounded" }
         );
     }
-    let _ = writeln!(
-        s,
-        "ABC's smaller peak comes with estimates that burst at the recoil (Figs. 5-7): it never \
-         settles back to 1e-3 rad within 1.6 s, and its estimates leave the convex set (M8).\n"
-    );
+    let _ = writeln!(s, "{}\n", abc_recoil(claims, gated));
 
     // GAS vs UUB.
     let _ = writeln!(
@@ -386,8 +606,12 @@ pub fn not_holding(study: &Study, claims: &[Claim], meta: &Meta) -> String {
          increases).\n"
     );
 
-    // Estimates do not stay converged.
-    if let Some(r) = study.runs.get(&format!("S1/{gated}")) {
+    // Estimates do not stay converged (measured on a completed run only).
+    if let Some(r) = study
+        .runs
+        .get(&format!("S1/{gated}"))
+        .filter(|r| r.outcome.status.is_ok())
+    {
         let m = &r.outcome.metrics;
         let stay = stay_converged(r.trace.as_ref());
         let _ = writeln!(
@@ -412,6 +636,101 @@ pub fn not_holding(study: &Study, claims: &[Claim], meta: &Meta) -> String {
         "Every resolution of the paper's errata, with the code that implements it and the option \
          that switches back to the printed form, is listed in `docs/errata.md` of the repository.\n"
     );
+    s
+}
+
+/// The sentence on ABC at the recoil, from its M7 and M8 values.
+fn abc_recoil(claims: &[Claim], gated: &str) -> String {
+    let m7 = claim(claims, "M7", gated).map(|c| &c.value["abc"]);
+    let m8 = claim(claims, "M8", gated).map(|c| &c.value["abc"]);
+    if let Some(st) = m7.and_then(Value::as_str) {
+        return format!("ABC {st}.");
+    }
+    let settle = m7
+        .and_then(|v| v.get(0))
+        .map(|e| {
+            if e["settle"].is_null() {
+                "it never settles back to 1e-3 rad within 1.6 s".to_string()
+            } else {
+                format!("it settles back to 1e-3 rad in {} s", num(f(&e["settle"])))
+            }
+        })
+        .unwrap_or_else(|| "it has no recoil event".into());
+    let outside = m8.is_some_and(|v| {
+        let fmax = v["f"].as_array().map_or(f64::NAN, |a| {
+            a.iter().map(f).fold(f64::NEG_INFINITY, f64::max)
+        });
+        fmax.max(f(&v["mass"])) > M8_MAX
+    });
+    format!(
+        "ABC's peak comes with estimates that burst at the recoil (Figs. 5-7): {settle}, and its \
+         estimates {} the convex set (M8).",
+        if outside { "leave" } else { "stay in" }
+    )
+}
+
+/// The disturbance estimators' time constants 2c₂/(γ_ϱ·I) [s] (roll, pitch, yaw) of `preset`
+/// on S1: with z_r ≈ 0 the estimate follows ϱ̂̇ ≈ −(γ_ϱ·I/(2c₂))·ϱ̃ (spec §2.2); NaN when the
+/// preset has no disturbance estimator.
+pub fn rho_time_constants(preset: &str) -> [f64; 3] {
+    let settings = pmabc_core::control::Preset::from_name(preset).and_then(|p| {
+        let b = pmabc_sim::scenario::builtin("S1")?;
+        let cfg = b.scenario().resolve().ok()?.with_preset(p);
+        match cfg.controller {
+            pmabc_sim::config::ControllerConfig::Pmabc(s) => Some(s),
+            _ => None,
+        }
+    });
+    let Some(s) = settings else {
+        return [f64::NAN; 3];
+    };
+    let tau = |g: &pmabc_core::control::settings::AttitudeGains, i: f64| {
+        if g.gamma_rho > 0.0 && i > 0.0 {
+            2.0 * g.c2 / (g.gamma_rho * i)
+        } else {
+            f64::NAN
+        }
+    };
+    [
+        tau(&s.roll, s.model.ix),
+        tau(&s.pitch, s.model.iy),
+        tau(&s.yaw, s.model.iz),
+    ]
+}
+
+/// The S4 section (spec §4.4, §7 `PlausibleK`): S1 with k = 1.4865e-5 and Ω_max = 908 rad/s,
+/// M3, M4 and the peak commanded roll torque of the gated preset and ABC; empty when the study
+/// did not fly S4 (`--quick`).
+pub fn s4_section(study: &Study, gated: &str) -> String {
+    let rows: Vec<(&str, &pmabc_sim::study::StudyRun)> = [gated, "abc"]
+        .into_iter()
+        .filter_map(|p| study.runs.get(&format!("S4/{p}")).map(|r| (p, r)))
+        .collect();
+    if rows.is_empty() {
+        return String::new();
+    }
+    let mut s = String::from(
+        "## S4: plausible rotor constant (report only)\n\n\
+         S1 with k = 1.4865e-5 and Ω_max = 908 rad/s (spec §4.4). k enters only through Ω_Φ and \
+         the rotor limits, and S4's actuators are ideal, so spec §7 expects the same conclusions \
+         as S1 (its prototype: `corrected` M3 7/8, M4 0.07; ABC M4 7.8, |U₂| up to 28 N·m).\n\n\
+         | Preset | Status | M3: parameters within tolerance at 0.1 s | M4: mean normalised error | max \\|U₂\\| [N·m] |\n\
+         |---|---|---:|---:|---:|\n",
+    );
+    for (p, r) in rows {
+        let m = &r.outcome.metrics;
+        let (m3, m4) = match pmabc_sim::claims::stopped(&r.outcome.status) {
+            Some(st) => (st.clone(), st),
+            None => (format!("{}/8", m.params_converged), num(m.param_error)),
+        };
+        let _ = writeln!(
+            s,
+            "| {p} | {} | {m3} | {m4} | {} |",
+            r.outcome.status.kind(),
+            num(m.bounded.max_abs_torque[0])
+        );
+    }
+    s.push('\n');
     s
 }
 
@@ -479,15 +798,25 @@ pub fn markdown(study: &Study, claims: &[Claim], meta: &Meta, figures: &[Saved])
     let _ = writeln!(s, "- Command: `{}`", meta.command);
     let _ = writeln!(
         s,
-        "- Integration: fixed-step RK4, dt = {} s{}; traces logged every 1 ms; peaks at full step \
-         resolution",
+        "- Integration: fixed-step RK4, dt = {} s{}; traces logged every {} steps ({} s); peaks at \
+         full step resolution",
         meta.dt,
         if meta.quick {
             " (`--quick`: the dt/2 run of M11 and the informational S3 s_r = 1 and S4 runs are skipped)"
         } else {
             ""
-        }
+        },
+        meta.log_every,
+        short(meta.log_every as f64 * meta.dt)
     );
+    if let Some(cdt) = meta.comparison_dt {
+        let _ = writeln!(
+            s,
+            "- dt and the presets above apply to the paper's study (S0-S4); the comparison beyond \
+             the paper flies S5 and S6 at their own dt = {} s with its fixed controllers",
+            short(cdt)
+        );
+    }
     let mut all = meta.presets.clone();
     all.push("abc".into());
     let _ = writeln!(
@@ -549,6 +878,8 @@ pub fn markdown(study: &Study, claims: &[Claim], meta: &Meta, figures: &[Saved])
     let _ = writeln!(s, "## Claims that do not hold, and why\n");
     s.push_str(&not_holding(study, claims, meta));
 
+    s.push_str(&s4_section(study, gated));
+
     let _ = writeln!(s, "## Runs\n");
     let _ = writeln!(s, "| Run | Status | Steps | Wall (s) |\n|---|---|---|---|");
     for (k, r) in &study.runs {
@@ -583,9 +914,11 @@ pub struct Written {
     pub claims_json: PathBuf,
     /// report.md.
     pub report_md: PathBuf,
+    /// readme_claims.md: [`readme_table`], for the README.
+    pub readme_claims_md: PathBuf,
 }
 
-/// Write `dir/claims.json` and `dir/report.md` (atomically); `extra` (markdown, e.g. the
+/// Write `dir/claims.json`, `dir/report.md` and `dir/readme_claims.md` (atomically); `extra` (markdown, e.g. the
 /// [`crate::beyond`] section) is appended to the report.
 pub fn write(
     dir: &Path,
@@ -602,9 +935,13 @@ pub fn write(
     let md = markdown(study, &cl, meta, figures) + extra;
     let report_md = dir.join("report.md");
     pmabc_sim::output::write_atomic(&report_md, md.as_bytes()).map_err(|e| e.to_string())?;
+    let readme_claims_md = dir.join("readme_claims.md");
+    pmabc_sim::output::write_atomic(&readme_claims_md, readme_table(&cl, meta).as_bytes())
+        .map_err(|e| e.to_string())?;
     Ok(Written {
         claims_json,
         report_md,
+        readme_claims_md,
     })
 }
 
@@ -619,6 +956,62 @@ mod tests {
         assert_eq!(num(0.11361), "0.114");
         assert_eq!(num(11.26), "11.3");
         assert_eq!(num(0.0), "0");
+    }
+
+    #[test]
+    fn s4_section_lists_the_measured_s4_runs_and_is_absent_without_them() {
+        use pmabc_sim::claims::Outcome;
+        use pmabc_sim::study::StudyRun;
+        let run = |converged: u32, err: f64, u2: f64| {
+            let mut metrics = pmabc_sim::metrics::RunMetrics {
+                params_converged: converged,
+                param_error: err,
+                ..Default::default()
+            };
+            metrics.bounded.max_abs_torque = [u2, 0.0, 0.0];
+            StudyRun {
+                scenario: "S4".into(),
+                preset: String::new(),
+                outcome: Outcome {
+                    status: pmabc_sim::runner::ExitStatus::Ok,
+                    metrics,
+                },
+                trace: None,
+                wall_s: 0.0,
+                steps: 0,
+            }
+        };
+        let mut study = Study {
+            runs: Default::default(),
+            claims: Vec::new(),
+            lyapunov: Default::default(),
+            lyapunov_status: (
+                pmabc_sim::runner::ExitStatus::Ok,
+                pmabc_sim::runner::ExitStatus::Ok,
+            ),
+        };
+        assert_eq!(s4_section(&study, "corrected"), "");
+        study
+            .runs
+            .insert("S4/corrected".into(), run(7, 0.0702, 29.5));
+        study.runs.insert("S4/abc".into(), run(1, 7.75, 48.6));
+        let s = s4_section(&study, "corrected");
+        assert!(
+            s.contains("| corrected | ok | 7/8 | 0.0702 | 29.5 |"),
+            "{s}"
+        );
+        assert!(s.contains("| abc | ok | 1/8 | 7.75 | 48.6 |"), "{s}");
+    }
+
+    #[test]
+    fn m9_time_constants_are_those_of_table_2() {
+        // Table 2: c₂ = 4.776 / 5.98 / 2.8 and γ_ϱ = 10 / 1.2 / 10 (roll / pitch / yaw), with
+        // Table 1's inertias; the report audit computed 2c₂/(γ_ϱ·I) by hand: 112.2, 1170.7 and
+        // 65.8 s (to the 0.1 s it printed).
+        let t = rho_time_constants("corrected");
+        for (got, want) in t.iter().zip([112.2, 1170.7, 65.8]) {
+            assert!((got - want).abs() < 0.06, "{t:?}");
+        }
     }
 
     #[test]
