@@ -104,6 +104,20 @@ def omega_phi_from_u1u4(veh: Vehicle, u1: float, u4: float) -> float:
     return 2.0 * (oa - ob)
 
 
+def rotor_limited(veh: Vehicle, u1: float, u2: float, u3: float, u4: float):
+    """spec §1.7 RotorLimited: inverse mixer (spec §1.3), Ωᵢ² clamped, forward mixer (2)."""
+    a, b2, b3, c = u1 / (4.0 * veh.k), u2 / (2.0 * veh.l * veh.k), u3 / (2.0 * veh.l * veh.k), \
+        u4 / (4.0 * veh.b)
+    lo, hi = veh.omega_min ** 2, veh.omega_max ** 2
+    w = [a + b3 - c, a - b2 + c, a - b3 - c, a + b2 + c]  # Ω₁² … Ω₄²
+    sat = any(x < lo or x > hi for x in w)
+    w = [min(max(x, lo), hi) for x in w]
+    return (veh.k * (w[0] + w[1] + w[2] + w[3]),
+            veh.l * veh.k * (w[3] - w[1]),
+            veh.l * veh.k * (w[0] - w[2]),
+            veh.b * (-w[0] + w[1] - w[2] + w[3]), sat)
+
+
 # ---------------------------------------------------------------------------------------------
 # References (spec §4.6) and disturbances (spec §4.2, §4.3)
 # ---------------------------------------------------------------------------------------------
@@ -144,6 +158,8 @@ class Scenario:
     payload_initial: float = 0.0
     # S2: position references on (spec §4.6 S2), psi_d = 0
     position: bool = False
+    # spec §1.7 actuator: "ideal" | "rotor_limited" (each Ωᵢ² clamped to [Ω_min², Ω_max²])
+    actuator: str = "ideal"
 
 
 def refs_s1(t: float):
@@ -233,6 +249,19 @@ class Switches:
     reproject: bool = True
     mass_bounds: tuple | None = (0.0, 2.0)
     pitch_gyro: str = "corrected"  # "corrected" | "paper" (E23)
+    # spec §6 practical variants (preset `practical`, spec §8):
+    sign: str = "oracle"  # "oracle" | "nominal"  (attitude SignSource, spec §2.3, §6.1)
+    prior_scale: float = 0.95  # β_nom = prior_scale·β_true (spec §7 column "prior 0.95", N5)
+    accel: str = "oracle"  # "oracle" | "dirty"  (AccelSource, spec §2.3, §6.3)
+    tau_f: float = 0.005  # [s] dirty-derivative time constant (spec §6.3)
+    eps: float = 0.1  # smooth-projection layer ε (spec §6.4)
+    mass_law: str = "gradient"  # "gradient" | "composite" (spec §6.2, MassLaw)
+    kappa: float = 1.0  # composite weight κ (spec §6.2)
+    tau_m: float = 0.05  # [s] composite-law filter time constant τ_m (spec §6.2)
+    # the mass interval [0, m_p,max] under the smooth projection: the component-wise box
+    # version of spec §6.4 (True), or the hard interval rule of the other presets (False)
+    mass_smooth: bool = False
+    freeze_on_saturation: bool = False  # spec §6.6 anti-windup (off in every preset)
 
 
 def preset(name: str) -> Switches:
@@ -248,6 +277,15 @@ def preset(name: str) -> Switches:
         return Switches(di="paper", mass_di="paper", mass_sign="estimate",
                         dist="paper_pitch_yaw", projection="standard", reproject=True,
                         mass_bounds=(0.0, 2.0), pitch_gyro="paper")
+    if name == "practical":
+        # spec §8 column `Practical` with N5: nominal-prior attitude DI sign (0.95), dirty
+        # derivative 5 ms, composite mass law (κ = 1, no mass DI), smooth projection ε = 0.1,
+        # re-projection, mass bounds [0, 2]; α̇, estimators, gyro sign as `corrected`.
+        return Switches(sign="nominal", accel="dirty", projection="smooth", mass_law="composite",
+                        mass_di="off", mass_smooth=True)
+    if name == "corrected_freeze":
+        # `corrected` with freeze_on_saturation (spec §6.6), for the rotor-limited case
+        return Switches(freeze_on_saturation=True)
     if name == "corrected_paper_projection":
         # `Corrected` with the projection rule as printed (N1)
         return Switches(projection="paper_literal")
@@ -311,6 +349,16 @@ def project_ball(bh, rate, beta_m, mode):
         active = (n2 - beta_m * beta_m) >= -BOUNDARY_TOL * beta_m * beta_m and dot > 0.0
     elif mode == "paper_literal":
         active = True  # β̂ᵀ∇f = 2‖β̂‖² > 0
+    elif mode[0] == "smooth":
+        # spec §6.4 (Lavretsky & Gibson 2011): f_ε = ((1+ε)‖θ‖² − θ_max²)/(ε θ_max²), the
+        # radial component scaled by f_ε on the layer θ_max/√(1+ε) ≤ ‖θ‖ ≤ θ_max; N2: f_ε
+        # clamped to ≤ 1 (beyond the outer sphere the standard rule).
+        eps = mode[1]
+        fe = ((1.0 + eps) * n2 - beta_m * beta_m) / (eps * beta_m * beta_m)
+        fe = min(fe, 1.0)
+        if fe > 0.0 and dot > 0.0:
+            return [r - dot / n2 * fe * b for b, r in zip(bh, rate)]
+        return rate
     else:
         raise ValueError(mode)
     if not active:
@@ -343,7 +391,8 @@ def adapt_channel(sw, gains, bh, truth, zr, yp, third_gyro, acc_err, rate_err, b
                 rates.append(g * zr * (yp[j] - s * d))
         else:
             raise ValueError(sw.di)
-    return project_ball(bh, rates, beta_m, sw.projection)
+    mode = ("smooth", sw.eps) if sw.projection == "smooth" else sw.projection
+    return project_ball(bh, rates, beta_m, mode)
 
 
 def dist_rates(sw, g_rho, g_chi, zr, q, truth1, bh1):
@@ -381,6 +430,24 @@ class ClosedLoop:
         self.bm_theta = rm * math.sqrt(sum(b * b for b in self.beta_theta))
         self.bm_psi = rm * math.sqrt(sum(b * b for b in self.beta_psi))
         self.nc = 18 if sc.position else 14
+        # spec §6.1: the DI sign reads a nominal prior instead of the truth
+        ps = sw.prior_scale
+        if sw.sign == "nominal":
+            self.sign_phi = [ps * b for b in self.beta_phi]
+            self.sign_theta = [ps * b for b in self.beta_theta]
+            self.sign_psi = [ps * b for b in self.beta_psi]
+        else:
+            self.sign_phi, self.sign_theta, self.sign_psi = (self.beta_phi, self.beta_theta,
+                                                             self.beta_psi)
+        # extra filter states, appended after the adaptive (and command-filter) states
+        self.dd = None
+        if sw.accel == "dirty":
+            self.dd = self.nc  # w_φ, w_θ, w_ψ of the dirty derivatives (spec §2.3, §6.3)
+            self.nc += 3
+        self.mf = None
+        if sw.mass_law == "composite":
+            self.mf = self.nc  # y_f = F[U₁Δ_z], w = F[ż] (spec §6.2)
+            self.nc += 2
         self.events = sorted((event_step(t, sc.dt), m) for t, m in sc.payload)
 
     def payload_at_step(self, k: int) -> float:
@@ -468,7 +535,13 @@ class ClosedLoop:
                                        [x8 * x12, self.gyro_sign * om * x8], c[RHO + 1],
                                        c[CHI + 1], q)
 
-        # 7. actuator: Ideal (spec §1.7)
+        # 7. actuator (spec §1.7): Ideal applies U; RotorLimited clamps each Ωᵢ² of the inverse
+        #    mixer (spec §1.3) to [Ω_min², Ω_max²] and recomputes U with the forward mixer (2);
+        #    Ω_Φ stays the value of step 5 (spec §2.10 step 7)
+        cmd = (u1, u2, u3, u4)
+        saturated = False
+        if sc.actuator == "rotor_limited":
+            u1, u2, u3, u4, saturated = rotor_limited(v, u1, u2, u3, u4)
         # 8. plant (spec §1.2)
         m = v.m_o + m_p
         rho = sc.dist_amp * math.sin(sc.dist_omega * t)  # (45)
@@ -487,14 +560,23 @@ class ClosedLoop:
         pd[10] = x12
         pd[11] = v.a5 * x8 * x10 + u4 / v.iz + rho
 
-        # 9.-10. adaptive derivatives with oracle accelerations (AccelSource::Oracle)
+        # 9. DI accelerations: Oracle = the plant's ẋ₈, ẋ₁₀, ẋ₁₂ of step 8; DirtyDerivative
+        #    (spec §2.3): â = (x_r − w)/τ_f, ẇ = (x_r − w)/τ_f, i.e. s/(τ_f s + 1) of the rate
+        if self.dd is None:
+            acc = (pd[7], pd[9], pd[11])
+        else:
+            tf = sw.tau_f
+            acc = tuple((xr - c[self.dd + i]) / tf for i, xr in enumerate((x8, x10, x12)))
+            for i in range(3):
+                cdot[self.dd + i] = acc[i]
+        # 10. adaptive derivatives
         third = True  # 3rd law printed with the leading minus (roll; pitch as printed)
-        r_phi = adapt_channel(sw, gn.roll, bphi, self.beta_phi, zr_phi, yp_phi, third,
-                              pd[7] - phi_r[2], x8 - phi_r[1], self.bm_phi)
-        r_th = adapt_channel(sw, gn.pitch, bth, self.beta_theta, zr_th, yp_th, third,
-                             pd[9] - th_r[2], x10 - th_r[1], self.bm_theta)
-        r_psi = adapt_channel(sw, gn.yaw, bpsi, self.beta_psi, zr_psi, yp_psi, False,
-                              pd[11] - psi_r[2], x12 - psi_r[1], self.bm_psi)
+        r_phi = adapt_channel(sw, gn.roll, bphi, self.sign_phi, zr_phi, yp_phi, third,
+                              acc[0] - phi_r[2], x8 - phi_r[1], self.bm_phi)
+        r_th = adapt_channel(sw, gn.pitch, bth, self.sign_theta, zr_th, yp_th, third,
+                             acc[1] - th_r[2], x10 - th_r[1], self.bm_theta)
+        r_psi = adapt_channel(sw, gn.yaw, bpsi, self.sign_psi, zr_psi, yp_psi, False,
+                              acc[2] - psi_r[2], x12 - psi_r[1], self.bm_psi)
         cdot[0:3] = r_phi
         cdot[3:6] = r_th
         cdot[6:8] = r_psi
@@ -521,13 +603,41 @@ class ClosedLoop:
             rz = -gn.gamma_z1 * z8 * (reg - s_z * dzi)
         else:
             raise ValueError(sw.mass_di)
+        if self.mf is not None:
+            # composite adaptation, spec §6.2 (Slotine & Li 1989), filter F = 1/(τ_m s + 1):
+            # y_f = F[U₁Δ_z], φ_f = F[z̈] + g = (ż − w)/τ_m + g with ẇ = (ż − w)/τ_m,
+            # ε = (m_o + m̂_p)φ_f − y_f with m̂_p = β̂_z2Δ_z (spec §2.8: m̂ = m_o + β̂_z2Δ_z),
+            # β̂̇_z2 = γ_z1[−z₈(g + α̇₄) − κφ_f ε] + the DI term (off in `practical`)
+            tm = sw.tau_m
+            yf, wz = c[self.mf], c[self.mf + 1]
+            phi_f = (x6 - wz) / tm + v.g
+            eps_pred = (v.m_o + bz * dz) * phi_f - yf
+            rz -= gn.gamma_z1 * sw.kappa * phi_f * eps_pred
+            cdot[self.mf] = (u1 * dz - yf) / tm
+            cdot[self.mf + 1] = (x6 - wz) / tm
         if sw.mass_bounds is not None:
             lo, hi = sw.mass_bounds
-            if (bz >= hi and rz > 0.0) or (bz <= lo and rz < 0.0):
+            if sw.projection == "smooth" and sw.mass_smooth:
+                # spec §6.4 "a box version applies component-wise": f_ε of the normalised
+                # coordinate s = (β̂ − c)/w (c the centre, w the half-width, θ_max = 1), the
+                # outward rate scaled by 1 − f_ε; f_ε ≤ 1 (N2). See README, disagreement 4.
+                cc, ww = 0.5 * (lo + hi), 0.5 * (hi - lo)
+                ss = (bz - cc) / ww
+                fe = min(((1.0 + sw.eps) * ss * ss - 1.0) / sw.eps, 1.0)
+                if fe > 0.0 and ss * rz > 0.0:
+                    rz = rz - fe * rz
+            elif (bz >= hi and rz > 0.0) or (bz <= lo and rz < 0.0):
                 rz = 0.0
         cdot[BZ] = rz
 
+        if saturated and sw.freeze_on_saturation:
+            # spec §6.6: adaptation frozen (every β̂, ϱ̂, χ̂ and the mass estimate) while any
+            # rotor saturates, decided at each RK stage; the filters keep running
+            for i in range(BZ + 1):
+                cdot[i] = 0.0
         if out is not None:
+            out.update(u1_applied=u1, u2_applied=u2, u3_applied=u3, u4_applied=u4)
+            u1, u2, u3, u4 = cmd
             out.update(u1=u1, u2=u2, u3=u3, u4=u4, omega_phi=om, d_phi=d_phi, d_theta=d_th,
                        z_d=zd, phi_d=phi_r[0], theta_d=th_r[0], psi_d=psi_r[0])
         return pd + cdot
@@ -547,7 +657,12 @@ class ClosedLoop:
         return x
 
     def initial_state(self):
-        return [0.0] * (NPLANT + self.nc)
+        x = [0.0] * (NPLANT + self.nc)
+        # dirty-derivative states start at the initial rates (0: â(0) = 0); N4: the composite
+        # law's y_f starts in steady hover, y_f(0) = (m_o + m_p(0))·g; w(0) = ż(0) = 0
+        if self.mf is not None:
+            x[NPLANT + self.mf] = (self.veh.m_o + self.sc.payload_initial) * self.veh.g
+        return x
 
     def run(self):
         """Fixed-step classical RK4 (spec §4.7); log every log_every steps."""
@@ -588,6 +703,7 @@ class ClosedLoop:
         row = {"t": t}
         row.update(zip(names, p))
         row.update({k: out[k] for k in ("u1", "u2", "u3", "u4", "omega_phi")})
+        row.update({f"u{i}_applied": out[f"u{i}_applied"] for i in range(1, 5)})
         row.update({k + "_ref": out[k + "_d"] for k in ("z", "phi", "theta", "psi")})
         est = ["beta_phi1", "beta_phi2", "beta_phi3", "beta_theta1", "beta_theta2",
                "beta_theta3", "beta_psi1", "beta_psi2", "rho_phi", "rho_theta", "rho_psi",
@@ -607,6 +723,10 @@ CASES = {
     "s1_faithful": (SHORT, "faithful"),
     "s2_corrected": (dict(duration=2.5, position=True, log_every=100), "corrected"),
     "s1_corrected_10s": (dict(duration=10.0, log_every=500), "corrected"),
+    "s1_practical": (SHORT, "practical"),
+    "s3_corrected": (dict(SHORT, actuator="rotor_limited", recoil_severity=0.1), "corrected"),
+    "s3_freeze": (dict(SHORT, actuator="rotor_limited", recoil_severity=0.1),
+                  "corrected_freeze"),
 }
 
 # Extra comparison cases (not golden): N1's printed projection rule, which is ill-posed under
@@ -615,6 +735,9 @@ EXTRA = {
     "s1_corrected_paper_projection": (dict(SHORT, log_every=10), "corrected_paper_projection"),
     "s1_abc_10s": (dict(duration=10.0, log_every=10), "abc"),
     "s1_faithful_10s": (dict(duration=10.0, log_every=10), "faithful"),
+    "s1_practical_10s": (dict(duration=10.0, log_every=10), "practical"),
+    "s3_corrected_10s": (dict(duration=10.0, log_every=10, actuator="rotor_limited",
+                              recoil_severity=0.1), "corrected"),
 }
 
 # Columns written to a golden file (names as in pmabc's timeseries.csv).
@@ -625,6 +748,13 @@ GOLDEN_COLUMNS = [
     "beta_theta3_hat", "beta_psi1_hat", "beta_psi2_hat", "rho_phi_hat", "rho_theta_hat",
     "rho_psi_hat", "chi_phi_hat", "chi_theta_hat", "beta_z2_hat", "m_p",
 ]
+
+
+def golden_columns(sc: Scenario):
+    """GOLDEN_COLUMNS, and with rotor limits the applied U after the allocation (spec §1.7)."""
+    if sc.actuator == "rotor_limited":
+        return GOLDEN_COLUMNS + [f"u{i}_applied" for i in range(1, 5)]
+    return GOLDEN_COLUMNS
 
 
 def write_csv(path, rows, columns=None, comment=None, scale=None):
@@ -654,6 +784,10 @@ def main(argv=None):
     ap.add_argument("--log-every", type=int, help="log interval [steps] (default: the case's)")
     ap.add_argument("--golden", action="store_true", help="write only GOLDEN_COLUMNS")
     ap.add_argument("--out", required=True, help="CSV output")
+    ap.add_argument("--duration-override", type=float, dest="dur", help="shorter run [s]")
+    ap.add_argument("--set", action="append", default=[],
+                    help="override a Switches field, e.g. --set projection=standard "
+                         "(experiments only)")
     a = ap.parse_args(argv)
     if a.case:
         kw, pre = (CASES | EXTRA)[a.case]
@@ -664,8 +798,19 @@ def main(argv=None):
         pre = a.preset
     if a.log_every:
         sc.log_every = a.log_every
+    if a.dur:
+        sc.duration = a.dur
+    sw = preset(pre)
+    for kv in a.set:
+        k, val = kv.split("=", 1)
+        old = getattr(sw, k)
+        if isinstance(old, bool):
+            val = val.lower() in ("1", "true", "yes")
+        elif isinstance(old, (int, float)):
+            val = type(old)(val)
+        setattr(sw, k, val)
     if not a.golden:
-        write_csv(a.out, ClosedLoop(sc, preset(pre)).run())
+        write_csv(a.out, ClosedLoop(sc, sw).run())
         return
     # Golden file: every log_every-th step, plus the scale line "#max,…" = max|column| over
     # the whole run on the 1 ms grid, the scale of the agreement test (a coarse row grid alone
@@ -673,7 +818,7 @@ def main(argv=None):
     every = sc.log_every
     sc.log_every = 10
     fine = ClosedLoop(sc, preset(pre)).run()
-    scale = {c: max(abs(r[c]) for r in fine) for c in GOLDEN_COLUMNS}
+    scale = {c: max(abs(r[c]) for r in fine) for c in golden_columns(sc)}
     rows = [r for i, r in enumerate(fine) if (i * 10) % every == 0]
     comment = [
         f"golden data of case {a.case or 'custom'} (preset {pre}), written by "
@@ -683,7 +828,7 @@ def main(argv=None):
         f"duration {sc.duration} s, dt {sc.dt} s, a row every {every} steps; the #max line: "
         "max|column| on the 1 ms grid",
     ]
-    write_csv(a.out, rows, GOLDEN_COLUMNS, comment, scale)
+    write_csv(a.out, rows, golden_columns(sc), comment, scale)
 
 if __name__ == "__main__":
     main()
