@@ -817,7 +817,7 @@ def main(argv=None):
     # misses the peaks of short transients and would understate the scale).
     every = sc.log_every
     sc.log_every = 10
-    fine = ClosedLoop(sc, preset(pre)).run()
+    fine = ClosedLoop(sc, sw).run()
     scale = {c: max(abs(r[c]) for r in fine) for c in golden_columns(sc)}
     rows = [r for i, r in enumerate(fine) if (i * 10) % every == 0]
     comment = [

@@ -10,7 +10,12 @@
 //!
 //! Cases: S1 under `corrected`, `abc` and `faithful` for 0.6 s with the payload picked up at
 //! 0.2 s and dropped at 0.5 s (so the pickup, the recoil at 0.4 s and the drop are all inside);
-//! S2 (the position loop) for 2.5 s; S1 under `corrected` for the full 10 s.
+//! S2 (the position loop) for 2.5 s; S1 under `corrected` for the full 10 s; the same 0.6 s S1
+//! under `practical` (nominal-prior DI sign, dirty-derivative accelerations, composite mass
+//! law, smooth projection; spec §6.1-§6.4); and S3 (rotor-limited actuators, recoil severity
+//! 0.1, spec §1.7) under `corrected` for 0.6 s, where the rotors saturate in the first 7 ms and
+//! in the recoil, with the applied U after the allocation compared as well, once as is and once
+//! with the adaptation frozen while saturated (spec §6.6).
 //!
 //! Tolerance, from measured round-off growth (not from this crate's output):
 //!
@@ -28,6 +33,19 @@
 //!   the 0.6 s case (the recoil transient amplifies it): a changed sign or gain fails by orders
 //!   of magnitude. (Checked: flipping the sign of the a₄Ω_Φx₈ term of θ̈ in the plant fails
 //!   every case by 8e-3 to 1.5; c_φ2 = 4.78 instead of 4.776 fails every case by 8e-4 to 1.8.)
+//! * The same two measurements for the cases added later (0.6 s each): pmabc vs the reference
+//!   2.7e-13 (`s1_practical`, β̂_φ3), 6.7e-14 (`s3_corrected`, β̂_ψ1) and 4.6e-13
+//!   (`s3_freeze`, β̂_ψ2); the reference against itself 1.1e-11, 4.2e-12 and 2.7e-12. The rotor
+//!   clamp is continuous in U (a min/max of each Ωᵢ²), the smooth projection is Lipschitz, the
+//!   filter states of the dirty derivative and the composite law are linear, and the freeze
+//!   switches at instants decided far above round-off, so none of them amplifies round-off
+//!   more than the other cases do. These cases use TOL_NEW = 1e-9, 94× their worst intrinsic
+//!   drift: the mass interval under the smooth projection read as the hard interval rule
+//!   instead of the component-wise smooth operator (spec §6.4; tools/reference/README.md,
+//!   disagreement 4) moves β̂_z2 by 4.2e-9 of its scale, which 1e-8 would not detect. A 0.1 %
+//!   change of τ_f or of the prior (0.951) moves `s1_practical` by 1.8 of β̂_φ2's scale, of κ
+//!   by 3.2e-4, of ε by 9.7e-4, of τ_m by 9.6e-3; of Ω_max or l moves `s3_*` by 1.4 to 2.2;
+//!   toggling the freeze by 1.2 (`s3_corrected`) and 46 (`s3_freeze`).
 
 use pmabc_sim::log::CsvLog;
 use pmabc_sim::runner::{run, Observer};
@@ -36,6 +54,10 @@ use std::path::PathBuf;
 
 /// Agreement required, as a fraction of the column's largest |value| (the golden `#max` line).
 const TOL: f64 = 1e-8;
+
+/// The same for the `practical` and rotor-limited cases (see the module docs: 94× their worst
+/// intrinsic drift, and tight enough to see the reading of the smooth mass interval).
+const TOL_NEW: f64 = 1e-9;
 
 /// A CSV table: header and rows (as text; parsed per compared column), and for a golden
 /// file the scale of each column after `t`.
@@ -115,7 +137,7 @@ fn simulate(case: &str) -> Table {
 
 /// Compare every golden column of `want` with `got`: the worst |Δ|/scale (and where), and
 /// the first failures beyond [`TOL`].
-fn compare(case: &str, want: &Table, got: &Table) -> ((f64, String), Vec<String>) {
+fn compare(case: &str, want: &Table, got: &Table, tol: f64) -> ((f64, String), Vec<String>) {
     assert_eq!(
         got.rows.len(),
         want.rows.len(),
@@ -145,7 +167,7 @@ fn compare(case: &str, want: &Table, got: &Table) -> ((f64, String), Vec<String>
             if ratio > worst.0 || ratio.is_nan() {
                 worst = (ratio, format!("{name} at t = {t}"));
             }
-            if (ratio > TOL || ratio.is_nan()) && failures.len() < 12 {
+            if (ratio > tol || ratio.is_nan()) && failures.len() < 12 {
                 failures.push(format!(
                     "  {name} at t = {t}: pmabc {a:e}, reference {b:e}, |Δ|/max|col| = {ratio:.3e}"
                 ));
@@ -161,18 +183,23 @@ fn golden(case: &str) -> Table {
     Table::parse(&text)
 }
 
-/// Run the case and require agreement with its golden file.
+/// Run the case and require agreement with its golden file to [`TOL`].
 fn check(case: &str) {
+    check_tol(case, TOL);
+}
+
+/// Run the case and require agreement with its golden file to `tol`·max|column|.
+fn check_tol(case: &str, tol: f64) {
     let want = golden(case);
     let got = simulate(case);
-    let (worst, failures) = compare(case, &want, &got);
+    let (worst, failures) = compare(case, &want, &got, tol);
     eprintln!(
         "{case}: worst |Δ|/max|column| = {:.3e} ({})",
         worst.0, worst.1
     );
     assert!(
         failures.is_empty(),
-        "{case}: disagreement with the independent reference beyond {TOL:e}·max|column| \
+        "{case}: disagreement with the independent reference beyond {tol:e}·max|column| \
          (worst {:.3e}, {}):\n{}",
         worst.0,
         worst.1,
@@ -206,12 +233,27 @@ fn s1_corrected_full_length_matches_the_reference() {
 }
 
 #[test]
+fn s1_practical_matches_the_reference() {
+    check_tol("s1_practical", TOL_NEW);
+}
+
+#[test]
+fn s3_rotor_limited_matches_the_reference() {
+    check_tol("s3_corrected", TOL_NEW);
+}
+
+#[test]
+fn s3_freeze_on_saturation_matches_the_reference() {
+    check_tol("s3_freeze", TOL_NEW);
+}
+
+#[test]
 fn the_comparison_detects_a_wrong_value() {
     // The check itself, without a simulation: the golden table against itself passes; against
     // a copy with one value of β̂_φ2 moved by 1e-6 of that column's scale (100× TOL) it fails,
     // naming that column and time.
     let want = golden("s1_corrected");
-    let (worst, failures) = compare("self", &want, &want);
+    let (worst, failures) = compare("self", &want, &want, TOL);
     assert_eq!(worst.0, 0.0);
     assert!(failures.is_empty());
     let col = want
@@ -227,7 +269,7 @@ fn the_comparison_detects_a_wrong_value() {
     };
     let v: f64 = bad.rows[90][col].parse().unwrap();
     bad.rows[90][col] = format!("{:e}", v + 1e-6 * scale);
-    let (worst, failures) = compare("perturbed", &want, &bad);
+    let (worst, failures) = compare("perturbed", &want, &bad, TOL);
     assert_eq!(failures.len(), 1, "{failures:?}");
     assert!(
         failures[0].contains("beta_phi2_hat at t = 0.45"),
