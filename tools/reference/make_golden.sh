@@ -16,7 +16,7 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 py="$venv/bin/python"
 gold="$root/crates/pmabc-sim/tests/golden"
-cases="s1_corrected s1_abc s1_faithful s2_corrected s1_corrected_10s s1_practical s3_corrected s3_freeze"
+cases="s1_corrected s1_abc s1_faithful s2_corrected s1_corrected_10s s1_practical s3_corrected s3_freeze s3_thrust_priority"
 for c in $cases; do
     echo "reference: $c"
     "$py" "$here/pmabc_ref.py" --case "$c" --golden --out "$gold/$c.csv"

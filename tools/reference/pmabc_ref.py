@@ -104,6 +104,45 @@ def omega_phi_from_u1u4(veh: Vehicle, u1: float, u4: float) -> float:
     return 2.0 * (oa - ob)
 
 
+def _lam_max(base, dirs, lo, hi):
+    """Largest λ ∈ [0, 1] with lo ≤ baseᵢ + λ·dirᵢ ≤ hi for every i, or None if no λ in
+    [0, 1] is feasible (each constraint is linear in λ, so the feasible λ form an interval)."""
+    lam_lo, lam_hi = 0.0, 1.0
+    for b, d in zip(base, dirs):
+        if d > 0.0:
+            lam_hi = min(lam_hi, (hi - b) / d)
+            lam_lo = max(lam_lo, (lo - b) / d)
+        elif d < 0.0:
+            lam_hi = min(lam_hi, (lo - b) / d)
+            lam_lo = max(lam_lo, (hi - b) / d)
+        elif b < lo or b > hi:
+            return None
+    if lam_lo > lam_hi:
+        return None
+    return lam_hi
+
+
+def thrust_priority(veh: Vehicle, u1: float, u2: float, u3: float, u4: float):
+    """spec §6.6 thrust-priority allocation with N15: keep U₁ (clamped to [4kΩ_min², 4kΩ_max²]
+    only if infeasible alone), scale U₄ by the largest feasible λ₄ ∈ [0, 1]; if U₄ = 0 is still
+    infeasible, λ₄ = 0 and (U₂, U₃) are scaled by the largest feasible common λ ∈ [0, 1].
+    Returns the applied (U₁, …, U₄) and whether anything was changed."""
+    lo, hi = veh.omega_min ** 2, veh.omega_max ** 2
+    a = min(max(u1 / (4.0 * veh.k), lo), hi)
+    u1a = 4.0 * veh.k * a
+    p2, p3, c = u2 / (2.0 * veh.l * veh.k), u3 / (2.0 * veh.l * veh.k), u4 / (4.0 * veh.b)
+    base = [a + p3, a - p2, a - p3, a + p2]  # Ω₁² … Ω₄² without U₄
+    dirs4 = [-c, c, -c, c]
+    lam4 = _lam_max(base, dirs4, lo, hi)
+    lam = 1.0
+    if lam4 is None:
+        lam4 = 0.0
+        lam = _lam_max([a] * 4, [p3, -p2, -p3, p2], lo, hi)
+        lam = 0.0 if lam is None else lam
+    changed = u1a != u1 or lam4 != 1.0 or lam != 1.0
+    return u1a, lam * u2, lam * u3, lam4 * u4, changed
+
+
 def rotor_limited(veh: Vehicle, u1: float, u2: float, u3: float, u4: float):
     """spec §1.7 RotorLimited: inverse mixer (spec §1.3), Ωᵢ² clamped, forward mixer (2)."""
     a, b2, b3, c = u1 / (4.0 * veh.k), u2 / (2.0 * veh.l * veh.k), u3 / (2.0 * veh.l * veh.k), \
@@ -160,6 +199,7 @@ class Scenario:
     position: bool = False
     # spec §1.7 actuator: "ideal" | "rotor_limited" (each Ωᵢ² clamped to [Ω_min², Ω_max²])
     actuator: str = "ideal"
+    allocation: str = "clamp"  # "clamp" | "thrust_priority" (spec §6.6, N15)
 
 
 def refs_s1(t: float):
@@ -541,7 +581,10 @@ class ClosedLoop:
         cmd = (u1, u2, u3, u4)
         saturated = False
         if sc.actuator == "rotor_limited":
-            u1, u2, u3, u4, saturated = rotor_limited(v, u1, u2, u3, u4)
+            if sc.allocation == "thrust_priority":
+                u1, u2, u3, u4, saturated = thrust_priority(v, u1, u2, u3, u4)
+            else:
+                u1, u2, u3, u4, saturated = rotor_limited(v, u1, u2, u3, u4)
         # 8. plant (spec §1.2)
         m = v.m_o + m_p
         rho = sc.dist_amp * math.sin(sc.dist_omega * t)  # (45)
@@ -727,6 +770,8 @@ CASES = {
     "s3_corrected": (dict(SHORT, actuator="rotor_limited", recoil_severity=0.1), "corrected"),
     "s3_freeze": (dict(SHORT, actuator="rotor_limited", recoil_severity=0.1),
                   "corrected_freeze"),
+    "s3_thrust_priority": (dict(SHORT, actuator="rotor_limited", allocation="thrust_priority",
+                                recoil_severity=0.1), "corrected"),
 }
 
 # Extra comparison cases (not golden): N1's printed projection rule, which is ill-posed under
@@ -738,6 +783,9 @@ EXTRA = {
     "s1_practical_10s": (dict(duration=10.0, log_every=10), "practical"),
     "s3_corrected_10s": (dict(duration=10.0, log_every=10, actuator="rotor_limited",
                               recoil_severity=0.1), "corrected"),
+    "s3_thrust_priority_10s": (dict(duration=10.0, log_every=10, actuator="rotor_limited",
+                                    allocation="thrust_priority", recoil_severity=0.1),
+                               "corrected"),
 }
 
 # Columns written to a golden file (names as in pmabc's timeseries.csv).

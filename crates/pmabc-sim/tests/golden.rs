@@ -15,7 +15,8 @@
 //! law, smooth projection; spec §6.1-§6.4); and S3 (rotor-limited actuators, recoil severity
 //! 0.1, spec §1.7) under `corrected` for 0.6 s, where the rotors saturate in the first 7 ms and
 //! in the recoil, with the applied U after the allocation compared as well, once as is and once
-//! with the adaptation frozen while saturated (spec §6.6).
+//! with the adaptation frozen while saturated and once with the thrust-priority allocation
+//! (spec §6.6, docs/errata.md N15).
 //!
 //! Tolerance, from measured round-off growth (not from this crate's output):
 //!
@@ -34,18 +35,21 @@
 //!   of magnitude. (Checked: flipping the sign of the a₄Ω_Φx₈ term of θ̈ in the plant fails
 //!   every case by 8e-3 to 1.5; c_φ2 = 4.78 instead of 4.776 fails every case by 8e-4 to 1.8.)
 //! * The same two measurements for the cases added later (0.6 s each): pmabc vs the reference
-//!   2.7e-13 (`s1_practical`, β̂_φ3), 6.7e-14 (`s3_corrected`, β̂_ψ1) and 4.6e-13
-//!   (`s3_freeze`, β̂_ψ2); the reference against itself 1.1e-11, 4.2e-12 and 2.7e-12. The rotor
-//!   clamp is continuous in U (a min/max of each Ωᵢ²), the smooth projection is Lipschitz, the
-//!   filter states of the dirty derivative and the composite law are linear, and the freeze
-//!   switches at instants decided far above round-off, so none of them amplifies round-off
-//!   more than the other cases do. These cases use TOL_NEW = 1e-9, 94× their worst intrinsic
+//!   2.7e-13 (`s1_practical`, β̂_φ3), 6.7e-14 (`s3_corrected`, β̂_ψ1), 4.6e-13
+//!   (`s3_freeze`, β̂_ψ2) and 1.1e-12 (`s3_thrust_priority`, β̂_θ2); the reference against
+//!   itself 1.1e-11, 4.2e-12, 2.7e-12 and 1.4e-11. The rotor clamp is continuous in U (a
+//!   min/max of each Ωᵢ²), the smooth projection is Lipschitz, the filter states of the dirty
+//!   derivative and the composite law are linear, and the freeze and the allocation's switches
+//!   happen at instants decided far above round-off, so none of them amplifies round-off more
+//!   than the other cases do. These cases use TOL_NEW = 1e-9, 72× their worst intrinsic
 //!   drift: the mass interval under the smooth projection read as the hard interval rule
 //!   instead of the component-wise smooth operator (spec §6.4; tools/reference/README.md,
 //!   disagreement 4) moves β̂_z2 by 4.2e-9 of its scale, which 1e-8 would not detect. A 0.1 %
 //!   change of τ_f or of the prior (0.951) moves `s1_practical` by 1.8 of β̂_φ2's scale, of κ
-//!   by 3.2e-4, of ε by 9.7e-4, of τ_m by 9.6e-3; of Ω_max or l moves `s3_*` by 1.4 to 2.2;
-//!   toggling the freeze by 1.2 (`s3_corrected`) and 46 (`s3_freeze`).
+//!   by 3.2e-4, of ε by 9.7e-4, of τ_m by 9.6e-3; of Ω_max or l moves `s3_*` by 0.52 to 4.0;
+//!   toggling the freeze by 1.2 (`s3_corrected`), 46 (`s3_freeze`) and 9.2
+//!   (`s3_thrust_priority`); the allocation read as "λ₄ only if λ₄ = 0 is feasible" (README,
+//!   disagreement 6) by 2.1.
 
 use pmabc_sim::log::CsvLog;
 use pmabc_sim::runner::{run, Observer};
@@ -55,7 +59,7 @@ use std::path::PathBuf;
 /// Agreement required, as a fraction of the column's largest |value| (the golden `#max` line).
 const TOL: f64 = 1e-8;
 
-/// The same for the `practical` and rotor-limited cases (see the module docs: 94× their worst
+/// The same for the `practical` and rotor-limited cases (see the module docs: 72× their worst
 /// intrinsic drift, and tight enough to see the reading of the smooth mass interval).
 const TOL_NEW: f64 = 1e-9;
 
@@ -245,6 +249,11 @@ fn s3_rotor_limited_matches_the_reference() {
 #[test]
 fn s3_freeze_on_saturation_matches_the_reference() {
     check_tol("s3_freeze", TOL_NEW);
+}
+
+#[test]
+fn s3_thrust_priority_allocation_matches_the_reference() {
+    check_tol("s3_thrust_priority", TOL_NEW);
 }
 
 #[test]
