@@ -783,6 +783,7 @@ EXTRA = {
     "s1_practical_10s": (dict(duration=10.0, log_every=10), "practical"),
     "s3_corrected_10s": (dict(duration=10.0, log_every=10, actuator="rotor_limited",
                               recoil_severity=0.1), "corrected"),
+    "s2_practical": (dict(duration=2.5, position=True, log_every=10), "practical"),
     "s3_thrust_priority_10s": (dict(duration=10.0, log_every=10, actuator="rotor_limited",
                                     allocation="thrust_priority", recoil_severity=0.1),
                                "corrected"),
