@@ -707,8 +707,17 @@ class ClosedLoop:
             x[NPLANT + self.mf] = (self.veh.m_o + self.sc.payload_initial) * self.veh.g
         return x
 
-    def run(self):
-        """Fixed-step classical RK4 (spec §4.7); log every log_every steps."""
+    @staticmethod
+    def rk4_combine(a, b1, b2, b3, b4, dt):
+        """The classical RK4 update x + dt/6·(k1 + 2k2 + 2k3 + k4) of one component."""
+        return a + dt / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+
+    def run(self, combine=None):
+        """Fixed-step classical RK4 (spec §4.7); log every log_every steps.
+
+        `combine(a, k1, k2, k3, k4, dt)` forms each component's update (default
+        `rk4_combine`); roundoff.py passes a re-associated form of the same sum."""
+        combine = combine or self.rk4_combine
         sc = self.sc
         dt = sc.dt
         n = int(round(sc.duration / dt))
@@ -730,8 +739,7 @@ class ClosedLoop:
             k3 = self.rhs(t + 0.5 * dt, xb, m_p)
             xc = [a + dt * b for a, b in zip(x, k3)]
             k4 = self.rhs(t + dt, xc, m_p)
-            x = [a + dt / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-                 for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
+            x = [combine(a, b1, b2, b3, b4, dt) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
             x = self.after_step(x)
             if not all(math.isfinite(v) for v in x):
                 print(f"non-finite state at t = {t + dt}", file=sys.stderr)

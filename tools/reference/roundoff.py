@@ -7,7 +7,6 @@ which changes every step's result by ~1 ulp, and print how far the two runs drif
 
     tools/reference/.venv/bin/python tools/reference/roundoff.py s1_corrected_10s
 """
-import math
 import sys
 
 import numpy as np
@@ -15,38 +14,17 @@ import numpy as np
 import pmabc_ref as R
 
 
-def run_reassociated(cl):
-    sc = cl.sc
-    dt = sc.dt
-    n = int(round(sc.duration / dt))
-    x = cl.initial_state()
-    rows = []
-    for k in range(n + 1):
-        t = k * dt
-        m_p = cl.payload_at_step(k)
-        if k % sc.log_every == 0:
-            out = {}
-            cl.rhs(t, x, m_p, out)
-            rows.append(cl.log_row(t, x, m_p, out))
-        if k == n:
-            break
-        k1 = cl.rhs(t, x, m_p)
-        k2 = cl.rhs(t + 0.5 * dt, [a + 0.5 * dt * b for a, b in zip(x, k1)], m_p)
-        k3 = cl.rhs(t + 0.5 * dt, [a + 0.5 * dt * b for a, b in zip(x, k2)], m_p)
-        k4 = cl.rhs(t + dt, [a + dt * b for a, b in zip(x, k3)], m_p)
-        x = [a + (dt / 6.0) * b1 + (dt / 3.0) * b2 + (dt / 3.0) * b3 + (dt / 6.0) * b4
-             for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
-        x = cl.after_step(x)
-        if not all(math.isfinite(v) for v in x):
-            break
-    return rows
+def reassociated(a, b1, b2, b3, b4, dt):
+    """The RK4 update with its sum re-associated: the same value in exact arithmetic, about
+    one ulp apart in floating point."""
+    return a + (dt / 6.0) * b1 + (dt / 3.0) * b2 + (dt / 3.0) * b3 + (dt / 6.0) * b4
 
 
 def main(case, log_every=10):
     kw, pre = (R.CASES | R.EXTRA)[case]
     kw = dict(kw, log_every=int(log_every))
     a = R.ClosedLoop(R.Scenario(**kw), R.preset(pre)).run()
-    b = run_reassociated(R.ClosedLoop(R.Scenario(**kw), R.preset(pre)))
+    b = R.ClosedLoop(R.Scenario(**kw), R.preset(pre)).run(combine=reassociated)
     n = min(len(a), len(b))
     t = np.array([r["t"] for r in a[:n]])
     groups = {
