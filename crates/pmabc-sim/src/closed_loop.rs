@@ -127,6 +127,7 @@ struct SimProbe<'a> {
 }
 
 impl Probe for SimProbe<'_> {
+    #[inline(always)]
     fn respond(&mut self, cmd: &Command) -> PlantResponse {
         let cmd = self.held.as_ref().unwrap_or(cmd);
         // Ω_Φ by the rule of spec §1.5 gap 4 ([C] `FromU1U4`), from the vehicle's own rotors

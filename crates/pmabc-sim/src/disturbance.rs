@@ -8,7 +8,7 @@ use std::f64::consts::PI;
 impl Sinusoid {
     /// Eq. (45): ϱᵢ(t) = aᵢ·sin(ωt + phase) [rad/s²].
     pub fn eval(&self, t: f64) -> [f64; 3] {
-        let s = (self.omega * t + self.phase).sin();
+        let s = libm::sin(self.omega * t + self.phase);
         [
             self.amplitude[0] * s,
             self.amplitude[1] * s,
@@ -25,7 +25,7 @@ impl Recoil {
         if tau < 0.0 || tau > self.width {
             0.0
         } else {
-            PI / (2.0 * self.width) * (PI * tau / self.width).sin()
+            PI / (2.0 * self.width) * libm::sin(PI * tau / self.width)
         }
     }
 
@@ -33,7 +33,7 @@ impl Recoil {
     pub fn weights(&self) -> [f64; 2] {
         match self.axes {
             RecoilAxes::Both => [1.0, 1.0],
-            RecoilAxes::SingleGun { azimuth } => [azimuth.sin(), azimuth.cos()],
+            RecoilAxes::SingleGun { azimuth } => [libm::sin(azimuth), libm::cos(azimuth)],
         }
     }
 
@@ -70,7 +70,8 @@ impl Recoil {
             RecoilAxes::SingleGun { azimuth } => azimuth,
         };
         let j = self.severity * v.m_g * v.v_g * p;
-        [-j * (psi - az).cos(), -j * (psi - az).sin(), 0.0]
+        let (s, c) = libm::sincos(psi - az);
+        [-j * c, -j * s, 0.0]
     }
 }
 
@@ -179,7 +180,7 @@ impl Disturbances {
     /// [`Disturbances::external`] given the eq. (45) sinusoid's value at `t` (`None` when
     /// there is no sinusoid), so that a caller evaluating several states at one time (RK4's
     /// two middle stages share t + h/2) computes the sine once. Bit-identical to `external`.
-    #[inline]
+    #[inline(always)]
     pub fn external_with_sinusoid(
         &self,
         v: &VehicleParams,
@@ -247,7 +248,7 @@ mod tests {
             // At ψ = 0 the inertial and body horizontal axes agree: τ = h_g(−F_y, F_x).
             let tau = [-f[1], f[0]];
             let dot = tau[0] * -d[0] + tau[1] * -d[1];
-            let norms = (tau[0].hypot(tau[1])) * d[0].hypot(d[1]);
+            let norms = libm::hypot(tau[0], tau[1]) * libm::hypot(d[0], d[1]);
             assert!(
                 (dot / norms - 1.0).abs() < 1e-12,
                 "az {az}: τ {tau:?}, d {d:?}"

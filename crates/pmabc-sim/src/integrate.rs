@@ -215,7 +215,7 @@ impl Dopri5 {
             let fac = if err == 0.0 {
                 5.0
             } else {
-                (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+                (0.9 * libm::pow(err, -0.2)).clamp(0.2, 5.0)
             };
             if err <= 1.0 {
                 t = t_new;
@@ -255,7 +255,7 @@ mod tests {
         for k in 0..n {
             x = rk4_step(&mut Osc, k as f64 * h, &x, h);
         }
-        (x[0] - 2.0f64.cos()).abs().max((x[1] + 2.0f64.sin()).abs())
+        (x[0] - libm::cos(2.0)).abs().max((x[1] + libm::sin(2.0)).abs())
     }
 
     #[test]
@@ -272,7 +272,7 @@ mod tests {
     fn dopri_meets_tolerance_on_oscillator() {
         let mut d = Dopri5::new(1e-10, 1e-12, 1e-3);
         let x = d.integrate(&mut Osc, 0.0, &[1.0, 0.0], 2.0).unwrap();
-        assert!((x[0] - 2.0f64.cos()).abs() < 1e-8);
+        assert!((x[0] - libm::cos(2.0)).abs() < 1e-8);
         assert!(d.accepted > 0);
     }
 }

@@ -30,6 +30,7 @@ fn quintic_step(q: &QuinticStep, t: f64) -> Ref3 {
 
 impl Signal {
     /// Value and derivatives at time `t` [s].
+    #[inline(always)]
     pub fn eval(&self, t: f64) -> Ref3 {
         match self {
             Signal::Constant(c) => Ref3::hold(*c),
@@ -39,7 +40,7 @@ impl Signal {
                 phase,
                 offset,
             } => {
-                let (s, c) = (omega * t + phase).sin_cos();
+                let (s, c) = libm::sincos(omega * t + phase);
                 Ref3 {
                     r: offset + amplitude * s,
                     rd: amplitude * omega * c,

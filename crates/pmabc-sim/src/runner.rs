@@ -416,7 +416,7 @@ pub fn check_state(
     if (ex.abs() + ey.abs() + ez.abs()) * (1.0 + 1e-12) <= limits.fly_away {
         return None;
     }
-    let d = ex.hypot(ey).hypot(ez);
+    let d = libm::hypot(libm::hypot(ex, ey), ez);
     if d > limits.fly_away {
         return Some(ExitStatus::FlyAway {
             distance: d,

@@ -698,7 +698,7 @@ impl Trajectory {
             } => {
                 let sg = if *clockwise { -1.0 } else { 1.0 };
                 let (th, thd, thdd) = timing.eval(t);
-                let (s, c) = (phase + sg * th).sin_cos();
+                let (s, c) = libm::sincos(phase + sg * th);
                 let (w, wd) = (sg * thd, sg * thdd);
                 let r = *radius;
                 [
@@ -722,8 +722,8 @@ impl Trajectory {
                 timing,
             } => {
                 let (th, w, wd) = timing.eval(t);
-                let (s1, c1) = th.sin_cos();
-                let (s2, c2) = (2.0 * th).sin_cos();
+                let (s1, c1) = libm::sincos(th);
+                let (s2, c2) = libm::sincos(2.0 * th);
                 // x = a sin Θ: ẋ = a cos Θ·Θ̇, ẍ = a(cos Θ·Θ̈ − sin Θ·Θ̇²);
                 // y = (b/2) sin 2Θ: ẏ = b cos 2Θ·Θ̇, ÿ = b(cos 2Θ·Θ̈ − 2 sin 2Θ·Θ̇²).
                 [
@@ -757,7 +757,7 @@ impl Trajectory {
             Yaw::Constant(v) => Ref3::hold(v),
             Yaw::Velocity => match &self.shape {
                 Shape::Quintic { from, to, .. } => {
-                    Ref3::hold((to[1] - from[1]).atan2(to[0] - from[0]))
+                    Ref3::hold(libm::atan2(to[1] - from[1], to[0] - from[0]))
                 }
                 Shape::Circle {
                     phase,
@@ -802,7 +802,7 @@ impl Trajectory {
         if s2 < HEADING_MIN_SPEED * HEADING_MIN_SPEED {
             return held;
         }
-        let p = vy.atan2(vx);
+        let p = libm::atan2(vy, vx);
         let r = p + TAU * ((held.r - p) / TAU).round();
         // ψ = atan2(vy, vx): ψ̇ = (v×a)/|v|², ψ̈ = ((v×j)|v|² − (v×a)·2(v·a))/|v|⁴.
         let cross_a = vx * ay - vy * ax;
@@ -850,13 +850,13 @@ fn check_timing(p: &Phase) -> Result<(), TrajectoryError> {
 
 /// The unwrapped tangent heading h(Θ) of the figure-eight and dh/dΘ, d²h/dΘ² (module docs).
 fn eight_heading(a: f64, b: f64, th: f64) -> (f64, f64, f64) {
-    let (s1, c1) = th.sin_cos();
-    let (s2, c2) = (2.0 * th).sin_cos();
+    let (s1, c1) = libm::sincos(th);
+    let (s2, c2) = libm::sincos(2.0 * th);
     // Tangent T = dp/dΘ = (a cos Θ, b cos 2Θ); T′ and T″.
     let (tx, ty) = (a * c1, b * c2);
     let (tx1, ty1) = (-a * s1, -2.0 * b * s2);
     let (tx2, ty2) = (-a * c1, -4.0 * b * c2);
-    let mut h = ty.atan2(tx);
+    let mut h = libm::atan2(ty, tx);
     if c1 < 0.0 && h > 0.0 {
         h -= TAU;
     }
@@ -898,7 +898,7 @@ fn heading_table(m: &MinJerk) -> Vec<f64> {
 fn speed_heading(m: &MinJerk, t: f64) -> Option<f64> {
     let e = m.eval(t);
     let (vx, vy) = (e[0][1], e[1][1]);
-    (vx.hypot(vy) >= HEADING_MIN_SPEED).then(|| vy.atan2(vx))
+    (libm::hypot(vx, vy) >= HEADING_MIN_SPEED).then(|| libm::atan2(vy, vx))
 }
 
 /// Linear interpolation of the heading table at `t`.

@@ -111,7 +111,7 @@ impl Gust {
         if !(0.0..=self.duration).contains(&tau) || self.duration <= 0.0 {
             return [0.0; 3];
         }
-        let s = 0.5 * (1.0 - (2.0 * PI * tau / self.duration).cos());
+        let s = 0.5 * (1.0 - libm::cos(2.0 * PI * tau / self.duration));
         self.amplitude.map(|a| a * s)
     }
 }
@@ -135,8 +135,8 @@ impl Dryden {
         let h_ft = altitude / FT;
         let base = 0.177 + 0.000823 * h_ft;
         let sigma_w = 0.1 * w20;
-        let sigma_uv = sigma_w / base.powf(0.4);
-        let l_uv = h_ft / base.powf(1.2) * FT;
+        let sigma_uv = sigma_w / libm::pow(base, 0.4);
+        let l_uv = h_ft / libm::pow(base, 1.2) * FT;
         Self {
             sigma: [sigma_uv, sigma_uv, sigma_w],
             length: [l_uv, l_uv, altitude],
@@ -150,9 +150,9 @@ impl Dryden {
         let (s, l) = (self.sigma[axis], self.length[axis]);
         let x = self.airspeed * tau.abs() / l;
         if axis == 0 {
-            s * s * (-x).exp()
+            s * s * libm::exp(-x)
         } else {
-            s * s * (1.0 - 0.5 * x) * (-x).exp()
+            s * s * (1.0 - 0.5 * x) * libm::exp(-x)
         }
     }
 }
@@ -202,7 +202,7 @@ impl Wind {
     pub fn deterministic(&self, t: f64) -> [f64; 3] {
         let mut w = self.mean;
         if let Some(s) = &self.sine {
-            let v = (s.omega * t + s.phase).sin();
+            let v = libm::sin(s.omega * t + s.phase);
             for i in 0..3 {
                 w[i] += s.amplitude[i] * v;
             }
@@ -243,9 +243,9 @@ impl Wind {
 
 /// `Rᵀ f` for R = R_z(ψ)R_y(θ)R_x(φ) (body to inertial, ZYX Euler angles).
 pub fn to_body(phi: f64, theta: f64, psi: f64, f: &[f64; 3]) -> [f64; 3] {
-    let (sf, cf) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
-    let (sp, cp) = psi.sin_cos();
+    let (sf, cf) = libm::sincos(phi);
+    let (st, ct) = libm::sincos(theta);
+    let (sp, cp) = libm::sincos(psi);
     // Columns of R are the body axes in inertial coordinates; Rᵀf projects f on them.
     let bx = [ct * cp, ct * sp, -st];
     let by = [sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct];
@@ -269,7 +269,7 @@ fn f_n(z: f64) -> [f64; 3] {
         }
         out
     } else {
-        let e = (-z).exp();
+        let e = libm::exp(-z);
         [
             (1.0 - e) / z,
             (1.0 - e * (1.0 + z)) / (z * z),
@@ -293,7 +293,7 @@ impl Second {
         let a = v / length;
         let t = length / v;
         let q = sigma * sigma * t;
-        let e = (-a * dt).exp();
+        let e = libm::exp(-a * dt);
         let phi = [
             [e * (1.0 + a * dt), e * dt],
             [-e * a * a * dt, e * (1.0 - a * dt)],
@@ -359,8 +359,8 @@ impl DrydenState {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let v = d.airspeed;
         // a = e^{−Δt V/L}; √(1 − a²) through expm1 so it stays accurate when Δt ≪ L/V.
-        let a_u = (-dt * v / d.length[0]).exp();
-        let s_u = d.sigma[0] * (-(-2.0 * dt * v / d.length[0]).exp_m1()).max(0.0).sqrt();
+        let a_u = libm::exp(-dt * v / d.length[0]);
+        let s_u = d.sigma[0] * (-libm::expm1(-2.0 * dt * v / d.length[0])).max(0.0).sqrt();
         let mut vw = [
             Second::new(d.sigma[1], d.length[1], v, dt),
             Second::new(d.sigma[2], d.length[2], v, dt),
@@ -412,7 +412,7 @@ pub struct WindState<'a> {
 /// (cos χ, sin χ) of the horizontal heading χ of `mean` [m/s]; `None` when it points along +x
 /// (no rotation, so such runs keep their bits) or has no horizontal part.
 fn mean_heading(mean: &[f64; 3]) -> Option<(f64, f64)> {
-    let h = mean[0].hypot(mean[1]);
+    let h = libm::hypot(mean[0], mean[1]);
     if h > 0.0 && mean[1] != 0.0 {
         Some((mean[0] / h, mean[1] / h))
     } else if h > 0.0 && mean[0] < 0.0 {

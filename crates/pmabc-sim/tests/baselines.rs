@@ -19,6 +19,9 @@
 //! The tests allow the linear overshoot plus 5 percentage points (the attitude loops are not
 //! infinitely fast and the thrust direction is nonlinear in the tilt) and require the error
 //! within 2 cm (2 %) by twice the linear ±2 % time, which leaves the same kind of margin.
+// Expected values use std's (the C library's) functions: independent of the libm the crate
+// uses by policy (clippy.toml), which is the point of an expected value.
+#![allow(clippy::disallowed_methods)]
 
 use pmabc_core::control::state::NC;
 use pmabc_core::control::{pid, ControlLaw, Pid, PidSettings};

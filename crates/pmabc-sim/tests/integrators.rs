@@ -1,5 +1,8 @@
 //! Integrator invariants on the paper's plant: RK4's fourth-order convergence on a smooth
 //! open-loop case, and event timing on integer step indices (spec §4.4).
+// Expected values use std's (the C library's) functions: independent of the libm the crate
+// uses by policy (clippy.toml), which is the point of an expected value.
+#![allow(clippy::disallowed_methods)]
 
 mod common;
 use common::*;

@@ -8,6 +8,9 @@
 //! * Flights: S1's climb, sinusoid, payload events and a 0.1-severity recoil with the practical
 //!   preset (Ω_Φ measured) stay on track with rotor dynamics (plausible k), also with one rotor
 //!   at 80 % efficiency.
+// Expected values use std's (the C library's) functions: independent of the libm the crate
+// uses by policy (clippy.toml), which is the point of an expected value.
+#![allow(clippy::disallowed_methods)]
 
 use pmabc_core::control::{
     Command, ControlLaw, CtrlState, Estimates, Measurement, Probe, Reference, RhsOut, StatusFlags,

@@ -1,6 +1,9 @@
 //! Trajectories (issue 8): derivatives against finite differences, the geometry of circles
 //! and figure-eights, the minimum-jerk spline's interpolation, smoothness, rest ends and
 //! optimality, scenario files (print round trip), and a closed-loop circle.
+// Expected values use std's (the C library's) functions: independent of the libm the crate
+// uses by policy (clippy.toml), which is the point of an expected value.
+#![allow(clippy::disallowed_methods)]
 
 // Index loops mirror the axis and knot subscripts of the formulas.
 #![allow(clippy::needless_range_loop)]

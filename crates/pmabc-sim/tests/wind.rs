@@ -1,6 +1,9 @@
 //! Wind: Dryden turbulence statistics (variance and autocorrelation against MIL-F-8785C's
 //! spectra over a long seeded run), reproducibility, the exact deterministic components and
 //! the drag force through the closed loop.
+// Expected values use std's (the C library's) functions: independent of the libm the crate
+// uses by policy (clippy.toml), which is the point of an expected value.
+#![allow(clippy::disallowed_methods)]
 // Index loops mirror the u, v, w subscripts.
 #![allow(clippy::needless_range_loop)]
 

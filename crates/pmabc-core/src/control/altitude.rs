@@ -98,6 +98,7 @@ impl Altitude {
     /// * `PaperSplit`: U_o = −z₇ + (m_o/Δ_z)(g + α̇₄) − c_z2z₈, U_p = −z₇ + β̂_z2(g + α̇₄ − c_z2z₈);
     /// * `SplitOutside`: U_p = −z₇ + β̂_z2(g + α̇₄) − c_z2z₈;
     /// * `Unified`: U₁ = [−z₇ − c_z2z₈ + (m_o + m̂_p)(g + α̇₄)]/Δ_z.
+    #[inline(always)]
     pub fn law(&self, inp: &AltitudeInput) -> AltitudeLaw {
         let gn = &self.gains;
         let e = errors(gn.c_z1, inp.z, inp.vz, &inp.r);
@@ -151,6 +152,7 @@ impl Altitude {
     /// φ_f = (ż − w)/τ_m + g and ε = (m_o + m̂_p)φ_f − y_f ≈ −m̃_pφ_f.
     ///
     /// Returns (β̂̇_z2, ẇ, ẏ_f, flags).
+    #[inline(always)]
     pub fn adapt(
         &self,
         inp: &AltitudeInput,

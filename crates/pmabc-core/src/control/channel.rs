@@ -195,6 +195,7 @@ impl<const N: usize> Channel<N> {
     ///
     /// `accel` is the measured (or oracle) ẋ_r used by the DI term; `truth` the true β when
     /// the simulator supplies it. Returns β̂̇, the disturbance rates and raised flags.
+    #[inline(always)]
     pub fn adapt<T: Real>(
         &self,
         inp: &ChannelInput<N, T>,

@@ -309,6 +309,7 @@ impl ControlLaw for Pmabc {
         xc
     }
 
+    #[inline(always)]
     fn rhs<P: Probe>(
         &self,
         _t: f64,

@@ -134,6 +134,7 @@ impl Mixer {
     ///
     /// Exact when U₂ = U₃ = 0; U₂, U₃ enter only at second order because
     /// √(A+u) + √(A−u) = 2√A − O(u²).
+    #[inline(always)]
     pub fn omega_phi_from_u1u4(&self, u1: f64, u4: f64) -> f64 {
         // `inverse` at U₂ = U₃ = 0: its roll and pitch terms are 0/(2lk), a signed zero
         // whenever 2lk is neither 0 nor NaN, and t ± 0 is t (up to the sign of a zero, which

@@ -651,7 +651,7 @@ impl Scenario {
             Some([rx, ry]) => (x[idx::X] - rx.r, x[idx::Y] - ry.r),
             None => (0.0, 0.0),
         };
-        let d = ex.hypot(ey).hypot(x[idx::Z] - r0.z.r);
+        let d = libm::hypot(libm::hypot(ex, ey), x[idx::Z] - r0.z.r);
         if d.is_nan() || d > limits.fly_away {
             errs.push(ScenarioError::new(
                 "initial",

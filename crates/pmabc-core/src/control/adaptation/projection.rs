@@ -97,6 +97,7 @@ impl<const N: usize> ConvexSet<N> {
     ///
     /// Eq. (32) with E20 (`Standard`), eq. (12) (the tangent-plane projection), KKK Lemma E.1
     /// (`weighted`), and the Lavretsky–Gibson smooth operator (spec §6.4).
+    #[inline(always)]
     pub fn project<T: Real>(
         &self,
         mode: ProjectionMode,
