@@ -255,7 +255,9 @@ mod tests {
         for k in 0..n {
             x = rk4_step(&mut Osc, k as f64 * h, &x, h);
         }
-        (x[0] - libm::cos(2.0)).abs().max((x[1] + libm::sin(2.0)).abs())
+        (x[0] - libm::cos(2.0))
+            .abs()
+            .max((x[1] + libm::sin(2.0)).abs())
     }
 
     #[test]

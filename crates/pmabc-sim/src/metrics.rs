@@ -101,6 +101,81 @@ pub struct RunMetrics {
     pub final_m_p: f64,
     /// Time reached [s].
     pub t_end: f64,
+    /// Which windows and events the run reached (not serialised: [`RunMetrics::to_json`]
+    /// writes what the run did not reach as `null`).
+    #[serde(skip)]
+    pub reached: Reached,
+}
+
+/// Which windows and events of the metrics a run reached, i.e. observed at least one step of.
+///
+/// A run that stops early (or is shorter than a window's start) leaves the window's value at
+/// its initial 0 in [`RunMetrics`]; that 0 is not a measurement. [`RunMetrics::to_json`]
+/// (`summary.json`) writes it as `null` and a sweep's `runs.csv` as an empty cell, so a short
+/// or failed run never looks perfect.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Reached {
+    /// M2: a step on [T − 2, T].
+    pub m2: bool,
+    /// M3: the step at t = 0.1 s.
+    pub m3: bool,
+    /// M4: a step on [1, T].
+    pub m4: bool,
+    /// M9: a step on [T/2, T].
+    pub m9: bool,
+    /// M5/M6: a step at or after each payload event (in [`RunMetrics::mass_events`] order).
+    pub mass: Vec<bool>,
+    /// M7: a step at or after each shot (in [`RunMetrics::recoil_events`] order).
+    pub recoil: Vec<bool>,
+}
+
+impl RunMetrics {
+    /// The metrics as JSON (`summary.json`), with every value of a window or event the run did
+    /// not reach as `null` ([`Reached`]); optional values (`t90`, `settle`, `max_abs_exy`) are
+    /// `null` when absent, as serde writes them.
+    pub fn to_json(&self) -> serde_json::Value {
+        use serde_json::Value;
+        let mut v = serde_json::to_value(self).unwrap_or(Value::Null);
+        let r = &self.reached;
+        let blank = |v: &mut Value, keys: &[&str]| {
+            if let Some(o) = v.as_object_mut() {
+                for k in keys {
+                    if let Some(x) = o.get_mut(*k) {
+                        *x = Value::Null;
+                    }
+                }
+            }
+        };
+        let windows: [(bool, &[&str]); 4] = [
+            (r.m2, &["rms_att"]),
+            (r.m3, &["params_converged", "params_converged_each"]),
+            (r.m4, &["param_error"]),
+            (r.m9, &["rho_rms"]),
+        ];
+        for (ok, keys) in windows {
+            if !ok {
+                blank(&mut v, keys);
+            }
+        }
+        let events: [(&str, &[bool], &[&str]); 2] = [
+            ("mass_events", &r.mass, &["overshoot", "max_abs_ez"]),
+            (
+                "recoil_events",
+                &r.recoil,
+                &["peak_phi", "peak_theta", "residual"],
+            ),
+        ];
+        for (name, reached, keys) in events {
+            if let Some(list) = v.get_mut(name).and_then(Value::as_array_mut) {
+                for (e, ok) in list.iter_mut().zip(reached) {
+                    if !ok {
+                        blank(e, keys);
+                    }
+                }
+            }
+        }
+        v
+    }
 }
 
 /// Streaming computation of [`RunMetrics`].
@@ -161,6 +236,11 @@ impl Metrics {
                 max_f: [f64::NEG_INFINITY; 3],
                 max_f_mass: f64::NEG_INFINITY,
                 max_abs_exy: cfg.references.has_position().then_some([0.0; 2]),
+                reached: Reached {
+                    mass: vec![false; n_mass],
+                    recoil: vec![false; d.recoil.len()],
+                    ..Default::default()
+                },
                 ..Default::default()
             },
             duration: cfg.duration,
@@ -242,6 +322,7 @@ impl Observer for Metrics {
         let tru = flat8(v.truth);
         let nrm = norms8(v.truth);
         if v.k == self.m3_step {
+            m.reached.m3 = true;
             let mut n = 0;
             for j in 0..8 {
                 let ok = param_within_tolerance(hat[j], tru[j], nrm[j]);
@@ -272,6 +353,7 @@ impl Observer for Metrics {
             if t + 1e-12 < t0 {
                 continue;
             }
+            m.reached.mass[i] = true;
             let step = ev.to - ev.from;
             if t < t_next {
                 let m_hat = v.est.beta_z2;
@@ -299,11 +381,12 @@ impl Observer for Metrics {
                 ev.max_abs_ez = ev.max_abs_ez.max(ez.abs());
             }
         }
-        for ev in m.recoil_events.iter_mut() {
+        for (i, ev) in m.recoil_events.iter_mut().enumerate() {
             let tau = t - ev.t;
             if tau < -1e-12 {
                 continue;
             }
+            m.reached.recoil[i] = true;
             if tau <= 0.5 + 1e-12 {
                 ev.peak_phi = ev.peak_phi.max(e_att[0].abs());
                 ev.peak_theta = ev.peak_theta.max(e_att[1].abs());
@@ -331,6 +414,9 @@ impl Observer for Metrics {
 
     fn finish(&mut self, result: &RunResult) {
         let m = &mut self.m;
+        m.reached.m2 = self.rms_n > 0;
+        m.reached.m4 = self.err_n > 0;
+        m.reached.m9 = self.rho_n > 0;
         if self.rms_n > 0 {
             for i in 0..3 {
                 m.rms_att[i] = (self.rms_acc[i] / self.rms_n as f64).sqrt();

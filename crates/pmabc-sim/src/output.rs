@@ -66,7 +66,7 @@ impl RunSummary {
             "wall_time_s": self.result.wall_s,
             "steps_per_s": if self.result.wall_s > 0.0 { self.result.steps as f64 / self.result.wall_s } else { 0.0 },
             "flags": flags,
-            "metrics": self.metrics,
+            "metrics": self.metrics.to_json(),
         })
     }
 }

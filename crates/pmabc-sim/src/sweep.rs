@@ -597,12 +597,7 @@ impl SweepSpec {
                 f.push(o.status.kind().to_string());
                 f.push(fmt(o.metrics.t_end));
                 f.push((bounded(&o) as u8).to_string());
-                f.extend(metric_fields(
-                    &o.metrics,
-                    cfg.duration,
-                    self.n_mass,
-                    self.n_recoil,
-                ));
+                f.extend(metric_fields(&o.metrics, self.n_mass, self.n_recoil));
             }
         }
         f.join(",")
@@ -647,12 +642,13 @@ fn opt(x: Option<f64>) -> String {
 }
 
 /// The per-run metric columns. A metric whose window or event the run never reached (it
-/// stopped early, or the window lies beyond its duration) is an empty cell, not 0, so a short
-/// or failed run never looks perfect (as `t90` and `settle` already were).
-fn metric_fields(m: &RunMetrics, duration: f64, n_mass: usize, n_recoil: usize) -> Vec<String> {
+/// stopped early, or the window lies beyond its duration: [`crate::metrics::Reached`]) is an
+/// empty cell, not 0, so a short or failed run never looks perfect (as `t90` and `settle`
+/// already were).
+fn metric_fields(m: &RunMetrics, n_mass: usize, n_recoil: usize) -> Vec<String> {
     let b = &m.bounded;
-    let reached = |t0: f64| m.t_end >= t0 - 1e-12;
-    let when = |t0: f64, x: f64| if reached(t0) { fmt(x) } else { String::new() };
+    let r = &m.reached;
+    let when = |reached: bool, x: f64| if reached { fmt(x) } else { String::new() };
     let mut f: Vec<String> = [
         b.max_abs_phi,
         b.max_abs_theta,
@@ -663,21 +659,30 @@ fn metric_fields(m: &RunMetrics, duration: f64, n_mass: usize, n_recoil: usize) 
     .iter()
     .map(|x| fmt(*x))
     .collect();
-    // Windows as in `metrics.rs`: the RMS on `rms_window`, M4 from 1 s, M9 on the second half.
     for i in 0..3 {
-        f.push(when(m.rms_window[0], m.rms_att[i]));
+        f.push(when(r.m2, m.rms_att[i]));
     }
-    f.push(m.params_converged.to_string());
-    f.push(when(1.0, m.param_error));
+    f.push(if r.m3 {
+        m.params_converged.to_string()
+    } else {
+        String::new()
+    });
+    f.push(when(r.m4, m.param_error));
     for k in 0..n_mass {
         match m.mass_events.get(k) {
-            Some(e) => f.extend([opt(e.t90), when(e.t, e.overshoot), when(e.t, e.max_abs_ez)]),
+            Some(e) => {
+                let ok = r.mass.get(k).copied().unwrap_or(false);
+                f.extend([opt(e.t90), when(ok, e.overshoot), when(ok, e.max_abs_ez)])
+            }
             None => f.extend([String::new(), String::new(), String::new()]),
         }
     }
     for k in 0..n_recoil {
         match m.recoil_events.get(k) {
-            Some(e) => f.extend([when(e.t, e.peak_phi.max(e.peak_theta)), opt(e.settle)]),
+            Some(e) => {
+                let ok = r.recoil.get(k).copied().unwrap_or(false);
+                f.extend([when(ok, e.peak_phi.max(e.peak_theta)), opt(e.settle)])
+            }
             None => f.extend([String::new(), String::new()]),
         }
     }
@@ -686,7 +691,7 @@ fn metric_fields(m: &RunMetrics, duration: f64, n_mass: usize, n_recoil: usize) 
             .iter()
             .map(|x| fmt(*x)),
     );
-    f.push(when(0.5 * duration, m.rho_rms));
+    f.push(when(r.m9, m.rho_rms));
     let exy = m.max_abs_exy;
     f.push(opt(exy.map(|e| e[0])));
     f.push(opt(exy.map(|e| e[1])));

@@ -435,3 +435,54 @@ fn the_first_non_finite_group_is_named_in_order_whatever_comes_after() {
     assert!(outputs_finite(&c, &e, &t));
     assert_eq!(non_finite_output(&c, &e, &t), None);
 }
+
+/// `summary.json` writes the value of a window or event the run never reached as `null`, not
+/// as the 0 it starts from, both for a run shorter than the windows and for a run that stops
+/// early; what it did reach stays a number.
+#[test]
+fn summary_json_writes_unreached_windows_as_null() {
+    use pmabc_core::control::Preset;
+    let metrics_of = |cfg: &SimConfig| {
+        let dir = tempfile::tempdir().unwrap();
+        let s = pmabc_sim::output::run_to_dir(cfg, dir.path()).unwrap();
+        let text = std::fs::read_to_string(dir.path().join("summary.json")).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        (s, v["metrics"].clone())
+    };
+    // 0.05 s of S1: M2's window is [max(0, T − 2), T] = [0, 0.05] and M9's [T/2, T], both
+    // reached; M3 (0.1 s), M4 (from 1 s), the shot (0.4 s) and the payload events (2 s, 5 s)
+    // are not.
+    let (s, m) = metrics_of(&s1(0.05));
+    assert!(s.status.is_ok());
+    assert!(m["rms_att"][0].as_f64().unwrap() > 0.0, "{m}");
+    assert!(m["rho_rms"].is_number(), "{m}");
+    for k in ["params_converged", "params_converged_each", "param_error"] {
+        assert!(m[k].is_null(), "{k}: {m}");
+    }
+    for k in ["peak_phi", "peak_theta", "residual"] {
+        assert!(m["recoil_events"][0][k].is_null(), "{k}: {m}");
+    }
+    assert_eq!(m["mass_events"].as_array().unwrap().len(), 2);
+    for e in m["mass_events"].as_array().unwrap() {
+        assert!(e["overshoot"].is_null() && e["max_abs_ez"].is_null(), "{e}");
+        assert!(e["t"].is_number(), "{e}");
+    }
+    // The whole 1 s: M3 and M4 (one sample at t = 1) and the shot are reached.
+    let (_, m) = metrics_of(&s1(1.0));
+    assert!(
+        m["params_converged"].is_number() && m["param_error"].is_number(),
+        "{m}"
+    );
+    assert!(
+        m["recoil_events"][0]["peak_phi"].as_f64().unwrap() > 0.0,
+        "{m}"
+    );
+    assert!(m["mass_events"][0]["overshoot"].is_null(), "{m}");
+    // `literal` stops within a millisecond (docs/errata.md): nothing after that is a number.
+    let (s, m) = metrics_of(&common::config("S1").with_preset(Preset::Literal));
+    assert!(!s.status.is_ok(), "{:?}", s.status);
+    for k in ["params_converged", "param_error", "rho_rms", "rms_att"] {
+        assert!(m[k].is_null(), "{k}: {m}");
+    }
+    assert!(m["bounded"]["max_abs_phi"].is_number(), "{m}");
+}

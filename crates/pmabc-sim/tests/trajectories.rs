@@ -4,7 +4,6 @@
 // Expected values use std's (the C library's) functions: independent of the libm the crate
 // uses by policy (clippy.toml), which is the point of an expected value.
 #![allow(clippy::disallowed_methods)]
-
 // Index loops mirror the axis and knot subscripts of the formulas.
 #![allow(clippy::needless_range_loop)]
 

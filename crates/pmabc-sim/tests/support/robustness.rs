@@ -148,29 +148,62 @@ fn check_run(mut cfg: SimConfig) -> ExitStatus {
         dt: cfg.dt,
         duration: cfg.duration,
     };
-    no_null(&summary.to_json(), "summary");
+    // Windows the run did not reach, from the windows' definitions (spec §5 as scaled in
+    // metrics.rs: M2 on [T − 2, T], M3 at 0.1 s, M4 from 1 s, M9 from T/2, events from their
+    // times) and the time the run reached: only their values may be null.
+    let m = &summary.metrics;
+    let missed = |t0: f64| m.t_end < t0 - 1e-12;
+    let mut unreached = Vec::new();
+    for (t0, keys) in [
+        (m.rms_window[0], &["rms_att"][..]),
+        (0.1, &["params_converged", "params_converged_each"][..]),
+        (1.0, &["param_error"][..]),
+        (0.5 * cfg.duration, &["rho_rms"][..]),
+    ] {
+        if missed(t0) {
+            unreached.extend(keys.iter().map(|k| format!("summary.metrics.{k}")));
+        }
+    }
+    for (i, e) in m.mass_events.iter().enumerate() {
+        if missed(e.t) {
+            for k in ["overshoot", "max_abs_ez"] {
+                unreached.push(format!("summary.metrics.mass_events[{i}].{k}"));
+            }
+        }
+    }
+    for (i, e) in m.recoil_events.iter().enumerate() {
+        if missed(e.t) {
+            for k in ["peak_phi", "peak_theta", "residual"] {
+                unreached.push(format!("summary.metrics.recoil_events[{i}].{k}"));
+            }
+        }
+    }
+    no_null(&summary.to_json(), "summary", &unreached);
     result.status
 }
 
-/// serde_json writes a non-finite f64 as `null`: only the optional fields may be null.
-fn no_null(v: &serde_json::Value, path: &str) {
+/// serde_json writes a non-finite f64 as `null`: only the optional fields, and the values of
+/// windows the run did not reach (`unreached`, full paths), may be null.
+fn no_null(v: &serde_json::Value, path: &str, unreached: &[String]) {
     const OPTIONAL: [&str; 3] = ["t90", "settle", "max_abs_exy"];
     match v {
         serde_json::Value::Null => {
             let leaf = path.rsplit('.').next().unwrap_or(path);
             assert!(
-                OPTIONAL.contains(&leaf) || path == "summary.status.t",
-                "summary: {path} is null (non-finite)"
+                OPTIONAL.contains(&leaf)
+                    || path == "summary.status.t"
+                    || unreached.iter().any(|u| u == path),
+                "summary: {path} is null (non-finite, or a window the run reached)"
             );
         }
         serde_json::Value::Array(a) => {
             for (i, x) in a.iter().enumerate() {
-                no_null(x, &format!("{path}[{i}]"));
+                no_null(x, &format!("{path}[{i}]"), unreached);
             }
         }
         serde_json::Value::Object(o) => {
             for (k, x) in o {
-                no_null(x, &format!("{path}.{k}"));
+                no_null(x, &format!("{path}.{k}"), unreached);
             }
         }
         _ => {}
