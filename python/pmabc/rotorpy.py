@@ -284,9 +284,11 @@ class PMABCController:
         ``Allocation::ThrustPriority`` in the core): thrust clipped to the rotors' range and
         kept; then the yaw moment given up first, scaled by the largest factor in [0, 1] that
         keeps every rotor thrust in [k_eta Ω_min², k_eta Ω_max²] with the full roll and pitch
-        moments; only if those alone do not fit, yaw is dropped and roll and pitch are scaled
-        together. Returns (thrust, moment, saturated). Without the rotor geometry in
-        ``quad_params`` the wrench is returned unchanged."""
+        moments (the feasible factors form an interval, which need not contain 0: some yaw
+        can relieve the rotor that roll and pitch saturate; errata N15); only if no factor
+        fits, yaw is dropped and roll and pitch are scaled together. Returns (thrust, moment,
+        saturated). Without the rotor geometry in ``quad_params`` the wrench is returned
+        unchanged."""
         if self._tm_to_f is None:
             return thrust, moment, False
         f_lo = self._k_eta * self._w_min**2
@@ -297,23 +299,31 @@ class PMABCController:
         f_rp = self._tm_to_f[:, 1:3] @ moment[:2]
         f_yaw = self._tm_to_f[:, 3] * moment[2]
 
-        def largest(base: np.ndarray, step: np.ndarray) -> float:
-            # The largest s in [0, 1] with base + s·step inside [f_lo, f_hi] rotor by rotor
-            # (base itself is inside).
-            s = 1.0
+        def largest(base: np.ndarray, step: np.ndarray) -> Optional[float]:
+            # The largest s in [0, 1] with base + s·step inside [f_lo, f_hi] rotor by rotor:
+            # each rotor bounds s from below or above, and the feasible s are the
+            # intersection of those intervals with [0, 1] (None when it is empty).
+            lower, upper = 0.0, 1.0
+            inside = bool(np.all(base >= f_lo) and np.all(base <= f_hi))
             for a, b in zip(base, step):
                 if b > 0.0:
-                    s = min(s, (f_hi - a) / b)
+                    lower, upper = max(lower, (f_lo - a) / b), min(upper, (f_hi - a) / b)
                 elif b < 0.0:
-                    s = min(s, (a - f_lo) / -b)
-            return max(s, 0.0)
+                    lower, upper = max(lower, (f_hi - a) / b), min(upper, (f_lo - a) / b)
+                elif not f_lo <= a <= f_hi:
+                    return None
+            if inside:
+                # s = 0 is feasible: only rounding could put the upper bound below it.
+                return max(upper, 0.0)
+            return upper if lower <= upper else None
 
         base = f0 + f_rp
-        if np.all(base >= f_lo) and np.all(base <= f_hi):
-            s_yaw = largest(base, f_yaw)
+        s_yaw = largest(base, f_yaw)
+        if s_yaw is not None:
             out = np.array([moment[0], moment[1], moment[2] * s_yaw])
             return t, out, bool(s_yaw < 1.0 or t != thrust)
-        s_rp = largest(f0, f_rp)
+        # f0 (thrust alone) is feasible, so s = 0 always is.
+        s_rp = largest(f0, f_rp) or 0.0
         return t, np.array([moment[0] * s_rp, moment[1] * s_rp, 0.0]), True
 
     def reset(self) -> None:

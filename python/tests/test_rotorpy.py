@@ -137,8 +137,17 @@ def test_the_wrench_handed_to_rotorpy_is_realisable() -> None:
     t, m, sat = c.limit(5.0, yaw_heavy)
     assert sat and t == 5.0 and list(m[:2]) == [0.05, -0.05] and 0.0 < m[2] < 1.0
     realisable_with_one_rotor_at_a_bound(t, m)
-    # … and roll and pitch that do not fit alone drop yaw and keep their direction, at the
-    # largest realisable scale
+    # … also where roll and pitch do not fit with zero yaw but do with some (the realisable
+    # yaw fractions need not include 0: here the yaw moment relieves the rotor that roll and
+    # pitch saturate; errata N15) …
+    relieved = np.array([-0.17, 0.47, 0.127])
+    f0 = veh.TM_to_f @ np.array([5.0, -0.17, 0.47, 0.0])
+    assert f0.min() < 0.0 or f0.max() > f_hi  # not realisable without yaw
+    t, m, sat = c.limit(5.0, relieved)
+    assert sat and t == 5.0 and list(m[:2]) == [-0.17, 0.47] and 0.0 < m[2] < 0.127
+    realisable_with_one_rotor_at_a_bound(t, m)
+    # … and roll and pitch that fit with no yaw fraction drop yaw and keep their direction, at
+    # the largest realisable scale
     big = np.array([2.0, -2.6, 0.1])
     t, m, sat = c.limit(5.0, big)
     assert sat and t == 5.0 and m[2] == 0.0

@@ -7,9 +7,11 @@
 //! * a feasible command (every Ωᵢ² of the inverse mixer in range, formed independently here
 //!   from spec §1.3) is passed unchanged and not flagged;
 //! * when U₁ alone is feasible, U₁ is kept (to rounding): scaling U₂…U₄ never touches ΣΩ²;
-//! * priority: when (U₁, U₂, U₃, 0) is feasible, U₂ and U₃ are kept and only U₄ is scaled,
-//!   by a factor λ₄ ∈ [0, 1] that is the largest feasible one (λ₄ = 1, or a rotor sits on a
-//!   limit); otherwise U₄ = 0 and (U₂, U₃) are scaled by one common λ ∈ [0, 1), again maximal;
+//! * priority: when (U₁, U₂, U₃, λ₄U₄) is feasible for some λ₄ ∈ [0, 1] (found here by a scan
+//!   of [0, 1], so also where λ₄ = 0 is not feasible: errata N15), U₂ and U₃ are kept and only
+//!   U₄ is scaled, by a factor λ₄ that is the largest feasible one (λ₄ = 1, or a rotor sits on
+//!   a limit, and no scanned feasible factor is larger); otherwise U₄ = 0 and (U₂, U₃) are
+//!   scaled by one common λ ∈ [0, 1), again maximal;
 //! * the rotor-state model's derivative is (Ω_cmd − Ω)/τ, and the plant's Ω_Φ is the net spin
 //!   of the actual rotors.
 
@@ -102,13 +104,24 @@ proptest! {
         // A rotor at a limit (up to rounding): what makes a scaling factor the largest one.
         let at_limit = a.omega_sq.iter().any(|v| (v - lo).abs() <= 1e-9 * hi || (v - hi).abs() <= 1e-9 * hi);
         let torque_tol = 1e-9 * p.l * p.k * hi;
-        if in_range(&inverse(&p, &[u[0], u[1], u[2], 0.0]), lo, hi) {
+        // The largest λ₄ of a scan of [0, 1] for which the command with λ₄U₄ is feasible.
+        const SCAN: u32 = 4096;
+        let scanned = (0..=SCAN)
+            .rev()
+            .map(|j| f64::from(j) / f64::from(SCAN))
+            .find(|l| in_range(&inverse(&p, &[u[0], u[1], u[2], l * u[3]]), lo, hi));
+        let kept = (out[1] - u[1]).abs() <= torque_tol && (out[2] - u[2]).abs() <= torque_tol;
+        // A feasible interval narrower than the scan's grid may be missed by the scan; the
+        // allocation may then keep roll and pitch too (checked like a found one).
+        if scanned.is_some() || (kept && out[3].abs() > 1e-9 * p.b * hi) {
             // Roll and pitch kept, yaw scaled down by the largest feasible λ₄ < 1.
-            prop_assert!((out[1] - u[1]).abs() <= torque_tol, "U2 {} vs {}", out[1], u[1]);
-            prop_assert!((out[2] - u[2]).abs() <= torque_tol, "U3 {} vs {}", out[2], u[2]);
+            prop_assert!(kept, "U2 {} vs {}, U3 {} vs {}", out[1], u[1], out[2], u[2]);
             let lam4 = if u[3] != 0.0 { out[3] / u[3] } else { 0.0 };
             prop_assert!((-1e-9..=1.0 + 1e-9).contains(&lam4), "λ4 = {}", lam4);
             prop_assert!(at_limit, "λ4 = {} not maximal: {:?}", lam4, a.omega_sq);
+            if let Some(l) = scanned {
+                prop_assert!(lam4 >= l - 1e-9, "λ4 = {} below the feasible {}", lam4, l);
+            }
         } else {
             // Yaw given up entirely, roll and pitch scaled together by a maximal λ.
             prop_assert!(out[3].abs() <= 1e-9 * p.b * hi, "U4 = {}", out[3]);

@@ -324,6 +324,39 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
         )
     }
 
+    /// The plant state the controller measures over the current step when the true one is `p`:
+    /// the held sample (latency, sample-and-hold), `p` plus the held noise and bias, or `p`
+    /// itself without sensors (set by the runner at each step start, `env`).
+    #[inline(always)]
+    pub fn measured_plant(&self, p: &PlantState) -> PlantState {
+        match (&self.env.measured, &self.env.offset) {
+            (Some(m), _) => *m,
+            (None, Some(o)) => {
+                let mut m = *p;
+                for i in 0..NX {
+                    m[i] += o[i];
+                }
+                m
+            }
+            (None, None) => *p,
+        }
+    }
+
+    /// The law's initial state from what it measures first: its filters of measured signals
+    /// (the dirty derivative's, the composite mass law's) start at the first measured values,
+    /// as [`pmabc_core::control::Discrete`] starts them on its first update, not at the true
+    /// state the controller cannot know (found by the independent reference with a sensor
+    /// bias, tools/reference: golden case s1_bias_latency_practical). The runner calls it at
+    /// step 0 once the sensors have set `env`; without sensors it is [`Self::initial_state`]'s.
+    pub fn initial_law_state_measured(&self, x: &ClState) -> CtrlState {
+        let (p, _) = split(x);
+        let meas = Measurement {
+            x: self.measured_plant(&p),
+            omega: self.cfg.actuator.has_rotor_states().then(|| rotors(x)),
+        };
+        self.law.initial_state_at(&meas)
+    }
+
     /// The measurement the law sees in state `x`: the plant state and, under rotor dynamics,
     /// the rotor speeds (ESC telemetry; used only by `OmegaPhiEval::Measured`).
     pub fn measurement(&self, x: &ClState) -> Measurement {
@@ -396,17 +429,7 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             }
         }
         let meas_is_truth = self.env.measured.is_none() && self.env.offset.is_none();
-        let meas = match (&self.env.measured, &self.env.offset) {
-            (Some(m), _) => *m,
-            (None, Some(o)) => {
-                let mut m = *p;
-                for i in 0..NX {
-                    m[i] += o[i];
-                }
-                m
-            }
-            (None, None) => *p,
-        };
+        let meas = self.measured_plant(p);
         let mut probe = SimProbe {
             coeffs: &self.coeffs,
             vehicle: &self.cfg.vehicle,

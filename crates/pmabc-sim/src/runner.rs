@@ -727,6 +727,12 @@ pub fn run_law_with<C: ControlLaw>(
             Some(s) => s.begin_step(k, &split(&x).0, &mut cl.env),
             None => false,
         };
+        if k == 0 && sensors.is_some() {
+            // The law's filters start at its first measurement (bias, noise and all), not at
+            // the true initial state (`ClosedLoop::initial_law_state_measured`).
+            let xc = cl.initial_law_state_measured(&x);
+            x[NX..ROTOR].copy_from_slice(&xc);
+        }
         cl.eval_capture_into(t, &x, &mut k1, &mut cap);
         if latch {
             cl.env.command = Some(cap.cmd);

@@ -36,9 +36,13 @@ pub enum Allocation {
     /// Thrust-priority allocation (spec §6.6), in this order:
     ///
     /// 1. U₁ is clamped into `[4kΩ_min², 4kΩ_max²]` only if it is infeasible on its own;
-    /// 2. with U₁, U₂, U₃ kept, U₄ is scaled by the largest feasible λ₄ ∈ [0, 1];
-    /// 3. if even λ₄ = 0 is infeasible, U₄ = 0 and (U₂, U₃) are scaled by the largest feasible
-    ///    common λ ∈ [0, 1] (a common factor keeps the direction of the roll/pitch torque).
+    /// 2. with U₁, U₂, U₃ kept, U₄ is scaled by the largest feasible λ₄ ∈ [0, 1] (errata
+    ///    N15). Each rotor's bound is linear in λ₄, so the feasible λ₄ form an interval; it
+    ///    need not contain 0: when the roll/pitch torque saturates a rotor that the yaw
+    ///    command relieves, some yaw keeps U₂, U₃ whole where none would not;
+    /// 3. if no λ₄ ∈ [0, 1] is feasible, U₄ = 0 and (U₂, U₃) are scaled by the largest
+    ///    feasible common λ ∈ [0, 1] (a common factor keeps the direction of the roll/pitch
+    ///    torque).
     ///
     /// Why this order: thrust holds altitude and is what keeps the vehicle in the air; roll and
     /// pitch hold the attitude, which steers the thrust vector; yaw torque (drag, b/k ≪ l) is
@@ -80,6 +84,31 @@ fn largest_step(base: &[f64; 4], dir: &[f64; 4], lo: f64, hi: f64) -> f64 {
         }
     }
     lam
+}
+
+/// The largest λ ∈ [0, 1] with lo ≤ baseᵢ + λ·dirᵢ ≤ hi for every i, when `base` itself may
+/// be infeasible: each constraint bounds λ from below or above (a zero direction either
+/// holds for every λ or for none), and the feasible set is the intersection of the four
+/// intervals with [0, 1]. `None` when it is empty or a bound is not finite.
+fn largest_in_interval(base: &[f64; 4], dir: &[f64; 4], lo: f64, hi: f64) -> Option<f64> {
+    let (mut lower, mut upper): (f64, f64) = (0.0, 1.0);
+    for i in 0..4 {
+        let (a, b) = if dir[i] > 0.0 {
+            ((lo - base[i]) / dir[i], (hi - base[i]) / dir[i])
+        } else if dir[i] < 0.0 {
+            ((hi - base[i]) / dir[i], (lo - base[i]) / dir[i])
+        } else if base[i] >= lo && base[i] <= hi {
+            continue;
+        } else {
+            return None;
+        };
+        if !(a.is_finite() && b.is_finite()) {
+            return None;
+        }
+        lower = lower.max(a);
+        upper = upper.min(b);
+    }
+    (lower <= upper).then_some(upper)
 }
 
 fn clamp_sq(v: f64, lo: f64, hi: f64) -> f64 {
@@ -138,8 +167,14 @@ fn thrust_priority(mixer: &Mixer, u: &[f64; 4], lo2: f64, hi2: f64) -> Allocated
     let base = [t + d[0], t + d[1], t + d[2], t + d[3]];
     let mut out = [0.0; 4];
     if base.iter().all(|v| *v >= lo2 && *v <= hi2) {
-        // Step 2: keep U₁, U₂, U₃, scale U₄.
+        // Step 2: keep U₁, U₂, U₃, scale U₄ (λ₄ = 0 feasible: the ratio test from 0).
         let lam4 = largest_step(&base, &c, lo2, hi2);
+        for i in 0..4 {
+            out[i] = base[i] + lam4 * c[i];
+        }
+    } else if let Some(lam4) = largest_in_interval(&base, &c, lo2, hi2) {
+        // Step 2 with λ₄ = 0 infeasible but some λ₄ ∈ (0, 1] feasible (found by the
+        // independent reference, tools/reference: golden case s2_rotor_dynamics_measured).
         for i in 0..4 {
             out[i] = base[i] + lam4 * c[i];
         }
