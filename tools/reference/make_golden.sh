@@ -6,6 +6,7 @@
 #   tools/reference/make_golden.sh --compare    # also run pmabc on every case (release build
 #                                               # in $CARGO_TARGET_DIR or target/) and print the
 #                                               # agreement per column (tools/reference/compare.py)
+#   ONLY_ENV=1 tools/reference/make_golden.sh   # only the environment cases (pmabc_ref_env.py)
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
@@ -17,9 +18,16 @@ fi
 py="$venv/bin/python"
 gold="$root/crates/pmabc-sim/tests/golden"
 cases="s1_corrected s1_abc s1_faithful s2_corrected s1_corrected_10s s1_practical s3_corrected s3_freeze s3_thrust_priority"
+[ -n "${ONLY_ENV:-}" ] && cases=""
 for c in $cases; do
     echo "reference: $c"
     "$py" "$here/pmabc_ref.py" --case "$c" --golden --out "$gold/$c.csv"
+done
+# The environment cases (actuators, wind, trajectories, sensors): tools/reference/pmabc_ref_env.py
+env_cases="s2_rotor_dynamics s2_rotor_dynamics_measured s2_rotor_dynamics_practical s2_efficiency s2_wind traj_quintic traj_circle traj_figure_eight traj_min_jerk s1_latency s1_rate s1_rate_latency s1_rate_practical"
+for c in $env_cases; do
+    echo "reference: $c"
+    "$py" "$here/pmabc_ref_env.py" --case "$c" --golden --out "$gold/$c.csv"
 done
 if [ "${1:-}" = "--compare" ]; then
     bin="${CARGO_TARGET_DIR:-$root/target}/release/pmabc"
@@ -28,6 +36,12 @@ if [ "${1:-}" = "--compare" ]; then
     for c in $cases; do
         "$bin" run "$gold/$c.toml" --log-every 10 --out "$tmp/$c" > /dev/null
         "$py" "$here/pmabc_ref.py" --case "$c" --log-every 10 --out "$tmp/$c/ref.csv"
+        echo "== $c (1 ms grid)"
+        "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
+    done
+    for c in $env_cases; do
+        "$bin" run "$gold/$c.toml" --log-every 10 --out "$tmp/$c" > /dev/null
+        "$py" "$here/pmabc_ref_env.py" --case "$c" --log-every 10 --out "$tmp/$c/ref.csv"
         echo "== $c (1 ms grid)"
         "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
     done

@@ -286,3 +286,115 @@ fn the_comparison_detects_a_wrong_value() {
     );
     assert!((worst.0 / 1e-6 - 1.0).abs() < 1e-6, "{}", worst.0);
 }
+
+// ---------------------------------------------------------------------------------------------
+// Environment cases (tools/reference/pmabc_ref_env.py, written from docs/scenarios.md
+// "Actuators", "Wind and sensors", "Trajectories", the spec §1.7/§6.6, errata N7/N9/N15 and the
+// doc comments of wind.rs, sensors.rs and trajectory.rs; see tools/reference/README.md):
+//
+// * rotor dynamics (`s2_rotor_dynamics`: Table 1, τ_m = 20 ms, clamp;
+//   `s2_rotor_dynamics_measured`: plausible_k with Ω_max = 700 rad/s, τ_m per rotor, thrust
+//   priority acting on 111 of 1001 rows, rotor 4 at 80 %, `omega_phi_eval = "measured"`),
+//   rotor efficiency under `rotor_limited` (`s2_efficiency`), all on S2 without the recoil, 1 s
+//   (with the recoil, or S1's attitude sines, the saturating rotors make the loop amplify
+//   round-off ~1e10 within 0.1 s, in the reference alone as much as against pmabc: README);
+// * deterministic wind (`s2_wind`: mean, sine, 1 − cos gust, linear drag, r_cp torque);
+// * trajectories (`traj_quintic`, `traj_circle` clockwise with phase, ramp and velocity yaw,
+//   `traj_figure_eight` with ramp and velocity yaw, `traj_min_jerk` through 4 waypoints), on
+//   S2's disturbances under `abc` (under `corrected` the oracle sgn(β₂ − β̂₂) terms with
+//   β₂ = 0 amplify round-off ~1e9 by 0.3 s in these cases: README);
+// * sensors without noise on the 0.6 s S1 case: `latency = 2` steps (`s1_latency`),
+//   `rate_hz = 2000` (`s1_rate`), both (`s1_rate_latency`, latency 1 sample), and
+//   `rate_hz = 2000` under `practical` (`s1_rate_practical`).
+//
+// Tolerance TOL_ENV = 1e-8 of each column's scale, measured as for the cases above: pmabc
+// against the reference ≤ 2.7e-11 (`s2_rotor_dynamics`, β̂_ψ2; every other case ≤ 2.4e-12 but
+// s2_rotor_dynamics_measured 9.8e-12 and s2_efficiency 2.0e-11), the reference against
+// itself with its RK4 sum re-associated (`tools/reference/roundoff_env.py`) ≤ 1.5e-10
+// (`s2_rotor_dynamics`; the others 2.4e-11 or less): 69× the worst intrinsic drift. The other
+// readings and small changes move some column by far more (`tools/reference/sensitivity_env.py`):
+// τ_m +0.1 % 1.9, drag +0.1 % 2.0, r_cp +0.1 % 5.9e-2, circle radius +0.1 % 4.8e-2, one
+// waypoint +1 mm 0.11; the wind evaluated per RK stage instead of held 2.0, r_cp × R F for
+// r_cp × Rᵀ F 1.4, no gust 2.1, clamp for thrust priority 1.1, nominal hover speed vs the
+// efficiency-corrected one 2.0, Ω_Φ from (U₁, U₄) instead of measured 2.0, equal τ_m 1.9, the
+// efficiency ignored 2.0–2.2, a min-jerk spline with zero jerk at the inner knots (C² instead
+// of C⁴) 4.1, latency 1 or 3 for 2: 1.7, 3.5,
+// rate 2.5 kHz for 2 kHz 2.0, the references at the sample time 2.0; a ramp read as
+// Θ = ω(t − T_r) makes the run fail.
+
+/// Agreement required of the environment cases (see the comment above: 69× their worst
+/// intrinsic drift).
+const TOL_ENV: f64 = 1e-8;
+
+#[test]
+fn rotor_dynamics_matches_the_reference() {
+    check_tol("s2_rotor_dynamics", TOL_ENV);
+}
+
+#[test]
+fn rotor_dynamics_thrust_priority_efficiency_measured_omega_phi_matches_the_reference() {
+    check_tol("s2_rotor_dynamics_measured", TOL_ENV);
+}
+
+#[test]
+fn rotor_efficiency_matches_the_reference() {
+    check_tol("s2_efficiency", TOL_ENV);
+}
+
+/// `s2_rotor_dynamics_measured` under `practical`: the thrust-priority allocation meets a
+/// command for which U₄ = 0 is infeasible but a λ₄ > 0 is feasible (first at t = 0.91695 s).
+/// The reference takes the largest feasible λ₄ (errata N15), pmabc drops U₄ and scales
+/// (U₂, U₃) (`crates/pmabc-core/src/model/actuator.rs` `thrust_priority`, step 2 only when
+/// U₄ = 0 is feasible; docs/scenarios.md's wording). They agree to 4.8e-14 until 0.917 s and
+/// differ by 0.96 of β̂_θ3's scale after (tools/reference/README.md, environment disagreement
+/// E1). Ignored until the lead decides which reading is right.
+#[test]
+#[ignore = "disagreement E1 (thrust priority when U4 = 0 is infeasible), tools/reference/README.md"]
+fn rotor_dynamics_practical_matches_the_reference() {
+    check_tol("s2_rotor_dynamics_practical", TOL_ENV);
+}
+
+#[test]
+fn deterministic_wind_matches_the_reference() {
+    check_tol("s2_wind", TOL_ENV);
+}
+
+#[test]
+fn quintic_trajectory_matches_the_reference() {
+    check_tol("traj_quintic", TOL_ENV);
+}
+
+#[test]
+fn circle_trajectory_matches_the_reference() {
+    check_tol("traj_circle", TOL_ENV);
+}
+
+#[test]
+fn figure_eight_trajectory_matches_the_reference() {
+    check_tol("traj_figure_eight", TOL_ENV);
+}
+
+#[test]
+fn min_jerk_trajectory_matches_the_reference() {
+    check_tol("traj_min_jerk", TOL_ENV);
+}
+
+#[test]
+fn sensor_latency_matches_the_reference() {
+    check_tol("s1_latency", TOL_ENV);
+}
+
+#[test]
+fn sample_and_hold_controller_matches_the_reference() {
+    check_tol("s1_rate", TOL_ENV);
+}
+
+#[test]
+fn sample_and_hold_with_latency_matches_the_reference() {
+    check_tol("s1_rate_latency", TOL_ENV);
+}
+
+#[test]
+fn sample_and_hold_practical_matches_the_reference() {
+    check_tol("s1_rate_practical", TOL_ENV);
+}
