@@ -222,6 +222,20 @@ class MinJerk:
         return pos, vel, acc
 
 
+class Steps:
+    """Set-point i from t_i on (the first before it); all derivatives 0."""
+
+    def __init__(self, steps):
+        self.steps = [(float(t), list(map(float, p))) for t, p in steps]
+
+    def eval(self, t):
+        pos = self.steps[0][1]
+        for ti, p in self.steps:
+            if t >= ti:
+                pos = p
+        return list(pos), [0.0] * 3, [0.0] * 3
+
+
 class Trajectory:
     def __init__(self, shape, yaw=0.0):
         """yaw: a constant ψ_d [rad] or "velocity"."""
@@ -255,7 +269,10 @@ class Env:
     mean: tuple = (0.0, 0.0, 0.0)
     sine: tuple | None = None  # (amplitude[3], omega, phase)
     gusts: list = field(default_factory=list)  # [(t_start, duration, amplitude[3])]
-    drag: tuple = (0.3, 0.3, 0.5)  # linear D [N·s/m]
+    drag: tuple = (0.3, 0.3, 0.5)  # linear D [N·s/m] or quadratic C [N·s²/m²]
+    drag_kind: str = "linear"  # "linear": F = −D ⊙ v_r; "quadratic": F = −C ⊙ |v_r| v_r
+    # Ω_Φ definition (spec §1.5 gap 3), the same in the plant and the controller
+    omega_phi_def: str = "net_spin_plus_z"  # or "bouabdallah": Ω₂ + Ω₄ − Ω₁ − Ω₃
     r_cp: tuple = (0.0, 0.0, 0.0)  # [m] body
     # trajectory (replaces the S1/S2 references) and initial plant state
     traj: Trajectory | None = None
@@ -327,7 +344,13 @@ class EnvClosedLoop(R.ClosedLoop):
         e = self.env
         wv = self.w_hold
         vel = (p[1], p[3], p[5])
-        F = [-e.drag[i] * (vel[i] - wv[i]) for i in range(3)]
+        vr = [vel[i] - wv[i] for i in range(3)]
+        if e.drag_kind == "quadratic":
+            # |v_r| read as the Euclidean norm of v_r (RotorPy's parasitic drag −c‖v‖v)
+            nv = math.sqrt(vr[0] * vr[0] + vr[1] * vr[1] + vr[2] * vr[2])
+            F = [-e.drag[i] * nv * vr[i] for i in range(3)]
+        else:
+            F = [-e.drag[i] * vr[i] for i in range(3)]
         phi, th, psi = p[6], p[8], p[10]
         cf, sf, ct, st, cp, sp = (math.cos(phi), math.sin(phi), math.cos(th), math.sin(th),
                                   math.cos(psi), math.sin(psi))
@@ -410,12 +433,13 @@ class EnvClosedLoop(R.ClosedLoop):
 
         # 5. the controller's Ω_Φ: from (U₁, U₄) (spec §1.5 gap 4), or under
         #    omega_phi_eval = "measured" Ω₁ − Ω₂ + Ω₃ − Ω₄ of the rotor states (errata N7)
+        dsign = -1.0 if env.omega_phi_def == "bouabdallah" else 1.0
         if self.rot is not None:
-            om_rot = c[self.rot] - c[self.rot + 1] + c[self.rot + 2] - c[self.rot + 3]
+            om_rot = dsign * (c[self.rot] - c[self.rot + 1] + c[self.rot + 2] - c[self.rot + 3])
         if env.omega_phi_eval == "measured" and self.rot is not None:
             om = om_rot
         else:
-            om = R.omega_phi_from_u1u4(v, u1, u4)
+            om = dsign * R.omega_phi_from_u1u4(v, u1, u4)
 
         # 6. roll, pitch
         bphi = c[BR]
@@ -431,7 +455,7 @@ class EnvClosedLoop(R.ClosedLoop):
         if self.cmd_hold is not None:
             u1, u2, u3, u4 = self.cmd_hold
         saturated = False
-        om_plant = R.omega_phi_from_u1u4(v, u1, u4) if self.cmd_hold is not None else om
+        om_plant = dsign * R.omega_phi_from_u1u4(v, u1, u4) if self.cmd_hold is not None else om
         if env.actuator == "rotor_limited":
             w2, saturated = allocate(v, env, u1, u2, u3, u4)
             u1, u2, u3, u4 = forward_mix(v, w2, env.efficiency)
@@ -651,6 +675,14 @@ CASES = {
     "s1_rate": (R.SHORT, "corrected", dict(rate_steps=5)),
     "s1_rate_latency": (R.SHORT, "corrected", dict(rate_steps=5, latency=1)),
     "s1_rate_practical": (R.SHORT, "practical", dict(rate_steps=5)),
+    "s2_wind_quadratic": (dict(S2_1S, position=True), "corrected", dict(
+        wind=True, mean=(1.0, -0.5, 0.0), sine=((0.5, 0.3, 0.2), 5.0, 0.3),
+        gusts=[(0.3, 0.4, (1.5, 0.0, -0.5))], drag=(0.2, 0.3, 0.4), drag_kind="quadratic",
+        r_cp=(0.01, -0.02, 0.05))),
+    "s2_rotor_dynamics_bouabdallah": (S2_CALM, "corrected", dict(
+        actuator="rotor_dynamics", omega_phi_def="bouabdallah", omega_phi_eval="measured")),
+    "traj_steps": (S2_1S, "abc", dict(traj=Trajectory(Steps(
+        [(0.0, [0.0, 0.0, 0.0]), (0.2, [0.05, 0.0, 0.1]), (0.6, [0.05, -0.05, 0.2])])))),
     "s2_rotor_dynamics_practical": (S2_CALM, "practical", dict(
         actuator="rotor_dynamics", allocation="thrust_priority", tau_m=(0.02, 0.02, 0.03, 0.02),
         efficiency=(1.0, 1.0, 1.0, 0.8), omega_phi_eval="measured"),

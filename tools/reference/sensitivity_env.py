@@ -193,7 +193,27 @@ def waypoint_mm(cl):
     sh.coef = [sh._solve([q[ax] for q in sh.w]) for ax in range(3)]
 
 
+def quad_componentwise(cl):
+    # F = −C ⊙ |v_r| ⊙ v_r with |v_r| per component instead of the norm
+    base = cl.wind_force_torque
+
+    def wft(p):
+        F0, _ = base(p)
+        e = cl.env
+        vr = [(p[1], p[3], p[5])[i] - cl.w_hold[i] for i in range(3)]
+        F = [-e.drag[i] * abs(vr[i]) * vr[i] for i in range(3)]
+        # the torque from the changed force: scale r_cp × Rᵀ F by linearity
+        e.drag_kind, dk = "linear", e.drag_kind
+        d0 = e.drag
+        e.drag = tuple(d0[i] * abs(vr[i]) for i in range(3))
+        Fl, tq = base(p)
+        e.drag, e.drag_kind = d0, dk
+        return Fl, tq
+    cl.wind_force_torque = wft
+
+
 EXPERIMENTS = {
+    "quad_componentwise": ("s2_wind_quadratic", quad_componentwise),
     "tau_m_0.1%": ("s2_rotor_dynamics", scale_attr("tau_m", 1.001)),
     "drag_0.1%": ("s2_wind", scale_attr("drag", 1.001)),
     "r_cp_0.1%": ("s2_wind", scale_attr("r_cp", 1.001)),

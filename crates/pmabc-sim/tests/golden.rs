@@ -398,3 +398,24 @@ fn sample_and_hold_with_latency_matches_the_reference() {
 fn sample_and_hold_practical_matches_the_reference() {
     check_tol("s1_rate_practical", TOL_ENV);
 }
+
+// Three more environment cases, measured the same way (pmabc vs reference / reference against
+// itself, max |Δ|/max|column|): `s2_wind_quadratic` (quadratic drag F = −C ⊙ ‖v_r‖ v_r)
+// 1.8e-13 / 3.8e-13, `s2_rotor_dynamics_bouabdallah` (Ω_Φ = Ω₂ + Ω₄ − Ω₁ − Ω₃ in the plant and
+// the controller, measured) 2.0e-11 / 5.3e-11, `traj_steps` (set-point steps) 4.2e-13 /
+// 4.2e-13; the drag read per component (C ⊙ |v_r,i| v_r) moves `s2_wind_quadratic` by 1.1.
+
+#[test]
+fn quadratic_drag_matches_the_reference() {
+    check_tol("s2_wind_quadratic", TOL_ENV);
+}
+
+#[test]
+fn bouabdallah_omega_phi_with_rotor_dynamics_matches_the_reference() {
+    check_tol("s2_rotor_dynamics_bouabdallah", TOL_ENV);
+}
+
+#[test]
+fn set_point_steps_match_the_reference() {
+    check_tol("traj_steps", TOL_ENV);
+}
