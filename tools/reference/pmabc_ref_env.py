@@ -280,6 +280,8 @@ class Env:
     # sensors (no noise): latency [samples], controller period M [steps] (rate_hz) or None
     latency: int = 0
     rate_steps: int | None = None
+    # constant sensor biases b₀ per group (no noise, no bias walk): {"position": b, ...}
+    bias: dict = field(default_factory=dict)
 
 
 PLANT_NAMES = ["x", "vx", "y", "vy", "z", "vz", "phi", "dphi", "theta", "dtheta", "psi", "dpsi"]
@@ -324,6 +326,15 @@ class EnvClosedLoop(R.ClosedLoop):
         self.w_hold = (0.0, 0.0, 0.0)
         self.meas = None  # held measurement (12 plant states) or None: the stage's true state
         self.cmd_hold = None  # held command (U₁ … U₄) under sample-and-hold
+        # sensors.rs groups: position (x, y, z), velocity, attitude (φ, θ, ψ), rates
+        groups = {"position": (0, 2, 4), "velocity": (1, 3, 5), "attitude": (6, 8, 10),
+                  "rate": (7, 9, 11)}
+        self.bias_vec = None
+        if env.bias:
+            self.bias_vec = [0.0] * NPLANT
+            for g, b in env.bias.items():
+                for i in groups[g]:
+                    self.bias_vec[i] = b
 
     # -- wind --------------------------------------------------------------------------------
     def wind_at(self, t):
@@ -368,7 +379,13 @@ class EnvClosedLoop(R.ClosedLoop):
         v, gn, sw, sc, env = self.veh, self.gn, self.sw, self.sc, self.env
         p = x[:NPLANT]
         c = x[NPLANT:]
-        xm = self.meas if self.meas is not None else p  # what the controller measures
+        if self.meas is not None:
+            xm = self.meas  # the held (delayed or sampled) measurement
+        elif self.bias_vec is not None:
+            # no latency, no sample-and-hold: the bias is an offset on each stage's true state
+            xm = [p[i] + self.bias_vec[i] for i in range(NPLANT)]
+        else:
+            xm = p
         x1, x2, x3, x4, x5, x6, x7, x8, x9, x10, x11, x12 = xm
         q = self.q
         cdot = [0.0] * self.nc
@@ -571,6 +588,15 @@ class EnvClosedLoop(R.ClosedLoop):
         x = super().initial_state()
         for i, name in enumerate(PLANT_NAMES):
             x[i] = float(self.env.initial.get(name, 0.0))
+        # the filter states that start "at the initial value" of what they filter (â(0) = 0:
+        # the dirty derivatives' w at the measured rates; the composite law's w at the measured
+        # ż), which differs from the true initial state only by a sensor bias
+        y0 = self.sample(x)
+        if self.dd is not None:
+            for i, j in enumerate((7, 9, 11)):
+                x[NPLANT + self.dd + i] = y0[j]
+        if self.mf is not None:
+            x[NPLANT + self.mf + 1] = y0[5]
         if self.rot is not None:
             # the hover speed of (m_o + payload_initial)·g
             wh = math.sqrt((self.veh.m_o + self.sc.payload_initial) * self.veh.g / (4 * self.veh.k))
@@ -596,10 +622,10 @@ class EnvClosedLoop(R.ClosedLoop):
                 self.w_hold = self.wind_at(t)
             if M is None:
                 if env.latency > 0:
-                    samples.append(list(x[:NPLANT]))
+                    samples.append(self.sample(x))
                     self.meas = samples[max(0, len(samples) - 1 - env.latency)]
             elif k % M == 0:
-                samples.append(list(x[:NPLANT]))
+                samples.append(self.sample(x))
                 self.meas = samples[max(0, len(samples) - 1 - env.latency)]
                 self.cmd_hold = None
                 o = {}
@@ -624,6 +650,12 @@ class EnvClosedLoop(R.ClosedLoop):
                 print(f"non-finite state at t = {t + dt}", file=sys.stderr)
                 break
         return rows
+
+    def sample(self, x):
+        """y = x + b (no noise)."""
+        if self.bias_vec is None:
+            return list(x[:NPLANT])
+        return [x[i] + self.bias_vec[i] for i in range(NPLANT)]
 
     def log_row(self, t, x, m_p, out):
         row = super().log_row(t, x, m_p, out)
@@ -675,6 +707,9 @@ CASES = {
     "s1_rate": (R.SHORT, "corrected", dict(rate_steps=5)),
     "s1_rate_latency": (R.SHORT, "corrected", dict(rate_steps=5, latency=1)),
     "s1_rate_practical": (R.SHORT, "practical", dict(rate_steps=5)),
+    "s1_bias_practical": (R.SHORT, "practical", dict(bias=dict(position=0.01, attitude=0.002))),
+    "s1_bias_latency_practical": (R.SHORT, "practical", dict(latency=2, bias=dict(
+        position=0.01, velocity=-0.02, attitude=0.002, rate=-0.005))),
     "s2_wind_quadratic": (dict(S2_1S, position=True), "corrected", dict(
         wind=True, mean=(1.0, -0.5, 0.0), sine=((0.5, 0.3, 0.2), 5.0, 0.3),
         gusts=[(0.3, 0.4, (1.5, 0.0, -0.5))], drag=(0.2, 0.3, 0.4), drag_kind="quadratic",

@@ -212,7 +212,28 @@ def quad_componentwise(cl):
     cl.wind_force_torque = wft
 
 
+def bias_off(cl):
+    cl.env.bias = {}
+    cl.bias_vec = None
+
+
+def filters_at_true_state(cl):
+    # E2: the dirty-derivative and composite-law filters start at the true initial state
+    # (pmabc) instead of the first measurement
+    base = cl.initial_state
+
+    def init():
+        x = base()
+        for i in range(3):
+            x[R.NPLANT + cl.dd + i] = x[(7, 9, 11)[i]]
+        x[R.NPLANT + cl.mf + 1] = x[5]
+        return x
+    cl.initial_state = init
+
+
 EXPERIMENTS = {
+    "bias_off": ("s1_bias_practical", bias_off),
+    "filters_true_start": ("s1_bias_latency_practical", filters_at_true_state),
     "quad_componentwise": ("s2_wind_quadratic", quad_componentwise),
     "tau_m_0.1%": ("s2_rotor_dynamics", scale_attr("tau_m", 1.001)),
     "drag_0.1%": ("s2_wind", scale_attr("drag", 1.001)),

@@ -419,3 +419,26 @@ fn bouabdallah_omega_phi_with_rotor_dynamics_matches_the_reference() {
 fn set_point_steps_match_the_reference() {
     check_tol("traj_steps", TOL_ENV);
 }
+
+// Constant sensor biases without noise (`practical`, 0.6 s S1): `s1_bias_practical` (position
+// 0.01 m, attitude 2 mrad) agrees to 3.6e-13 (reference against itself 1.2e-11); ignoring the
+// bias moves it by 2.2.
+
+#[test]
+fn constant_sensor_bias_matches_the_reference() {
+    check_tol("s1_bias_practical", TOL_ENV);
+}
+
+/// Biases on the velocities and rates too, with a latency of 2 steps. The reference starts the
+/// `practical` filters (dirty derivatives, the composite law's ż filter) at the first
+/// measurement, so that the filtered accelerations start at 0, as
+/// `crates/pmabc-core/src/control/pmabc.rs` `initial_state_at` documents; pmabc's
+/// `ClosedLoop::initial_state` (`crates/pmabc-sim/src/closed_loop.rs:318`) passes it the true
+/// initial state instead, so â(0) = −b/τ_f = 1 rad/s² and φ_f(0) = g − 0.4 m/s². With pmabc's
+/// reading the reference agrees to 7.5e-13; as is they differ by 0.36 of β̂_θ2's scale
+/// (tools/reference/README.md, environment disagreement E2). Ignored until the lead decides.
+#[test]
+#[ignore = "disagreement E2 (filters start at the true state, not the measurement), tools/reference/README.md"]
+fn sensor_bias_on_rates_with_latency_matches_the_reference() {
+    check_tol("s1_bias_latency_practical", TOL_ENV);
+}
