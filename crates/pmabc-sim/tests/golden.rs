@@ -434,7 +434,7 @@ fn constant_sensor_bias_matches_the_reference() {
 /// measurement, so that the filtered accelerations start at 0, as
 /// `crates/pmabc-core/src/control/pmabc.rs` `initial_state_at` documents; pmabc's
 /// `ClosedLoop::initial_state` (`crates/pmabc-sim/src/closed_loop.rs:318`) passes it the true
-/// initial state instead, so â(0) = −b/τ_f = 1 rad/s² and φ_f(0) = g − 0.4 m/s². With pmabc's
+/// initial state instead, so â(0) = b/τ_f = −1 rad/s² and φ_f(0) = g − 0.4 m/s². With pmabc's
 /// reading the reference agrees to 7.5e-13; as is they differ by 0.36 of β̂_θ2's scale
 /// (tools/reference/README.md, environment disagreement E2). Ignored until the lead decides.
 #[test]
