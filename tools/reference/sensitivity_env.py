@@ -15,10 +15,14 @@ import pmabc_ref as R
 import pmabc_ref_env as E
 
 
-def rel(a, b):
+PLANT_U = ["x", "vx", "y", "vy", "z", "vz", "phi", "dphi", "theta", "dtheta", "psi", "dpsi",
+           "u1", "u2", "u3", "u4"]
+
+
+def rel(a, b, cols=None):
     n = min(len(a), len(b))
     worst = (0.0, "")
-    for c in a[0]:
+    for c in cols or a[0]:
         if c == "t":
             continue
         va = np.array([r[c] for r in a[:n]])
@@ -271,7 +275,9 @@ def main(names):
             continue
         E.R.refs_s1 = R.refs_s1 if not hasattr(E.R, "_orig_s1") else E.R._orig_s1
         m, c = rel(a, b)
-        print(f"{name:20s} {case:28s} {m:9.2e} ({c})", flush=True)
+        mp, cp = rel(a, b, PLANT_U)
+        print(f"{name:20s} {case:28s} {m:9.2e} ({c}); plant states and U {mp:9.2e} ({cp})",
+              flush=True)
 
 
 if __name__ == "__main__":
