@@ -710,6 +710,8 @@ CASES = {
     "s1_bias_practical": (R.SHORT, "practical", dict(bias=dict(position=0.01, attitude=0.002))),
     "s1_bias_latency_practical": (R.SHORT, "practical", dict(latency=2, bias=dict(
         position=0.01, velocity=-0.02, attitude=0.002, rate=-0.005))),
+    "s2_rotor_dynamics_rate": (dict(S2_CALM, payload_initial=0.5), "corrected", dict(
+        actuator="rotor_dynamics", omega_phi_eval="measured", rate_steps=5)),
     "s2_wind_quadratic": (dict(S2_1S, position=True), "corrected", dict(
         wind=True, mean=(1.0, -0.5, 0.0), sine=((0.5, 0.3, 0.2), 5.0, 0.3),
         gusts=[(0.3, 0.4, (1.5, 0.0, -0.5))], drag=(0.2, 0.3, 0.4), drag_kind="quadratic",

@@ -442,3 +442,14 @@ fn constant_sensor_bias_matches_the_reference() {
 fn sensor_bias_on_rates_with_latency_matches_the_reference() {
     check_tol("s1_bias_latency_practical", TOL_ENV);
 }
+
+// Rotor dynamics under sample-and-hold (`s2_rotor_dynamics_rate`: S2 calm, 0.5 kg payload from
+// t = 0 so that the rotors start at the hover speed of 2 kg, measured Ω_Φ, 2 kHz): pmabc vs
+// reference 1.7e-10 (β̂_φ2, whose scale is 1e-8), the reference against itself 4.3e-10, so
+// TOL_ENV is 23× the drift here; the rotor telemetry read at each stage (the reference) rather
+// than held with the sample moves the case by 1.7 (β̂_θ2) and φ̇ by 1.4e-2 of its scale.
+
+#[test]
+fn rotor_dynamics_under_sample_and_hold_matches_the_reference() {
+    check_tol("s2_rotor_dynamics_rate", TOL_ENV);
+}
