@@ -20,15 +20,18 @@ place of the formulas. No Rust code was read while writing it.
   * trajectories (trajectory.rs docs): quintic, circle, figure-eight (with the quintic ramp of
     the phase rate), min-jerk spline (a quintic per segment, C⁴ at the knots, rest at both
     ends: 6N linear equations per axis), yaw constant or along the velocity;
-  * sensors without noise (sensors.rs docs): latency of N samples (ring buffer; before N
-    samples exist y₀), and sample-and-hold at `rate_hz` (the command of the evaluation at the
-    sample step held over the period, the controller state integrated at dt with the
-    measurement held).
+  * sensors without noise (sensors.rs docs): constant biases y = x + b₀, latency of N samples
+    (ring buffer; before N samples exist y₀), and sample-and-hold at `rate_hz` (the command of
+    the evaluation at the sample step held over the period, the controller state integrated at
+    dt with the measurement held);
+  * quadratic drag −C ⊙ ‖v_r‖ v_r, set-point steps, Bouabdallah's Ω_Φ (spec §1.5 gap 3).
 
 The closed-loop right-hand side of pmabc_ref.py is one function, so EnvClosedLoop.rhs below
 is a copy of it (same order, same expressions), split into what the controller sees (the
 measurement) and what the plant integrates (the true state), with the hooks above added. The
-controller formulas are pmabc_ref.py's; only `corrected`-family switches are exercised here.
+controller formulas are pmabc_ref.py's (the presets `corrected`, `abc` and `practical` are
+exercised here). Readings, cases, measured agreement and the disagreements E1, E2 are in
+README.md ("Environment pass").
 """
 
 from __future__ import annotations

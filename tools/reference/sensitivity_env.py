@@ -126,9 +126,8 @@ def ramp_shift(cl):
 
 
 def minjerk_c2(cl):
-    # a C² spline (x⃛ and x⁽⁴⁾ not continuous: the knot accelerations from the cubic-spline
-    # like quintic with zero knot jerk) is a different spline; here: knot velocities of the
-    # spline kept, jerk continuity replaced by zero jerk at the interior knots
+    # another spline through the same waypoints: C² only, with the continuity of x⃛ and x⁽⁴⁾
+    # at the inner knots replaced by x⃛ = 0 on both sides of each inner knot
     sh = cl.env.traj.shape
     n = len(sh.h)
 
@@ -158,18 +157,16 @@ def rate_ref_at_sample(cl):
     # sample-and-hold: the controller's references at the sample time instead of the stage time
     rhs = cl.rhs
     state = {"ts": 0.0}
-    run = cl.run
 
     def f(t, x, m_p, out=None):
         if cl.cmd_hold is None:
-            state["ts"] = t
-        # the law is evaluated at the sample time; the plant's own time terms (disturbance,
-        # recoil) must stay at t: shift only the references
+            state["ts"] = t  # the sample step's evaluation
         return rhs(t, x, m_p, out)
     cl.rhs = f
-    base_s1 = R.refs_s1
+    # only the references move to the sample time; the plant's own time terms (the sinusoid,
+    # the recoil) stay at the stage time (restored by main after the run)
+    base_s1 = R._orig_s1
     E.R.refs_s1 = lambda t: base_s1(state["ts"])
-    cl._restore = base_s1
 
 
 def rate_every(m):
@@ -273,7 +270,7 @@ def main(names):
         except (ValueError, OverflowError, ZeroDivisionError) as e:
             print(f"{name:20s} {case:28s}       inf (the changed run fails: {e})", flush=True)
             continue
-        E.R.refs_s1 = R.refs_s1 if not hasattr(E.R, "_orig_s1") else E.R._orig_s1
+        R.refs_s1 = R._orig_s1
         m, c = rel(a, b)
         mp, cp = rel(a, b, PLANT_U)
         print(f"{name:20s} {case:28s} {m:9.2e} ({c}); plant states and U {mp:9.2e} ({cp})",
