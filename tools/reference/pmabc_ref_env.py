@@ -703,6 +703,11 @@ CASES = {
     "traj_figure_eight": (S2_1S, "abc", dict(traj=Trajectory(
         Figure8([0.0, 0.0, 0.3], 0.3, 0.2, 4.0, ramp=0.5), yaw="velocity"),
         initial=dict(z=0.3, psi=math.atan2(0.2, 0.3)))),
+    # 2 s, long enough to reach the unwrapped branch of the heading (cos Θ < 0 < cos 2Θ,
+    # Θ > 3π/4) at 1.75 s
+    "traj_figure_eight_2s": (dict(S2_1S, duration=2.0), "abc", dict(traj=Trajectory(
+        Figure8([0.0, 0.0, 0.3], 0.2, 0.3, 4.0, ramp=0.5), yaw="velocity"),
+        initial=dict(z=0.3, psi=math.atan2(0.3, 0.2)))),
     "traj_min_jerk": (S2_1S, "abc", dict(traj=Trajectory(MinJerk(
         [[0.0, 0.0, 0.0], [0.08, 0.05, 0.2], [0.15, -0.03, 0.4], [0.05, -0.1, 0.5]],
         [0.05, 0.35, 0.65, 0.95])))),

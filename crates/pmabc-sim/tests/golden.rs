@@ -453,3 +453,12 @@ fn sensor_bias_on_rates_with_latency_matches_the_reference() {
 fn rotor_dynamics_under_sample_and_hold_matches_the_reference() {
     check_tol("s2_rotor_dynamics_rate", TOL_ENV);
 }
+
+// `traj_figure_eight_2s` (a = 0.2 m, b = 0.3 m, period 4 s, velocity yaw, 2 s): ψ_d passes
+// −π at 1.75 s, where the unwrapped heading takes its (−2π, −π) branch (ψ_d reaches −4.0 rad);
+// pmabc vs reference 3.3e-13, the reference against itself 3.8e-12.
+
+#[test]
+fn figure_eight_heading_branch_matches_the_reference() {
+    check_tol("traj_figure_eight_2s", TOL_ENV);
+}
