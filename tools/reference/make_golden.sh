@@ -24,7 +24,7 @@ for c in $cases; do
     "$py" "$here/pmabc_ref.py" --case "$c" --golden --out "$gold/$c.csv"
 done
 # The environment cases (actuators, wind, trajectories, sensors): tools/reference/pmabc_ref_env.py
-env_cases="s2_rotor_dynamics s2_rotor_dynamics_measured s2_rotor_dynamics_practical s2_efficiency s2_wind traj_quintic traj_circle traj_figure_eight traj_min_jerk s1_latency s1_rate s1_rate_latency s1_rate_practical s2_wind_quadratic s2_rotor_dynamics_bouabdallah traj_steps s1_bias_practical s1_bias_latency_practical s2_rotor_dynamics_rate traj_figure_eight_2s"
+env_cases="s2_rotor_dynamics s2_rotor_dynamics_measured s2_rotor_dynamics_practical s2_efficiency s2_wind traj_quintic traj_circle traj_figure_eight traj_min_jerk s1_latency s1_rate s1_rate_latency s1_rate_practical s2_wind_quadratic s2_rotor_dynamics_bouabdallah traj_steps s1_bias_practical s1_bias_latency_practical s2_rotor_dynamics_rate traj_figure_eight_2s s2_rotor_dynamics_latency"
 for c in $env_cases; do
     echo "reference: $c"
     "$py" "$here/pmabc_ref_env.py" --case "$c" --golden --out "$gold/$c.csv"

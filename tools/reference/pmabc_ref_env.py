@@ -720,6 +720,8 @@ CASES = {
         position=0.01, velocity=-0.02, attitude=0.002, rate=-0.005))),
     "s2_rotor_dynamics_rate": (dict(S2_CALM, payload_initial=0.5), "corrected", dict(
         actuator="rotor_dynamics", omega_phi_eval="measured", rate_steps=5)),
+    "s2_rotor_dynamics_latency": (S2_CALM, "corrected", dict(
+        actuator="rotor_dynamics", omega_phi_eval="measured", latency=3)),
     "s2_wind_quadratic": (dict(S2_1S, position=True), "corrected", dict(
         wind=True, mean=(1.0, -0.5, 0.0), sine=((0.5, 0.3, 0.2), 5.0, 0.3),
         gusts=[(0.3, 0.4, (1.5, 0.0, -0.5))], drag=(0.2, 0.3, 0.4), drag_kind="quadratic",

@@ -462,3 +462,13 @@ fn rotor_dynamics_under_sample_and_hold_matches_the_reference() {
 fn figure_eight_heading_branch_matches_the_reference() {
     check_tol("traj_figure_eight_2s", TOL_ENV);
 }
+
+// `s2_rotor_dynamics_latency` (S2 calm, rotor dynamics, measured Ω_Φ, sensor latency 3
+// steps): pmabc vs reference 1.9e-10, the reference against itself 1.2e-9, so this case takes
+// 1e-7 (83× its drift); the rotor telemetry delayed with the state (instead of read at each
+// stage, pmabc's and the reference's reading) moves it by 1.7 (β̂_θ2) and U₃ by 3.4e-2.
+
+#[test]
+fn rotor_dynamics_with_sensor_latency_matches_the_reference() {
+    check_tol("s2_rotor_dynamics_latency", 1e-7);
+}
