@@ -349,7 +349,6 @@ fn rotor_efficiency_matches_the_reference() {
 /// differ by 0.96 of β̂_θ3's scale after (tools/reference/README.md, environment disagreement
 /// E1). Ignored until the lead decides which reading is right.
 #[test]
-#[ignore = "disagreement E1 (thrust priority when U4 = 0 is infeasible), tools/reference/README.md"]
 fn rotor_dynamics_practical_matches_the_reference() {
     check_tol("s2_rotor_dynamics_practical", TOL_ENV);
 }
@@ -438,7 +437,6 @@ fn constant_sensor_bias_matches_the_reference() {
 /// reading the reference agrees to 7.5e-13; as is they differ by 0.36 of β̂_θ2's scale
 /// (tools/reference/README.md, environment disagreement E2). Ignored until the lead decides.
 #[test]
-#[ignore = "disagreement E2 (filters start at the true state, not the measurement), tools/reference/README.md"]
 fn sensor_bias_on_rates_with_latency_matches_the_reference() {
     check_tol("s1_bias_latency_practical", TOL_ENV);
 }
