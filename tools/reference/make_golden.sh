@@ -17,7 +17,17 @@ fi
 py="$venv/bin/python"
 gold="$root/crates/pmabc-sim/tests/golden"
 cases="s1_corrected s1_abc s1_faithful s2_corrected s1_corrected_10s s1_practical s3_corrected s3_freeze s3_thrust_priority"
+# third pass (README "Third pass"): the spec §8 switches on S1, S0, S4 and `literal`
+cases="$cases s1_emod s1_lumped s1_pred_error s1_weighted s1_box s1_unified s1_split_outside"
+cases="$cases s1_paper_plus s1_paper_minus s1_paper_mixed s1_fixed_point s1_bouabdallah s1_q_text"
+cases="$cases s1_single_gun s0_abc s4_dt25"
+# cases logged at every step (compared at every step, not on the 1 ms grid)
+step_cases="s4_start literal_start"
 for c in $cases; do
+    echo "reference: $c"
+    "$py" "$here/pmabc_ref.py" --case "$c" --golden --out "$gold/$c.csv"
+done
+for c in $step_cases; do
     echo "reference: $c"
     "$py" "$here/pmabc_ref.py" --case "$c" --golden --out "$gold/$c.csv"
 done
@@ -29,6 +39,12 @@ if [ "${1:-}" = "--compare" ]; then
         "$bin" run "$gold/$c.toml" --log-every 10 --out "$tmp/$c" > /dev/null
         "$py" "$here/pmabc_ref.py" --case "$c" --log-every 10 --out "$tmp/$c/ref.csv"
         echo "== $c (1 ms grid)"
+        "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
+    done
+    for c in $step_cases; do
+        "$bin" run "$gold/$c.toml" --log-every 1 --out "$tmp/$c" > /dev/null
+        "$py" "$here/pmabc_ref.py" --case "$c" --log-every 1 --out "$tmp/$c/ref.csv"
+        echo "== $c (every step)"
         "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
     done
     rm -rf "$tmp"

@@ -78,10 +78,21 @@ class Vehicle:
     def a5(self):
         return (self.ix - self.iy) / self.iz
 
+    q_def: str = "eq3"  # "eq3" | "text_with_ix" (spec §1.5 gap 5, E5)
+    omega_phi_def: str = "net_spin_plus_z"  # | "bouabdallah" (spec §1.5 gap 3, E4)
+
     @property
     def q(self):
-        # spec §1.5 gap 5, QDef::Eq3: Q = h_g m_b / m_g
+        # spec §1.5 gap 5, QDef::Eq3: Q = h_g m_b / m_g; TextWithIx: Q = h_g m_b/(I_g m_g)
+        # with I_g := I_x (0.10024)
+        if self.q_def == "text_with_ix":
+            return self.h_g * self.m_b / (self.ix * self.m_g)
         return self.h_g * self.m_b / self.m_g
+
+
+def plausible_k() -> "Vehicle":
+    """spec §1.6 ParamSet::PlausibleK (S4): k = 1.4865e-5, Ω_max = 908 rad/s."""
+    return Vehicle(k=1.4865e-5, omega_max=908.0)
 
 
 def sgn(v: float) -> float:
@@ -101,7 +112,24 @@ def omega_phi_from_u1u4(veh: Vehicle, u1: float, u4: float) -> float:
 
     oa = sat(math.sqrt(max(0.0, u1 / (4.0 * veh.k) - u4 / (4.0 * veh.b))))
     ob = sat(math.sqrt(max(0.0, u1 / (4.0 * veh.k) + u4 / (4.0 * veh.b))))
+    if veh.omega_phi_def == "bouabdallah":
+        # spec §1.5 gap 3 [O]: Ω_r = Ω₂ + Ω₄ − Ω₁ − Ω₃, the opposite sign
+        return 2.0 * (ob - oa)
     return 2.0 * (oa - ob)
+
+
+def omega_phi_from_all(veh: Vehicle, u1: float, u2: float, u3: float, u4: float) -> float:
+    """spec §1.5 gap 4 [O] FixedPoint: Ω_Φ from all four U through the inverse mixer (spec
+    §1.3), each speed sat(√max(0, Ωᵢ²)) to [Ω_min, Ω_max]."""
+
+    def sat(w):
+        return min(max(w, veh.omega_min), veh.omega_max)
+
+    a, b2, b3, c = u1 / (4.0 * veh.k), u2 / (2.0 * veh.l * veh.k), u3 / (2.0 * veh.l * veh.k), \
+        u4 / (4.0 * veh.b)
+    w = [sat(math.sqrt(max(0.0, x))) for x in (a + b3 - c, a - b2 + c, a - b3 - c, a + b2 + c)]
+    net = w[0] - w[1] + w[2] - w[3]
+    return -net if veh.omega_phi_def == "bouabdallah" else net
 
 
 def _lam_max(base, dirs, lo, hi):
@@ -192,6 +220,15 @@ class Scenario:
     recoil_t0: float = 0.4
     recoil_width: float = 0.01
     recoil_severity: float = 1.0
+    # spec §4.3 [O]: axes "both" (w_φ = w_θ = 1) or ("single_gun", az): w_φ = sin az,
+    # w_θ = cos az; translational: −(J/m)·pulse on ẍ, ÿ along the barrel (N13)
+    recoil_axes: object = "both"
+    recoil_translational: bool = False
+    # spec §1.2 E1: "standard" (−S_φC_ψ) | "paper" (+S_φC_ψ; the `literal` preset)
+    y_accel: str = "standard"
+    vehicle: str = "table1"  # "table1" | "plausible_k" (S4)
+    att_ref_scale: float = 1.0  # the S1 attitude sines' amplitudes scaled by this factor
+    omega_phi_def: str = "net_spin_plus_z"  # | "bouabdallah" (plant and controller, E4)
     # payload events, spec §4.4: list of (t, mass)
     payload: list = field(default_factory=lambda: [(2.0, 1.0), (5.0, 0.0)])
     payload_initial: float = 0.0
@@ -229,9 +266,26 @@ def recoil(veh: Vehicle, sc: Scenario, t: float):
         return 0.0, 0.0
     sh = math.sin(math.pi * (t - tr) / T)
     j = veh.h_g * veh.m_g * veh.v_g
-    dphi = sc.recoil_severity * (math.pi * (j / veh.ix) / (2.0 * T)) * sh
-    dth = sc.recoil_severity * (math.pi * (j / veh.iy) / (2.0 * T)) * sh
+    w_phi, w_th = 1.0, 1.0
+    if sc.recoil_axes != "both":
+        az = sc.recoil_axes[1]  # ("single_gun", azimuth)
+        w_phi, w_th = math.sin(az), math.cos(az)
+    dphi = sc.recoil_severity * w_phi * (math.pi * (j / veh.ix) / (2.0 * T)) * sh
+    dth = sc.recoil_severity * w_th * (math.pi * (j / veh.iy) / (2.0 * T)) * sh
     return dphi, dth
+
+
+def recoil_kick(veh: Vehicle, sc: Scenario, t: float, psi: float, m: float):
+    """spec §4.3 recoil_translational: −(J/m)·pulse along the barrel, J = m_g v_g, the pulse
+    s_r·(π/(2T_r))·sin(π(t − t_r)/T_r) (its integral s_r), direction N13:
+    −(cos(ψ − az), sin(ψ − az), 0) (az = 0 for "both"). Returns (ẍ, ÿ) contributions."""
+    tr, T = sc.recoil_t0, sc.recoil_width
+    if not sc.recoil_translational or sc.recoil_severity == 0.0 or t < tr or t > tr + T:
+        return 0.0, 0.0
+    az = 0.0 if sc.recoil_axes == "both" else sc.recoil_axes[1]
+    a = sc.recoil_severity * (math.pi / (2.0 * T)) * math.sin(math.pi * (t - tr) / T) \
+        * veh.m_g * veh.v_g / m
+    return -a * math.cos(psi - az), -a * math.sin(psi - az)
 
 
 def event_step(t_e: float, dt: float) -> int:
@@ -302,10 +356,41 @@ class Switches:
     # version of spec §6.4 (True), or the hard interval rule of the other presets (False)
     mass_smooth: bool = False
     freeze_on_saturation: bool = False  # spec §6.6 anti-windup (off in every preset)
+    q_def: str = "eq3"  # "eq3" | "text_with_ix" (spec §1.5 gap 5; a controller setting)
+    # third pass (spec §8 switches on S1; README "third pass"):
+    alpha_dot: str = "corrected"  # | "paper_plus" | "paper_minus" | "paper_mixed" (§2.1, E9)
+    sigma: float = 10.0  # e-modification σ (di = "emod", spec §2.3, §6.1)
+    gamma_d: float = 50.0  # lumped-disturbance rate γ_d (dist = "lumped", spec §6.5)
+    weighted: bool = False  # Standard{weighted}: Γ-weighted projection (spec §2.4, E21)
+    # convex set of the attitude estimates: "ball" | ("box", b1, b2, b3), each (lo, hi) in
+    # multiples of the channel's inertia (β₁, β₂) and of I_m (β₃) (spec §2.4 ProjectionSet)
+    set: object = "ball"
+    alt_structure: str = "paper_split"  # | "split_outside" | "unified" (spec §2.8 Z3, E27)
+    alt_update_sign: str = "corrected"  # | "paper_literal" (spec §2.8 Z1, E25)
+    omega_phi_eval: object = "from_u1u4"  # | ("fixed_point", iters) (spec §1.5 gap 4)
+    # a box that does not contain the initial estimate 0: "clamp" it into the box at t = 0, or
+    # "none" (start at 0; the first re-projection clamps it after step 1)
+    box_initial: str = "clamp"
+    # paper_mixed in the altitude (39)/(42) and position (44) control laws: "plus" (the form
+    # (37)–(42) and (44) print, spec §2.1 "printed forms"; pmabc's reading) or "minus" (the
+    # table's "PaperMinus in control laws" read as every control law; README disagreement 9)
+    mixed_altitude: str = "plus"
+    # Lumped: keep the χ̂ estimator (True, the spec's text read literally) or not (False:
+    # DistEstLaw replaces both estimators, pmabc's reading; README disagreement 7)
+    lumped_chi: bool = False
 
 
-def preset(name: str) -> Switches:
-    """spec §8 switch table (only the switches that differ between these presets)."""
+def preset(name) -> Switches:
+    """spec §8 switch table (only the switches that differ between these presets).
+
+    `name` may be (preset, {field: value}): that preset with some switches overridden, as a
+    scenario's `[controller.switches]` does."""
+    if isinstance(name, tuple):
+        sw = preset(name[0])
+        for k, val in name[1].items():
+            getattr(sw, k)  # an unknown field is an error
+            setattr(sw, k, val)
+        return sw
     if name == "corrected":
         return Switches()
     if name == "abc":
@@ -326,6 +411,15 @@ def preset(name: str) -> Switches:
     if name == "corrected_freeze":
         # `corrected` with freeze_on_saturation (spec §6.6), for the rotor-limited case
         return Switches(freeze_on_saturation=True)
+    if name == "literal":
+        # spec §8 column Literal: paper α̇ (mixed), printed DI (29)/(42) with the oracle sign
+        # (mass: sgn(β̂_z2)), PaperPitchYaw estimators (oracle), printed projection rule, no
+        # re-projection, mass bounds [−2, 2], the printed mass update sign, printed pitch gyro
+        # sign (truth −I_m); the paper's ÿ is a plant switch (Scenario.y_accel = "paper")
+        return Switches(alpha_dot="paper_mixed", di="paper", mass_di="paper",
+                        mass_sign="estimate", dist="paper_pitch_yaw", projection="paper_literal",
+                        reproject=False, mass_bounds=(-2.0, 2.0), alt_update_sign="paper_literal",
+                        pitch_gyro="paper")
     if name == "corrected_paper_projection":
         # `Corrected` with the projection rule as printed (N1)
         return Switches(projection="paper_literal")
@@ -348,18 +442,46 @@ NPLANT = 12
 # ---------------------------------------------------------------------------------------------
 
 
-def channel_law(xa, xr, r, rd, rdd, c1, c2, bh, Y, rho_h, chi_h, q):
+def alpha_dots(form, c1, xr, rd, rdd):
+    """α̇ of spec §2.1 (E9) for the control law and for the update laws.
+
+    corrected: −c₁(ẋ − ṙ) + r̈; paper_plus: (−c₁ + r̈)(ẋ − ṙ); paper_minus: (−c₁ − r̈)(ẋ − ṙ);
+    paper_mixed: paper_plus in the update laws, paper_minus in the control laws."""
+    e = xr - rd
+    if form == "corrected":
+        a = -c1 * e + rdd
+        return a, a
+    plus, minus = (-c1 + rdd) * e, (-c1 - rdd) * e
+    if form == "paper_plus":
+        return plus, plus
+    if form == "paper_minus":
+        return minus, minus
+    if form == "paper_mixed":
+        return minus, plus
+    raise ValueError(form)
+
+
+def channel_law(xa, xr, r, rd, rdd, c1, c2, bh, Y, rho_h, chi_h, q, form="corrected",
+                dhat=None):
     """(14), (28) with α̇ [C]: returns U, z_r, rate error, Y′ (regressors of the τ functions).
 
     z_a = x_a − r, α = −c₁z_a + ṙ, z_r = x_r − α, α̇ = −c₁(x_r − ṙ) + r̈ (E9)
     U = −s₁z_a − c₂z_r − Σ_{j≥2} β̂ⱼYⱼ − β̂₁(ϱ̂ − Qχ̂ − α̇)   (s₁ = +1)
+    Lumped (spec §6.5, dhat given): −d̂ replaces −β̂₁ϱ̂ and τ₁ has no ϱ̂:
+    U = −z_a − c₂z_r − Σ β̂ⱼYⱼ − d̂ − β̂₁(−Qχ̂ − α̇), τ₁ = z_r(−Qχ̂ − α̇).
     """
     za = xa - r
     alpha = -c1 * za + rd
     zr = xr - alpha
-    alpha_dot = -c1 * (xr - rd) + rdd
-    y1 = rho_h - q * chi_h - alpha_dot
-    u = -za - c2 * zr - bh[0] * y1
+    ad_u, ad_tau = alpha_dots(form, c1, xr, rd, rdd)
+    if dhat is None:
+        y1_u = rho_h - q * chi_h - ad_u
+        y1 = rho_h - q * chi_h - ad_tau
+        u = -za - c2 * zr - bh[0] * y1_u
+    else:
+        y1_u = -q * chi_h - ad_u
+        y1 = -q * chi_h - ad_tau
+        u = -za - c2 * zr - dhat - bh[0] * y1_u
     for j in range(1, len(bh)):
         u -= bh[j] * Y[j - 1]
     return u, zr, [y1] + list(Y)
@@ -368,7 +490,23 @@ def channel_law(xa, xr, r, rd, rdd, c1, c2, bh, Y, rho_h, chi_h, q):
 BOUNDARY_TOL = 1e-12
 
 
-def project_ball(bh, rate, beta_m, mode):
+def project_box(bh, rate, lo, hi, mode):
+    """spec §2.4 ProjectionSet::Box under Standard (weighted or not: Γ is diagonal, so the
+    two coincide on a box): a component's rate is removed when that component is on or
+    beyond a bound and its rate points outwards; Off: unchanged."""
+    if mode == "off":
+        return rate
+    if mode != "standard":
+        raise ValueError(mode)
+    out = []
+    for b, r, l_, h_ in zip(bh, rate, lo, hi):
+        if (b >= h_ and r > 0.0) or (b <= l_ and r < 0.0):
+            r = 0.0
+        out.append(r)
+    return out
+
+
+def project_ball(bh, rate, beta_m, mode, gammas=None):
     """(32), spec §2.4: f = ‖β̂‖² − β_M², ∇f = 2β̂.
 
     standard (E20): remove the ∇f component of β̂̇ if f ≥ 0 and ∇fᵀβ̂̇ > 0 (unweighted).
@@ -403,10 +541,15 @@ def project_ball(bh, rate, beta_m, mode):
         raise ValueError(mode)
     if not active:
         return rate
+    if gammas is not None and mode == "standard":
+        # Γ-weighted (KKK Lemma E.1, spec §2.4): y − Γ∇f∇fᵀy/(∇fᵀΓ∇f), ∇f = 2β̂
+        wn = sum(g * b * b for g, b in zip(gammas, bh))
+        return [r - g * b * dot / wn for g, b, r in zip(gammas, bh, rate)]
     return [r - dot / n2 * b for b, r in zip(bh, rate)]
 
 
-def adapt_channel(sw, gains, bh, truth, zr, yp, third_gyro, acc_err, rate_err, beta_m):
+def adapt_channel(sw, gains, bh, truth, zr, yp, third_gyro, acc_err, rate_err, beta_m,
+                  nominal=None, box=None):
     """β̂̇ = Proj(Γ(τ + DI)), spec §2.2-§2.4.
 
     τⱼ = z_r Y′ⱼ (23); D = kd|ẋ_r − r̈| + ki|x_r − ṙ| (spec §2.3, E15); Sⱼ = sgn(βⱼ − β̂ⱼ) (oracle).
@@ -424,6 +567,9 @@ def adapt_channel(sw, gains, bh, truth, zr, yp, third_gyro, acc_err, rate_err, b
         s = sgn(truth[j] - bh[j])
         if sw.di == "lyapunov":
             rates.append(g * (tau + s * d))
+        elif sw.di == "emod":
+            # spec §2.3 EModification: γⱼ(τⱼ − σDⱼ(β̂ⱼ − β_nom,ⱼ)), β_nom = prior·β (§6.1)
+            rates.append(g * (tau - sw.sigma * d * (bh[j] - nominal[j])))
         elif sw.di == "paper":
             if j == 2 and third_gyro:
                 rates.append(g * zr * (yp[j] + s * d))
@@ -432,7 +578,10 @@ def adapt_channel(sw, gains, bh, truth, zr, yp, third_gyro, acc_err, rate_err, b
         else:
             raise ValueError(sw.di)
     mode = ("smooth", sw.eps) if sw.projection == "smooth" else sw.projection
-    return project_ball(bh, rates, beta_m, mode)
+    if box is not None:
+        return project_box(bh, rates, box[0], box[1], mode)
+    gammas = gains["gamma"][:len(bh)] if sw.weighted else None
+    return project_ball(bh, rates, beta_m, mode, gammas)
 
 
 def dist_rates(sw, g_rho, g_chi, zr, q, truth1, bh1):
@@ -440,6 +589,10 @@ def dist_rates(sw, g_rho, g_chi, zr, q, truth1, bh1):
     paper_pitch_yaw: ϱ̂̇ = (γ_ϱ/2)Sz_r, χ̂̇ = +(γ_χ/2)SQz_r, S = sgn(β̃₁) (oracle)."""
     if sw.dist == "corrected":
         return 0.5 * g_rho * zr, -0.5 * g_chi * q * zr
+    if sw.dist == "lumped":
+        # spec §6.5: ϱ̂ is not estimated (d̂ replaces β̂₁ϱ̂); χ̂ keeps the [C] law unless
+        # lumped_chi = False (d̂ then lumps the recoil too; README disagreement 7)
+        return 0.0, (-0.5 * g_chi * q * zr if sw.lumped_chi else 0.0)
     if sw.dist == "paper_pitch_yaw":
         s = sgn(truth1 - bh1)
         return 0.5 * g_rho * s * zr, 0.5 * g_chi * s * q * zr
@@ -455,7 +608,9 @@ class ClosedLoop:
     def __init__(self, sc: Scenario, sw: Switches, veh: Vehicle | None = None,
                  gains: Gains | None = None):
         self.sc, self.sw = sc, sw
-        self.veh = veh or Vehicle()
+        self.veh = veh or (plausible_k() if sc.vehicle == "plausible_k" else Vehicle())
+        self.veh.q_def = sw.q_def
+        self.veh.omega_phi_def = sc.omega_phi_def
         self.gn = gains or Gains()
         v = self.veh
         self.q = v.q
@@ -479,15 +634,34 @@ class ClosedLoop:
         else:
             self.sign_phi, self.sign_theta, self.sign_psi = (self.beta_phi, self.beta_theta,
                                                              self.beta_psi)
+        # e-modification's β_nom = prior_scale·β (spec §2.3, §6.1)
+        self.nom_phi = [ps * b for b in self.beta_phi]
+        self.nom_theta = [ps * b for b in self.beta_theta]
+        self.nom_psi = [ps * b for b in self.beta_psi]
+        # ProjectionSet::Box: (lo, hi) per component, multiples of the channel's inertia for
+        # β₁, β₂ and of I_m for β₃ (the scenario's `set = { kind = "box", … }`)
+        self.box_phi = self.box_theta = self.box_psi = None
+        if sw.set != "ball":
+            _, b1, b2, b3 = sw.set
+
+            def mk(inertia, n):
+                sc_ = [inertia, inertia, v.i_m][:n]
+                bb = [b1, b2, b3][:n]
+                return [x[0] * f for x, f in zip(bb, sc_)], [x[1] * f for x, f in zip(bb, sc_)]
+            self.box_phi, self.box_theta, self.box_psi = mk(v.ix, 3), mk(v.iy, 3), mk(v.iz, 2)
         # extra filter states, appended after the adaptive (and command-filter) states
         self.dd = None
         if sw.accel == "dirty":
             self.dd = self.nc  # w_φ, w_θ, w_ψ of the dirty derivatives (spec §2.3, §6.3)
             self.nc += 3
         self.mf = None
-        if sw.mass_law == "composite":
+        if sw.mass_law == "composite" or sw.mass_sign == "prediction_error":
             self.mf = self.nc  # y_f = F[U₁Δ_z], w = F[ż] (spec §6.2)
             self.nc += 2
+        self.ld = None
+        if sw.dist == "lumped":
+            self.ld = self.nc  # d̂_φ, d̂_θ, d̂_ψ (spec §6.5)
+            self.nc += 3
         self.events = sorted((event_step(t, sc.dt), m) for t, m in sc.payload)
 
     def payload_at_step(self, k: int) -> float:
@@ -511,6 +685,9 @@ class ClosedLoop:
             zr_, psi_r, xr_, yr_ = refs_s2(t)
         else:
             zr_, phi_r, th_r, psi_r = refs_s1(t)
+            if sc.att_ref_scale != 1.0:
+                k_ = sc.att_ref_scale
+                phi_r, th_r, psi_r = (tuple(k_ * v_ for v_ in r_) for r_ in (phi_r, th_r, psi_r))
 
         # 2. altitude (35)-(42), spec §2.8: split U₁ = U_o + U_p, sign(β_z) = +1 (E26)
         cphi, sphi = math.cos(x7), math.sin(x7)
@@ -521,25 +698,38 @@ class ClosedLoop:
         z7 = x5 - zd
         a4 = -gn.c_z1 * z7 + zdd
         z8 = x6 - a4
-        a4dot = -gn.c_z1 * (x6 - zdd) + zddd
+        # α̇₄ for the control law and for the update law (they differ only under paper_mixed)
+        a4dot_u, a4dot = alpha_dots(sw.alpha_dot, gn.c_z1, x6, zdd, zddd)
+        if sw.alpha_dot == "paper_mixed" and sw.mixed_altitude == "plus":
+            a4dot_u = a4dot  # (39)/(42) print the PaperPlus form in the altitude control law
         bz = c[BZ]
-        u_o = -z7 + (v.m_o / dz) * (v.g + a4dot) - gn.c_z2 * z8  # (39)
-        u_p = -z7 + bz * (v.g + a4dot - gn.c_z2 * z8)  # (42), c_z2 inside (E27)
-        u1 = u_o + u_p
+        if sw.alt_structure == "unified":
+            # spec §2.8 Z3 [O] Unified: U₁ = [−z₇ − c_z2z₈ + (m_o + m̂_p)(g + α̇₄)]/Δ_z, the
+            # state is m̂_p itself (truth m_p)
+            u1 = (-z7 - gn.c_z2 * z8 + (v.m_o + bz) * (v.g + a4dot_u)) / dz
+        else:
+            u_o = -z7 + (v.m_o / dz) * (v.g + a4dot_u) - gn.c_z2 * z8  # (39)
+            if sw.alt_structure == "split_outside":
+                u_p = -z7 + bz * (v.g + a4dot_u) - gn.c_z2 * z8  # c_z2 outside in both parts
+            else:
+                u_p = -z7 + bz * (v.g + a4dot_u - gn.c_z2 * z8)  # (42), c_z2 inside (E27)
+            u1 = u_o + u_p
 
         # 3. position loop (44), spec §2.9 (S2 only)
         if sc.position:
+            # under paper_mixed, (44) as printed (PaperPlus) unless mixed_altitude = "minus"
+            pos_form = 1 if sw.alpha_dot == "paper_mixed" and sw.mixed_altitude == "plus" else 0
             xd, xdd, xddd = xr_
             yd, ydd, yddd = yr_
             z9 = x1 - xd
             a5 = -gn.c_x1 * z9 + xdd
             z10 = x2 - a5
-            a5dot = -gn.c_x1 * (x2 - xdd) + xddd
+            a5dot = alpha_dots(sw.alpha_dot, gn.c_x1, x2, xdd, xddd)[pos_form]
             z11 = x3 - yd
             a6 = -gn.c_y1 * z11 + ydd
             z12 = x4 - a6
-            a6dot = -gn.c_y1 * (x4 - ydd) + yddd
-            m_hat = v.m_o + bz * dz  # X3: β̂ = m̂/U₁
+            a6dot = alpha_dots(sw.alpha_dot, gn.c_y1, x4, ydd, yddd)[pos_form]
+            m_hat = v.m_o + (bz if sw.alt_structure == "unified" else bz * dz)  # X3: β̂ = m̂/U₁
             beta_hat = m_hat / u1 if u1 != 0.0 else 0.0
             smax = math.sin(gn.tilt_max)
             ux = min(max(-z9 + beta_hat * a5dot - gn.c_x2 * z10, -smax), smax)
@@ -559,21 +749,37 @@ class ClosedLoop:
 
         # 4. yaw, spec §2.7: Y₂ = x₈x₁₀
         bpsi = c[BY]
+        lump = self.ld is not None
         u4, zr_psi, yp_psi = channel_law(x11, x12, *psi_r, gn.yaw["c1"], gn.yaw["c2"], bpsi,
-                                         [x8 * x10], c[RHO + 2], 0.0, q)
+                                         [x8 * x10], c[RHO + 2], 0.0, q, sw.alpha_dot,
+                                         c[self.ld + 2] if lump else None)
 
         # 5. Ω_Φ from (U₁, U₄), spec §1.5 gap 4
         om = omega_phi_from_u1u4(v, u1, u4)
+        if sw.omega_phi_eval != "from_u1u4":
+            # FixedPoint{iters}: starting from the FromU1U4 value, iters times: U₂, U₃ with
+            # the current Ω_Φ, then Ω_Φ from all four U; U₂, U₃ of step 6 use the last Ω_Φ
+            for _ in range(sw.omega_phi_eval[1]):
+                u2_, _, _ = channel_law(x7, x8, *phi_r, gn.roll["c1"], gn.roll["c2"], c[BR],
+                                        [x10 * x12, -om * x10], c[RHO], c[CHI], q,
+                                        sw.alpha_dot, c[self.ld] if lump else None)
+                u3_, _, _ = channel_law(x9, x10, *th_r, gn.pitch["c1"], gn.pitch["c2"], c[BP],
+                                        [x8 * x12, self.gyro_sign * om * x8], c[RHO + 1],
+                                        c[CHI + 1], q, sw.alpha_dot,
+                                        c[self.ld + 1] if lump else None)
+                om = omega_phi_from_all(v, u1, u2_, u3_, u4)
 
         # 6. roll (spec §2.5): Y₂ = x₁₀x₁₂, Y₃ = −Ω_Φx₁₀;  pitch (spec §2.6): Y₂ = x₈x₁₂,
         #    Y₃ = +Ω_Φx₈ [C] (E23 Paper: −Ω_Φx₈)
         bphi = c[BR]
         u2, zr_phi, yp_phi = channel_law(x7, x8, *phi_r, gn.roll["c1"], gn.roll["c2"], bphi,
-                                         [x10 * x12, -om * x10], c[RHO], c[CHI], q)
+                                         [x10 * x12, -om * x10], c[RHO], c[CHI], q,
+                                         sw.alpha_dot, c[self.ld] if lump else None)
         bth = c[BP]
         u3, zr_th, yp_th = channel_law(x9, x10, *th_r, gn.pitch["c1"], gn.pitch["c2"], bth,
                                        [x8 * x12, self.gyro_sign * om * x8], c[RHO + 1],
-                                       c[CHI + 1], q)
+                                       c[CHI + 1], q, sw.alpha_dot,
+                                       c[self.ld + 1] if lump else None)
 
         # 7. actuator (spec §1.7): Ideal applies U; RotorLimited clamps each Ωᵢ² of the inverse
         #    mixer (spec §1.3) to [Ω_min², Ω_max²] and recomputes U with the forward mixer (2);
@@ -593,7 +799,12 @@ class ClosedLoop:
         pd[0] = x2
         pd[1] = (u1 / m) * (sth * cphi * cpsi + sphi * spsi)
         pd[2] = x4
-        pd[3] = (u1 / m) * (sth * cphi * spsi - sphi * cpsi)  # E1
+        ysg = 1.0 if sc.y_accel == "paper" else -1.0  # E1: −S_φC_ψ [C], + as printed
+        pd[3] = (u1 / m) * (sth * cphi * spsi + ysg * sphi * cpsi)
+        if sc.recoil_translational:
+            kx, ky = recoil_kick(v, sc, t, x11, m)
+            pd[1] += kx
+            pd[3] += ky
         pd[4] = x6
         pd[5] = (u1 / m) * cth * cphi - v.g
         pd[6] = x8
@@ -615,11 +826,18 @@ class ClosedLoop:
         # 10. adaptive derivatives
         third = True  # 3rd law printed with the leading minus (roll; pitch as printed)
         r_phi = adapt_channel(sw, gn.roll, bphi, self.sign_phi, zr_phi, yp_phi, third,
-                              acc[0] - phi_r[2], x8 - phi_r[1], self.bm_phi)
+                              acc[0] - phi_r[2], x8 - phi_r[1], self.bm_phi, self.nom_phi,
+                              self.box_phi)
         r_th = adapt_channel(sw, gn.pitch, bth, self.sign_theta, zr_th, yp_th, third,
-                             acc[1] - th_r[2], x10 - th_r[1], self.bm_theta)
+                             acc[1] - th_r[2], x10 - th_r[1], self.bm_theta, self.nom_theta,
+                             self.box_theta)
         r_psi = adapt_channel(sw, gn.yaw, bpsi, self.sign_psi, zr_psi, yp_psi, False,
-                              acc[2] - psi_r[2], x12 - psi_r[1], self.bm_psi)
+                              acc[2] - psi_r[2], x12 - psi_r[1], self.bm_psi, self.nom_psi,
+                              self.box_psi)
+        if lump:
+            # spec §6.5: d̂̇ = γ_d z_r per channel
+            cdot[self.ld], cdot[self.ld + 1], cdot[self.ld + 2] = (
+                sw.gamma_d * zr_phi, sw.gamma_d * zr_th, sw.gamma_d * zr_psi)
         cdot[0:3] = r_phi
         cdot[3:6] = r_th
         cdot[6:8] = r_psi
@@ -632,8 +850,15 @@ class ClosedLoop:
 
         # altitude update (42) [C] (E25): β̂̇_z2 = γ_z1[−z₈(g + α̇₄) + S_z D_z]
         dzi = gn.kd_z1 * abs(pd[5] - zddd) + gn.ki_z1 * abs(x6 - zdd)
+        unified = sw.alt_structure == "unified"
         if sw.mass_sign == "oracle":
-            s_z = sgn(m_p / dz - bz)  # true β_z2 = m_p/Δ_z
+            # true β_z2 = m_p/Δ_z; under Unified the state is m̂_p, truth m_p
+            s_z = sgn((m_p if unified else m_p / dz) - bz)
+        elif sw.mass_sign == "prediction_error":
+            # spec §6.2: S_z = sgn(−ε), ε = (m_o + m̂_p)φ_f − y_f, m̂_p = β̂_z2Δ_z
+            yf, wz = c[self.mf], c[self.mf + 1]
+            phi_f = (x6 - wz) / sw.tau_m + v.g
+            s_z = sgn(-((v.m_o + (bz if unified else bz * dz)) * phi_f - yf))
         else:
             s_z = sgn(bz)  # Z4/E28 as printed: sgn(β̂_z2)
         reg = v.g + a4dot
@@ -646,7 +871,14 @@ class ClosedLoop:
             rz = -gn.gamma_z1 * z8 * (reg - s_z * dzi)
         else:
             raise ValueError(sw.mass_di)
-        if self.mf is not None:
+        if sw.alt_update_sign == "paper_literal":
+            # spec §2.8 Z1 [O]: (42) read literally as a β̃̇ law, β̂̇ = −β̃̇
+            rz = -rz
+        if self.mf is not None and sw.mass_law != "composite":
+            tm = sw.tau_m
+            cdot[self.mf] = (u1 * dz - c[self.mf]) / tm
+            cdot[self.mf + 1] = (x6 - c[self.mf + 1]) / tm
+        if self.mf is not None and sw.mass_law == "composite":
             # composite adaptation, spec §6.2 (Slotine & Li 1989), filter F = 1/(τ_m s + 1):
             # y_f = F[U₁Δ_z], φ_f = F[z̈] + g = (ż − w)/τ_m + g with ẇ = (ż − w)/τ_m,
             # ε = (m_o + m̂_p)φ_f − y_f with m̂_p = β̂_z2Δ_z (spec §2.8: m̂ = m_o + β̂_z2Δ_z),
@@ -688,7 +920,11 @@ class ClosedLoop:
     def after_step(self, x):
         """spec §2.4 discrete re-projection and the mass interval clamp (spec §2.10 step 11)."""
         sw = self.sw
-        if sw.reproject:
+        if sw.reproject and sw.set != "ball":
+            for sl, (lo, hi) in ((BR, self.box_phi), (BP, self.box_theta), (BY, self.box_psi)):
+                for i, (l_, h_) in enumerate(zip(lo, hi)):
+                    x[NPLANT + sl.start + i] = min(max(x[NPLANT + sl.start + i], l_), h_)
+        elif sw.reproject:
             for sl, bm in ((BR, self.bm_phi), (BP, self.bm_theta), (BY, self.bm_psi)):
                 s = slice(sl.start + NPLANT, sl.stop + NPLANT)
                 n = math.sqrt(sum(b * b for b in x[s]))
@@ -705,6 +941,11 @@ class ClosedLoop:
         # law's y_f starts in steady hover, y_f(0) = (m_o + m_p(0))·g; w(0) = ż(0) = 0
         if self.mf is not None:
             x[NPLANT + self.mf] = (self.veh.m_o + self.sc.payload_initial) * self.veh.g
+        if self.sw.set != "ball" and self.sw.box_initial == "clamp":
+            # the estimates start at 0 (spec §4.5 T6), which is outside a box with β₁ ≥ 0.5·I:
+            # project the initial estimate into the set (its invariance, spec §2.4, needs a
+            # start inside; README third pass, disagreement 8: pmabc's reading)
+            x = self.after_step(x)
         return x
 
     @staticmethod
@@ -760,6 +1001,8 @@ class ClosedLoop:
                "beta_theta3", "beta_psi1", "beta_psi2", "rho_phi", "rho_theta", "rho_psi",
                "chi_phi", "chi_theta", "beta_z2"]
         row.update({k + "_hat": c[i] for i, k in enumerate(est)})
+        for i, k in enumerate(("d_phi_hat", "d_theta_hat", "d_psi_hat")):
+            row[k] = c[self.ld + i] if self.ld is not None else 0.0
         row["m_p"] = m_p
         return row
 
@@ -781,6 +1024,47 @@ CASES = {
     "s3_thrust_priority": (dict(SHORT, actuator="rotor_limited", allocation="thrust_priority",
                                 recoil_severity=0.1), "corrected"),
 }
+
+# Third pass: the spec §8 switches on the 0.6 s S1 case under `corrected`, one switch per case
+# (pmabc's scenario: s1_corrected.toml with that switch set; README "third pass").
+SWITCH_CASES = {
+    # recoil severity 0.3: at full severity the e-modification's closed loop amplifies
+    # round-off by ~1e7 in the recoil (README third pass), at 0.3 it does not
+    "s1_emod": (dict(SHORT, recoil_severity=0.3),
+                ("corrected", dict(di="emod", sigma=10.0, prior_scale=0.95))),
+    "s1_lumped": (SHORT, ("corrected", dict(dist="lumped", gamma_d=50.0))),
+    "s1_pred_error": (SHORT, ("corrected", dict(mass_sign="prediction_error"))),
+    "s1_weighted": (SHORT, ("corrected", dict(weighted=True))),
+    "s1_box": (SHORT, ("corrected", dict(set=("box", (0.5, 2.0), (-1.0, 1.0), (0.0, 5.0))))),
+    "s1_unified": (SHORT, ("corrected", dict(alt_structure="unified"))),
+    "s1_split_outside": (SHORT, ("corrected", dict(alt_structure="split_outside"))),
+    "s1_paper_plus": (SHORT, ("corrected", dict(alpha_dot="paper_plus"))),
+    "s1_paper_minus": (SHORT, ("corrected", dict(alpha_dot="paper_minus"))),
+    "s1_paper_mixed": (SHORT, ("corrected", dict(alpha_dot="paper_mixed"))),
+    # attitude sines at 1/4 amplitude and no recoil: every rotor stays inside (0, Ω_max), where
+    # the fixed-point map is smooth (README third pass: with S1's own start and recoil the
+    # rotor commands cross 0 and the run amplifies round-off by ~1e10 within 10 ms)
+    "s1_fixed_point": (dict(SHORT, att_ref_scale=0.25, recoil_severity=0.0),
+                       ("corrected", dict(omega_phi_eval=("fixed_point", 3)))),
+    "s1_bouabdallah": (dict(SHORT, omega_phi_def="bouabdallah"), "corrected"),
+    "s1_q_text": (SHORT, ("corrected", dict(q_def="text_with_ix"))),
+    "s1_single_gun": (dict(SHORT, recoil_axes=("single_gun", 0.5), recoil_translational=True),
+                      "corrected"),
+    # spec §4.6 S0 (ϱ ≡ 0, no recoil, no payload, `abc`), 0.6 s
+    "s0_abc": (dict(duration=0.6, payload=[], dist_amp=0.0, recoil_severity=0.0, log_every=50),
+               "abc"),
+    # spec §4.6 S4 (plausible_k): at dt = 1e-4 its first ~6 ms amplify round-off by ~1e10
+    # (README observations), so point by point only the first 2 ms at dt = 1e-4, and the 0.6 s
+    # case at dt = 2.5e-5, where the same start is smooth
+    "s4_start": (dict(duration=0.002, payload=[], vehicle="plausible_k", log_every=1),
+                 "corrected"),
+    "s4_dt25": (dict(SHORT, vehicle="plausible_k", dt=2.5e-5, log_every=200), "corrected"),
+    # the `literal` preset (spec §8) up to its overflow at the sixth step (docs/errata.md): the
+    # first 5 steps, every step logged
+    "literal_start": (dict(duration=0.0005, payload=[], y_accel="paper", log_every=1),
+                      "literal"),
+}
+CASES.update(SWITCH_CASES)
 
 # Extra comparison cases (not golden): N1's printed projection rule, which is ill-posed under
 # round-off (see README.md), and the full-length ABC and Faithful runs.
@@ -807,11 +1091,15 @@ GOLDEN_COLUMNS = [
 ]
 
 
-def golden_columns(sc: Scenario):
-    """GOLDEN_COLUMNS, and with rotor limits the applied U after the allocation (spec §1.7)."""
+def golden_columns(sc: Scenario, sw: Switches | None = None):
+    """GOLDEN_COLUMNS, and with rotor limits the applied U after the allocation (spec §1.7),
+    and with the lumped disturbance law the three d̂ (spec §6.5)."""
+    cols = list(GOLDEN_COLUMNS)
     if sc.actuator == "rotor_limited":
-        return GOLDEN_COLUMNS + [f"u{i}_applied" for i in range(1, 5)]
-    return GOLDEN_COLUMNS
+        cols += [f"u{i}_applied" for i in range(1, 5)]
+    if sw is not None and sw.dist == "lumped":
+        cols += ["d_phi_hat", "d_theta_hat", "d_psi_hat"]
+    return cols
 
 
 def write_csv(path, rows, columns=None, comment=None, scale=None):
@@ -873,19 +1161,21 @@ def main(argv=None):
     # the whole run on the 1 ms grid, the scale of the agreement test (a coarse row grid alone
     # misses the peaks of short transients and would understate the scale).
     every = sc.log_every
-    sc.log_every = 10
+    fine_every = min(10, every)  # every step for the cases logged at every step
+    sc.log_every = fine_every
     fine = ClosedLoop(sc, sw).run()
-    scale = {c: max(abs(r[c]) for r in fine) for c in golden_columns(sc)}
-    rows = [r for i, r in enumerate(fine) if (i * 10) % every == 0]
+    scale = {c: max(abs(r[c]) for r in fine) for c in golden_columns(sc, sw)}
+    rows = [r for i, r in enumerate(fine) if (i * fine_every) % every == 0]
     comment = [
         f"golden data of case {a.case or 'custom'} (preset {pre}), written by "
         "tools/reference/pmabc_ref.py",
         "(an independent implementation written from the spec; regenerate with "
         "tools/reference/make_golden.sh)",
         f"duration {sc.duration} s, dt {sc.dt} s, a row every {every} steps; the #max line: "
-        "max|column| on the 1 ms grid",
+        + ("max|column| on the 1 ms grid" if fine_every == 10 and sc.dt == 1e-4 else
+           f"max|column| on the grid of every {fine_every} steps"),
     ]
-    write_csv(a.out, rows, golden_columns(sc), comment, scale)
+    write_csv(a.out, rows, golden_columns(sc, sw), comment, scale)
 
 if __name__ == "__main__":
     main()
