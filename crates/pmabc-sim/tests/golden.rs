@@ -50,6 +50,19 @@
 //!   toggling the freeze by 1.2 (`s3_corrected`), 46 (`s3_freeze`) and 9.2
 //!   (`s3_thrust_priority`); the allocation read as "λ₄ only if λ₄ = 0 is feasible" (README,
 //!   disagreement 6) by 2.1.
+//! * Third pass (tools/reference/README.md, "Third pass"): one spec §8 switch per case on the
+//!   0.6 s S1 case (`s1_emod` … `s1_single_gun`), S0 (`s0_abc`), S4 at dt = 2.5e-5 (`s4_dt25`)
+//!   and at its own dt = 1e-4 for 2 ms (`s4_start`), and the `literal` preset's first 5 steps
+//!   (`literal_start`). pmabc vs the reference (1 ms grid; every step for the last two):
+//!   ≤ 1.2e-12 of each column's scale (worst `s1_lumped`, β̂_ψ1); the reference against itself
+//!   ≤ 1.3e-11 (`s1_lumped`), 3.9e-11 (`s1_pred_error`) and 9.9e-11 (`s4_dt25`). These cases
+//!   use TOL_NEW = 1e-9 (10× the worst intrinsic drift of `s4_dt25`, ≥ 25× of the others),
+//!   while each switch reverted moves its case by 0.14 to 16 of some column's scale, and the
+//!   alternative readings of the spec that pmabc did not take (README disagreements 7–9) by
+//!   2e-8 (χ̂ kept under the lumped law, and χ̂ ≠ 0 fails outright), 0.85 (box start at 0)
+//!   and 1.7 (PaperMinus in the altitude law under PaperMixed). Two exceptions, argued at
+//!   their tests: `literal_start` (TOL, the altitude's U₁ − mg cancellation) and `s0_abc`
+//!   (β̂_z2 is round-off only, compared against a 1 kg floor).
 
 use pmabc_sim::log::CsvLog;
 use pmabc_sim::runner::{run, Observer};
@@ -254,6 +267,156 @@ fn s3_freeze_on_saturation_matches_the_reference() {
 #[test]
 fn s3_thrust_priority_allocation_matches_the_reference() {
     check_tol("s3_thrust_priority", TOL_NEW);
+}
+
+/// [`check_tol`] with the scale of some columns raised to a floor: for a column that is 0 in
+/// exact arithmetic and round-off only in floating point, its own max|value| is no scale.
+fn check_floor(case: &str, tol: f64, floors: &[(&str, f64)]) {
+    let mut want = golden(case);
+    if let Some(scale) = want.scale.as_mut() {
+        for &(name, floor) in floors {
+            let i = want
+                .header
+                .iter()
+                .position(|h| h == name)
+                .unwrap_or_else(|| panic!("{case}: no column {name}"));
+            scale[i - 1] = scale[i - 1].max(floor);
+        }
+    }
+    let got = simulate(case);
+    let (worst, failures) = compare(case, &want, &got, tol);
+    eprintln!(
+        "{case}: worst |Δ|/max|column| = {:.3e} ({})",
+        worst.0, worst.1
+    );
+    assert!(
+        failures.is_empty(),
+        "{case}: disagreement with the independent reference beyond {tol:e}·max|column| \
+         (worst {:.3e}, {}):\n{}",
+        worst.0,
+        worst.1,
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn s1_e_modification_matches_the_reference() {
+    // DiForm::EModification{σ = 10}, β_nom = 0.95·β (spec §2.3, §6.1), recoil severity 0.3:
+    // at full severity this closed loop amplifies round-off by ~1e7 in the recoil (the
+    // reference against itself drifts 5.6e-6), at 0.3 by no more than the other cases.
+    check_tol("s1_emod", TOL_NEW);
+}
+
+#[test]
+fn s1_lumped_disturbance_matches_the_reference() {
+    // DistEstLaw::Lumped{γ_d = 50} (spec §6.5): d̂ per channel, ϱ̂ and χ̂ not estimated.
+    check_tol("s1_lumped", TOL_NEW);
+}
+
+#[test]
+fn s1_prediction_error_mass_sign_matches_the_reference() {
+    // SignSource::PredictionError for the mass DI (spec §6.2): S_z = sgn(−ε).
+    check_tol("s1_pred_error", TOL_NEW);
+}
+
+#[test]
+fn s1_weighted_projection_matches_the_reference() {
+    // ProjectionMode::Standard{weighted = true} (spec §2.4, E21): Γ-weighted.
+    check_tol("s1_weighted", TOL_NEW);
+}
+
+#[test]
+fn s1_box_set_matches_the_reference() {
+    // ProjectionSet::Box with the bounds suggested in spec §2.4 (β₁ ∈ [0.5, 2]·I,
+    // β₂ ∈ [−1, 1]·I, β₃ ∈ [0, 5]·I_m); the initial estimate 0 is clamped into the box.
+    check_tol("s1_box", TOL_NEW);
+}
+
+#[test]
+fn s1_unified_altitude_matches_the_reference() {
+    // AltitudeStructure::Unified (spec §2.8 Z3): the state is m̂_p.
+    check_tol("s1_unified", TOL_NEW);
+}
+
+#[test]
+fn s1_split_outside_altitude_matches_the_reference() {
+    // AltitudeStructure::SplitOutside (spec §2.8 Z3): c_z2 outside β̂_z2 in U_p.
+    check_tol("s1_split_outside", TOL_NEW);
+}
+
+#[test]
+fn s1_paper_plus_alpha_dot_matches_the_reference() {
+    check_tol("s1_paper_plus", TOL_NEW);
+}
+
+#[test]
+fn s1_paper_minus_alpha_dot_matches_the_reference() {
+    check_tol("s1_paper_minus", TOL_NEW);
+}
+
+#[test]
+fn s1_paper_mixed_alpha_dot_matches_the_reference() {
+    // PaperMixed (spec §2.1): PaperPlus in the update laws and in the altitude law as
+    // printed in (37)–(42), PaperMinus in the attitude control laws (21), (28).
+    check_tol("s1_paper_mixed", TOL_NEW);
+}
+
+#[test]
+fn s1_fixed_point_omega_phi_matches_the_reference() {
+    // OmegaPhiEval::FixedPoint{iters = 3} (spec §1.5 gap 4), with S1's attitude sines at 1/4
+    // amplitude and no recoil so that no rotor command crosses 0 or Ω_max (where the map is
+    // discontinuous and the run amplifies round-off by ~1e10 within 10 ms).
+    check_tol("s1_fixed_point", TOL_NEW);
+}
+
+#[test]
+fn s1_bouabdallah_omega_phi_matches_the_reference() {
+    // OmegaPhiDef::Bouabdallah (spec §1.5 gap 3) in the plant and the controller.
+    check_tol("s1_bouabdallah", TOL_NEW);
+}
+
+#[test]
+fn s1_q_text_with_ix_matches_the_reference() {
+    // QDef::TextWithIx (spec §1.5 gap 5): Q = h_g m_b/(I_x m_g) in the controller.
+    check_tol("s1_q_text", TOL_NEW);
+}
+
+#[test]
+fn s1_single_gun_recoil_with_kick_matches_the_reference() {
+    // RecoilAxes::SingleGun{azimuth = 0.5} with the translational kick (spec §4.3, N13).
+    check_tol("s1_single_gun", TOL_NEW);
+}
+
+#[test]
+fn s0_matches_the_reference() {
+    // S0 (no (45) sinusoid, recoil or payload; `abc`), 0.6 s. With m_o known and nothing
+    // acting on z, z₈ ≡ 0 and β̂_z2 ≡ 0 in exact arithmetic: the column holds round-off only
+    // (max 3.5e-15 kg; the reference against itself differs by 1.8 of that), so it is
+    // compared against a 1 kg scale (the payload's size): |Δβ̂_z2| ≤ 1e-9 kg (measured 9e-17).
+    check_floor("s0_abc", TOL_NEW, &[("beta_z2_hat", 1.0)]);
+}
+
+#[test]
+fn s4_plausible_k_matches_the_reference() {
+    // S4 (plausible_k) at dt = 2.5e-5, 0.6 s: at its own dt = 1e-4 the start amplifies
+    // round-off by ~1e10 (an RK4 step-size effect, tools/reference/README.md).
+    check_tol("s4_dt25", TOL_NEW);
+}
+
+#[test]
+fn s4_plausible_k_start_matches_the_reference() {
+    // S4 at dt = 1e-4, the first 2 ms (every step), before that amplification sets in (the
+    // reference against itself: 1.4e-14; pmabc vs reference 2.2e-14).
+    check_tol("s4_start", TOL_NEW);
+}
+
+#[test]
+fn literal_start_matches_the_reference() {
+    // The `literal` preset (spec §8, every switch as printed, and the paper's ÿ) for its first
+    // 5 steps; it overflows at the sixth (docs/errata.md). TOL, not TOL_NEW: z is 6e-13 m here,
+    // the result of z̈ = U₁Δ_z/m − g with U₁ − mg ≈ 1e-6 N, so one ulp of g (1.8e-15 m/s²) is
+    // ~1e-9 of z̈ at the first step; measured 8.8e-11 of z's scale, everything else ≤ 1e-13.
+    check_tol("literal_start", TOL);
 }
 
 #[test]
