@@ -1076,6 +1076,10 @@ EXTRA = {
     "s3_corrected_10s": (dict(duration=10.0, log_every=10, actuator="rotor_limited",
                               recoil_severity=0.1), "corrected"),
     "s2_practical": (dict(duration=2.5, position=True, log_every=10), "practical"),
+    # third pass: (44) under PaperMixed (pmabc's scenario: s2_corrected.toml with
+    # alpha_dot = "paper_mixed"), and the alternative reading
+    "s2_paper_mixed": (dict(duration=2.5, position=True, log_every=10),
+                       ("corrected", dict(alpha_dot="paper_mixed"))),
     "s3_thrust_priority_10s": (dict(duration=10.0, log_every=10, actuator="rotor_limited",
                                     allocation="thrust_priority", recoil_severity=0.1),
                                "corrected"),
