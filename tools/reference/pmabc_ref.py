@@ -378,6 +378,13 @@ class Switches:
     # Lumped: keep the χ̂ estimator (True, the spec's text read literally) or not (False:
     # DistEstLaw replaces both estimators, pmabc's reading; README disagreement 7)
     lumped_chi: bool = False
+    # AltUpdateSign::PaperLiteral with the Lyapunov-consistent mass DI: flip the whole rate
+    # ("all") or (42)'s printed gradient term only ("printed", pmabc's reading)
+    alt_paper_flip: str = "printed"
+    # the discrete clamp of the mass interval after each step: with the re-projection only
+    # ("with_reproject", pmabc's reading, README disagreement 11) or "always"
+    mass_clamp: str = "with_reproject"
+    dist_oracle: bool = True  # PaperPitchYaw / Paper26 `oracle_sign` (False: S = +1)
 
 
 def preset(name) -> Switches:
@@ -564,7 +571,9 @@ def adapt_channel(sw, gains, bh, truth, zr, yp, third_gyro, acc_err, rate_err, b
             rates.append(g * tau)
             continue
         d = gains["kd"][j] * abs(acc_err) + gains["ki"][j] * abs(rate_err)
-        s = sgn(truth[j] - bh[j])
+        # SignSource: Oracle / Nominal sgn(β − β̂) (truth = the true or the nominal β), or
+        # Estimate sgn(β̂) (spec §2.3)
+        s = sgn(bh[j]) if sw.sign == "estimate" else sgn(truth[j] - bh[j])
         if sw.di == "lyapunov":
             rates.append(g * (tau + s * d))
         elif sw.di == "emod":
@@ -593,9 +602,15 @@ def dist_rates(sw, g_rho, g_chi, zr, q, truth1, bh1):
         # spec §6.5: ϱ̂ is not estimated (d̂ replaces β̂₁ϱ̂); χ̂ keeps the [C] law unless
         # lumped_chi = False (d̂ then lumps the recoil too; README disagreement 7)
         return 0.0, (-0.5 * g_chi * q * zr if sw.lumped_chi else 0.0)
+    # S = sgn(β̃₁) with oracle_sign, else +1 (spec §2.2 DistEstLaw table)
+    s = sgn(truth1 - bh1) if sw.dist_oracle else 1.0
     if sw.dist == "paper_pitch_yaw":
-        s = sgn(truth1 - bh1)
         return 0.5 * g_rho * s * zr, 0.5 * g_chi * s * q * zr
+    if sw.dist == "paper26":
+        # ϱ̂̇ = −(γ_ϱ/2)Sz_r, χ̂̇ = −(γ_χ/2)SQz_r
+        return -0.5 * g_rho * s * zr, -0.5 * g_chi * s * q * zr
+    if sw.dist == "off":
+        return 0.0, 0.0
     raise ValueError(sw.dist)
 
 
@@ -871,9 +886,16 @@ class ClosedLoop:
             rz = -gn.gamma_z1 * z8 * (reg - s_z * dzi)
         else:
             raise ValueError(sw.mass_di)
-        if sw.alt_update_sign == "paper_literal":
-            # spec §2.8 Z1 [O]: (42) read literally as a β̃̇ law, β̂̇ = −β̃̇
+        if sw.alt_update_sign == "paper_literal" and (
+                sw.alt_paper_flip == "all" or sw.mass_di != "lyapunov"):
+            # spec §2.8 Z1 [O]: (42) read literally as a β̃̇ law, β̂̇ = −β̃̇ (with the printed
+            # DI, which sits inside (42)'s bracket, that negates the DI as well)
             rz = -rz
+        elif sw.alt_update_sign == "paper_literal":
+            # "printed" (pmabc's reading, README disagreement 10): the sign of (42)'s printed
+            # gradient term only, β̂̇ = γ[+z₈(g + α̇₄) + S_zD_z]; the Lyapunov-consistent DI is
+            # not part of (42) and keeps its sign
+            rz += 2.0 * gn.gamma_z1 * z8 * reg
         if self.mf is not None and sw.mass_law != "composite":
             tm = sw.tau_m
             cdot[self.mf] = (u1 * dz - c[self.mf]) / tm
@@ -930,7 +952,7 @@ class ClosedLoop:
                 n = math.sqrt(sum(b * b for b in x[s]))
                 if n > bm:
                     x[s] = [b * bm / n for b in x[s]]
-        if sw.mass_bounds is not None:
+        if sw.mass_bounds is not None and (sw.reproject or sw.mass_clamp == "always"):
             lo, hi = sw.mass_bounds
             x[NPLANT + BZ] = min(max(x[NPLANT + BZ], lo), hi)
         return x
@@ -1064,6 +1086,21 @@ SWITCH_CASES = {
     "literal_start": (dict(duration=0.0005, payload=[], y_accel="paper", log_every=1),
                       "literal"),
 }
+# Fourth group (beyond the brief's list): the remaining DistEstLaw variants, the `estimate`
+# attitude sign, the printed mass update sign, no re-projection (`mass_bounds = "none"` was
+# tried and dropped: in this case the interval acts only on β̂_z2 ≈ −5e-11 kg at the start, so
+# the case would not see the switch)
+SWITCH_CASES.update({
+    "s1_paper26": (SHORT, ("corrected", dict(dist="paper26"))),
+    "s1_ppy_plus_one": (SHORT, ("corrected", dict(dist="paper_pitch_yaw", dist_oracle=False))),
+    "s1_dist_off": (SHORT, ("corrected", dict(dist="off"))),
+    # 0.2 s and no events: sgn(β̂ⱼ) of the estimates of the zero β₂ chatters, and the run
+    # amplifies round-off by 1e4 by 0.4 s and to O(1) in the recoil (README observations)
+    "s1_sign_estimate": (dict(duration=0.2, payload=[], log_every=50),
+                         ("corrected", dict(sign="estimate"))),
+    "s1_alt_paper_sign": (SHORT, ("corrected", dict(alt_update_sign="paper_literal"))),
+    "s1_no_reproject": (SHORT, ("corrected", dict(reproject=False))),
+})
 CASES.update(SWITCH_CASES)
 
 # Extra comparison cases (not golden): N1's printed projection rule, which is ill-posed under

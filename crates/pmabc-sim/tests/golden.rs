@@ -63,6 +63,12 @@
 //!   and 1.7 (PaperMinus in the altitude law under PaperMixed). Two exceptions, argued at
 //!   their tests: `literal_start` (TOL, the altitude's U₁ − mg cancellation) and `s0_abc`
 //!   (β̂_z2 is round-off only, compared against a 1 kg floor).
+//! * Fourth group (beyond that list): `s1_paper26`, `s1_ppy_plus_one`, `s1_dist_off`,
+//!   `s1_sign_estimate` (0.2 s, no events), `s1_alt_paper_sign`, `s1_no_reproject`: pmabc vs
+//!   the reference ≤ 9.3e-12 (`s1_sign_estimate`, β̂_φ1; the others ≤ 3.7e-13), the reference
+//!   against itself ≤ 1.1e-10 (`s1_sign_estimate`; the others ≤ 1.2e-11); TOL_NEW again, 9×
+//!   and ≥ 80× those; each switch reverted moves its case by 0.2 to 10 of some column's scale,
+//!   the whole-rate reading of the printed mass sign (README disagreement 10) by 1.2.
 
 use pmabc_sim::log::CsvLog;
 use pmabc_sim::runner::{run, Observer};
@@ -417,6 +423,46 @@ fn literal_start_matches_the_reference() {
     // the result of z̈ = U₁Δ_z/m − g with U₁ − mg ≈ 1e-6 N, so one ulp of g (1.8e-15 m/s²) is
     // ~1e-9 of z̈ at the first step; measured 8.8e-11 of z's scale, everything else ≤ 1e-13.
     check_tol("literal_start", TOL);
+}
+
+#[test]
+fn s1_paper26_estimators_match_the_reference() {
+    // DistEstLaw::Paper26{oracle_sign = true} (spec §2.2): ϱ̂̇ = −(γ_ϱ/2)Sz_r, χ̂̇ = −(γ_χ/2)SQz_r.
+    check_tol("s1_paper26", TOL_NEW);
+}
+
+#[test]
+fn s1_paper_pitch_yaw_with_unit_sign_matches_the_reference() {
+    // DistEstLaw::PaperPitchYaw{oracle_sign = false}: S = +1 (spec §2.2).
+    check_tol("s1_ppy_plus_one", TOL_NEW);
+}
+
+#[test]
+fn s1_disturbance_estimators_off_match_the_reference() {
+    check_tol("s1_dist_off", TOL_NEW);
+}
+
+#[test]
+fn s1_estimate_sign_matches_the_reference() {
+    // SignSource::Estimate, Sⱼ = sgn(β̂ⱼ), for the attitude DI (spec §2.3); 0.2 s without
+    // events, because sgn(β̂₂) of the zero β₂ chatters and the longer run amplifies round-off
+    // (the reference against itself: 1.1e-10 here, 3.9e-9 by 0.4 s, O(1) in the recoil).
+    check_tol("s1_sign_estimate", TOL_NEW);
+}
+
+#[test]
+fn s1_printed_mass_update_sign_matches_the_reference() {
+    // AltUpdateSign::PaperLiteral (spec §2.8 Z1) with the Lyapunov-consistent mass DI: the
+    // printed sign of (42)'s gradient term, β̂̇_z2 = γ[+z₈(g + α̇₄) + S_zD_z]
+    // (tools/reference/README.md, disagreement 10).
+    check_tol("s1_alt_paper_sign", TOL_NEW);
+}
+
+#[test]
+fn s1_without_reprojection_matches_the_reference() {
+    // reproject = false (spec §2.4); the mass interval's discrete clamp goes with it
+    // (README, disagreement 11).
+    check_tol("s1_no_reproject", TOL_NEW);
 }
 
 #[test]
