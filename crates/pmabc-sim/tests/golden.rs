@@ -69,6 +69,9 @@
 //!   against itself ≤ 1.1e-10 (`s1_sign_estimate`; the others ≤ 1.2e-11); TOL_NEW again, 9×
 //!   and ≥ 80× those; each switch reverted moves its case by 0.2 to 10 of some column's scale,
 //!   the whole-rate reading of the printed mass sign (README disagreement 10) by 1.2.
+//!   (Checked on pmabc itself: m̂_p → 1.001·m̂_p in the `Unified` U₁ and −0.5 → −0.4995 in
+//!   Paper26's ϱ̂ rate fail exactly `s1_unified` (7.3e-2) and `s1_paper26` (0.16); the other
+//!   32 cases pass.)
 
 use pmabc_sim::log::CsvLog;
 use pmabc_sim::runner::{run, Observer};
