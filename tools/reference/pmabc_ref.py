@@ -384,6 +384,9 @@ class Switches:
     # the discrete clamp of the mass interval after each step: with the re-projection only
     # ("with_reproject", pmabc's reading, README disagreement 11) or "always"
     mass_clamp: str = "with_reproject"
+    # (44) inversion, spec §2.9 X4: "corrected" | "paper" (printed, ψ ignored) |
+    # "paper_mirrored" (the corrected inversion with u_y's sign mirrored)
+    pos_to_angle: str = "corrected"
     dist_oracle: bool = True  # PaperPitchYaw / Paper26 `oracle_sign` (False: S = +1)
 
 
@@ -749,10 +752,18 @@ class ClosedLoop:
             smax = math.sin(gn.tilt_max)
             ux = min(max(-z9 + beta_hat * a5dot - gn.c_x2 * z10, -smax), smax)
             uy = min(max(-z11 + beta_hat * a6dot - gn.c_y2 * z12, -smax), smax)
-            s_phi = ux * spsi - uy * cpsi  # X1/X4: the y channel drives roll
-            phi_c = math.asin(min(max(s_phi, -1.0), 1.0))
-            cpc = math.cos(phi_c)
-            s_th = (ux * cpsi + uy * spsi) / cpc
+            if sw.pos_to_angle == "corrected":
+                s_phi = ux * spsi - uy * cpsi  # X1/X4: the y channel drives roll
+                phi_c = math.asin(min(max(s_phi, -1.0), 1.0))
+                cpc = math.cos(phi_c)
+                s_th = (ux * cpsi + uy * spsi) / cpc
+            elif sw.pos_to_angle == "paper":
+                # X4 [O] as printed (ψ ignored, E31): θ_d = asin(u_x), φ_d = asin(+u_y)
+                phi_c = math.asin(min(max(uy, -1.0), 1.0))
+                s_th = ux
+            else:  # "paper_mirrored": the [C] inversion with the sign of u_y mirrored
+                phi_c = math.asin(min(max(ux * spsi + uy * cpsi, -1.0), 1.0))
+                s_th = (ux * cpsi - uy * spsi) / math.cos(phi_c)
             th_c = math.asin(min(max(s_th, -1.0), 1.0))
             wn, ze = gn.filter_wn, gn.filter_zeta
             fr, frd, ftr, ftrd = c[FLT], c[FLT + 1], c[FLT + 2], c[FLT + 3]
@@ -1100,6 +1111,9 @@ SWITCH_CASES.update({
                          ("corrected", dict(sign="estimate"))),
     "s1_alt_paper_sign": (SHORT, ("corrected", dict(alt_update_sign="paper_literal"))),
     "s1_no_reproject": (SHORT, ("corrected", dict(reproject=False))),
+    # the printed pair ÿ (E1) and (44) inversion (X4) on S2, cut to 1.5 s (README observations)
+    "s2_paper": (dict(duration=1.5, position=True, log_every=100, y_accel="paper"),
+                 ("corrected", dict(pos_to_angle="paper"))),
 })
 CASES.update(SWITCH_CASES)
 

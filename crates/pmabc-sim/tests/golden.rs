@@ -69,6 +69,9 @@
 //!   against itself ≤ 1.1e-10 (`s1_sign_estimate`; the others ≤ 1.2e-11); TOL_NEW again, 9×
 //!   and ≥ 80× those; each switch reverted moves its case by 0.2 to 10 of some column's scale,
 //!   the whole-rate reading of the printed mass sign (README disagreement 10) by 1.2.
+//!   `s2_paper` (the printed ÿ with the printed (44) inversion, 1.5 s): 4.8e-13 (β̂_θ3), the
+//!   reference against itself 1.6e-12; the standard pair instead moves it by 2.0 (φ), the
+//!   corrected inversion with u_y's sign mirrored (another reading of X4) by 0.11.
 //!   (Checked on pmabc itself: m̂_p → 1.001·m̂_p in the `Unified` U₁ and −0.5 → −0.4995 in
 //!   Paper26's ϱ̂ rate fail exactly `s1_unified` (7.3e-2) and `s1_paper26` (0.16); the other
 //!   32 cases pass.)
@@ -466,6 +469,15 @@ fn s1_without_reprojection_matches_the_reference() {
     // reproject = false (spec §2.4); the mass interval's discrete clamp goes with it
     // (README, disagreement 11).
     check_tol("s1_no_reproject", TOL_NEW);
+}
+
+#[test]
+fn s2_paper_y_accel_and_inversion_match_the_reference() {
+    // YAccelSign::Paper with PositionToAngle::Paper (spec §1.2, §2.9 X4: θ_d = asin(u_x),
+    // φ_d = asin(u_y), ψ ignored) on S2, 1.5 s (at 1.5322 s β̂_θ3 passes within 2e-15 of I_m at a
+    // step boundary and the oracle sgn is then decided by round-off; README observations).
+    // Without the pickup β̂_z2 is round-off only (≤ 5e-12 kg), compared against a 1 kg scale.
+    check_floor("s2_paper", TOL_NEW, &[("beta_z2_hat", 1.0)]);
 }
 
 #[test]
