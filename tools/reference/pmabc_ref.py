@@ -353,8 +353,9 @@ class Switches:
     kappa: float = 1.0  # composite weight κ (spec §6.2)
     tau_m: float = 0.05  # [s] composite-law filter time constant τ_m (spec §6.2)
     # the mass interval [0, m_p,max] under the smooth projection: the component-wise box
-    # version of spec §6.4 (True), or the hard interval rule of the other presets (False)
-    mass_smooth: bool = False
+    # version of spec §6.4 (True; N16: the mass interval follows the projection mode, also
+    # when `smooth` is set on another preset), or the hard interval rule (False)
+    mass_smooth: bool = True
     freeze_on_saturation: bool = False  # spec §6.6 anti-windup (off in every preset)
     q_def: str = "eq3"  # "eq3" | "text_with_ix" (spec §1.5 gap 5; a controller setting)
     # third pass (spec §8 switches on S1; README "third pass"):
@@ -506,9 +507,21 @@ def project_box(bh, rate, lo, hi, mode):
     beyond a bound and its rate points outwards; Off: unchanged."""
     if mode == "off":
         return rate
+    out = []
+    if mode != "standard" and mode[0] == "smooth":
+        # spec §6.4 "a box version applies component-wise": s = (β̂ − c)/w per component,
+        # f_ε = ((1+ε)s² − 1)/ε ≤ 1 (N2), the outward rate scaled by 1 − f_ε when f_ε > 0
+        eps = mode[1]
+        for b, r, l_, h_ in zip(bh, rate, lo, hi):
+            cc, ww = 0.5 * (l_ + h_), 0.5 * (h_ - l_)
+            ss = (b - cc) / ww
+            fe = min(((1.0 + eps) * ss * ss - 1.0) / eps, 1.0)
+            if fe > 0.0 and ss * r > 0.0:
+                r = r - fe * r
+            out.append(r)
+        return out
     if mode != "standard":
         raise ValueError(mode)
-    out = []
     for b, r, l_, h_ in zip(bh, rate, lo, hi):
         if (b >= h_ and r > 0.0) or (b <= l_ and r < 0.0):
             r = 0.0
@@ -1111,6 +1124,10 @@ SWITCH_CASES.update({
                          ("corrected", dict(sign="estimate"))),
     "s1_alt_paper_sign": (SHORT, ("corrected", dict(alt_update_sign="paper_literal"))),
     "s1_no_reproject": (SHORT, ("corrected", dict(reproject=False))),
+    # the smooth operator (ε = 0.1) on the box set (spec §6.4 "a box version applies
+    # component-wise"), `corrected` otherwise
+    "s1_box_smooth": (SHORT, ("corrected", dict(set=("box", (0.5, 2.0), (-1.0, 1.0), (0.0, 5.0)),
+                                                projection="smooth", eps=0.1))),
     # the printed pair ÿ (E1) and (44) inversion (X4) on S2, cut to 1.5 s (README observations)
     "s2_paper": (dict(duration=1.5, position=True, log_every=100, y_accel="paper"),
                  ("corrected", dict(pos_to_angle="paper"))),

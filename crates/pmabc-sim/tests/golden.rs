@@ -69,6 +69,9 @@
 //!   against itself ≤ 1.1e-10 (`s1_sign_estimate`; the others ≤ 1.2e-11); TOL_NEW again, 9×
 //!   and ≥ 80× those; each switch reverted moves its case by 0.2 to 10 of some column's scale,
 //!   the whole-rate reading of the printed mass sign (README disagreement 10) by 1.2.
+//!   `s1_box_smooth` (the smooth operator on the box set and the mass interval): 1.7e-13,
+//!   the reference against itself 5.1e-12, the hard mass interval instead 1.5e-10, the
+//!   standard operator on the box 0.15.
 //!   `s2_paper` (the printed ÿ with the printed (44) inversion, 1.5 s): 4.8e-13 (β̂_θ3), the
 //!   reference against itself 1.6e-12; the standard pair instead moves it by 2.0 (φ), the
 //!   corrected inversion with u_y's sign mirrored (another reading of X4) by 0.11.
@@ -469,6 +472,13 @@ fn s1_without_reprojection_matches_the_reference() {
     // reproject = false (spec §2.4); the mass interval's discrete clamp goes with it
     // (README, disagreement 11).
     check_tol("s1_no_reproject", TOL_NEW);
+}
+
+#[test]
+fn s1_box_set_under_the_smooth_projection_matches_the_reference() {
+    // The smooth operator (ε = 0.1) on the box set, component-wise (spec §6.4), and on the mass
+    // interval (docs/errata.md N16), `corrected` otherwise.
+    check_tol("s1_box_smooth", TOL_NEW);
 }
 
 #[test]
