@@ -1148,6 +1148,11 @@ EXTRA = {
     # alpha_dot = "paper_mixed"), and the alternative reading
     "s2_paper_mixed": (dict(duration=2.5, position=True, log_every=10),
                        ("corrected", dict(alpha_dot="paper_mixed"))),
+    # `abc` with mass bounds [0, 2] kg, 10 s (pmabc's scenario: s1_abc.toml with duration 10,
+    # the payload at 2 / 5 s and mass_bounds = { kind = "interval", lo = 0.0, hi = 2.0 }):
+    # README disagreement 14, pmabc does not enforce the bounds with the projection off
+    "s1_abc_mass_bounds_10s": (dict(duration=10.0, log_every=10),
+                               ("abc", dict(mass_bounds=(0.0, 2.0)))),
     "s3_thrust_priority_10s": (dict(duration=10.0, log_every=10, actuator="rotor_limited",
                                     allocation="thrust_priority", recoil_severity=0.1),
                                "corrected"),
