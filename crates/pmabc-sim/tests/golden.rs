@@ -50,6 +50,34 @@
 //!   toggling the freeze by 1.2 (`s3_corrected`), 46 (`s3_freeze`) and 9.2
 //!   (`s3_thrust_priority`); the allocation read as "λ₄ only if λ₄ = 0 is feasible" (README,
 //!   disagreement 6) by 2.1.
+//! * Third pass (tools/reference/README.md, "Third pass"): one spec §8 switch per case on the
+//!   0.6 s S1 case (`s1_emod` … `s1_single_gun`), S0 (`s0_abc`), S4 at dt = 2.5e-5 (`s4_dt25`)
+//!   and at its own dt = 1e-4 for 2 ms (`s4_start`), and the `literal` preset's first 5 steps
+//!   (`literal_start`). pmabc vs the reference (1 ms grid; every step for the last two):
+//!   ≤ 1.2e-12 of each column's scale (worst `s1_lumped`, β̂_ψ1); the reference against itself
+//!   ≤ 1.3e-11 (`s1_lumped`), 3.9e-11 (`s1_pred_error`) and 9.9e-11 (`s4_dt25`). These cases
+//!   use TOL_NEW = 1e-9 (10× the worst intrinsic drift of `s4_dt25`, ≥ 25× of the others),
+//!   while each switch reverted moves its case by 0.14 to 16 of some column's scale, and the
+//!   alternative readings of the spec that pmabc did not take (README disagreements 7–9) by
+//!   2e-8 (χ̂ kept under the lumped law, and χ̂ ≠ 0 fails outright), 0.85 (box start at 0)
+//!   and 1.7 (PaperMinus in the altitude law under PaperMixed). Two exceptions, argued at
+//!   their tests: `literal_start` (TOL, the altitude's U₁ − mg cancellation) and `s0_abc`
+//!   (β̂_z2 is round-off only, compared against a 1 kg floor).
+//! * Fourth group (beyond that list): `s1_paper26`, `s1_ppy_plus_one`, `s1_dist_off`,
+//!   `s1_sign_estimate` (0.2 s, no events), `s1_alt_paper_sign`, `s1_no_reproject`: pmabc vs
+//!   the reference ≤ 9.3e-12 (`s1_sign_estimate`, β̂_φ1; the others ≤ 3.7e-13), the reference
+//!   against itself ≤ 1.1e-10 (`s1_sign_estimate`; the others ≤ 1.2e-11); TOL_NEW again, 9×
+//!   and ≥ 80× those; each switch reverted moves its case by 0.2 to 10 of some column's scale,
+//!   the whole-rate reading of the printed mass sign (README disagreement 10) by 1.2.
+//!   `s1_box_smooth` (the smooth operator on the box set and the mass interval): 1.7e-13,
+//!   the reference against itself 5.1e-12, the hard mass interval instead 1.5e-10, the
+//!   standard operator on the box 0.15.
+//!   `s2_paper` (the printed ÿ with the printed (44) inversion, 1.5 s): 4.8e-13 (β̂_θ3), the
+//!   reference against itself 1.6e-12; the standard pair instead moves it by 2.0 (φ), the
+//!   corrected inversion with u_y's sign mirrored (another reading of X4) by 0.11.
+//!   (Checked on pmabc itself: m̂_p → 1.001·m̂_p in the `Unified` U₁ and −0.5 → −0.4995 in
+//!   Paper26's ϱ̂ rate fail exactly `s1_unified` (7.3e-2) and `s1_paper26` (0.16); the other
+//!   32 cases pass.)
 
 use pmabc_sim::log::CsvLog;
 use pmabc_sim::runner::{run, Observer};
@@ -254,6 +282,212 @@ fn s3_freeze_on_saturation_matches_the_reference() {
 #[test]
 fn s3_thrust_priority_allocation_matches_the_reference() {
     check_tol("s3_thrust_priority", TOL_NEW);
+}
+
+/// [`check_tol`] with the scale of some columns raised to a floor: for a column that is 0 in
+/// exact arithmetic and round-off only in floating point, its own max|value| is no scale.
+fn check_floor(case: &str, tol: f64, floors: &[(&str, f64)]) {
+    let mut want = golden(case);
+    if let Some(scale) = want.scale.as_mut() {
+        for &(name, floor) in floors {
+            let i = want
+                .header
+                .iter()
+                .position(|h| h == name)
+                .unwrap_or_else(|| panic!("{case}: no column {name}"));
+            scale[i - 1] = scale[i - 1].max(floor);
+        }
+    }
+    let got = simulate(case);
+    let (worst, failures) = compare(case, &want, &got, tol);
+    eprintln!(
+        "{case}: worst |Δ|/max|column| = {:.3e} ({})",
+        worst.0, worst.1
+    );
+    assert!(
+        failures.is_empty(),
+        "{case}: disagreement with the independent reference beyond {tol:e}·max|column| \
+         (worst {:.3e}, {}):\n{}",
+        worst.0,
+        worst.1,
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn s1_e_modification_matches_the_reference() {
+    // DiForm::EModification{σ = 10}, β_nom = 0.95·β (spec §2.3, §6.1), recoil severity 0.3:
+    // at full severity this closed loop amplifies round-off by ~1e7 in the recoil (the
+    // reference against itself drifts 5.6e-6), at 0.3 by no more than the other cases.
+    check_tol("s1_emod", TOL_NEW);
+}
+
+#[test]
+fn s1_lumped_disturbance_matches_the_reference() {
+    // DistEstLaw::Lumped{γ_d = 50} (spec §6.5): d̂ per channel, ϱ̂ and χ̂ not estimated.
+    check_tol("s1_lumped", TOL_NEW);
+}
+
+#[test]
+fn s1_prediction_error_mass_sign_matches_the_reference() {
+    // SignSource::PredictionError for the mass DI (spec §6.2): S_z = sgn(−ε).
+    check_tol("s1_pred_error", TOL_NEW);
+}
+
+#[test]
+fn s1_weighted_projection_matches_the_reference() {
+    // ProjectionMode::Standard{weighted = true} (spec §2.4, E21): Γ-weighted.
+    check_tol("s1_weighted", TOL_NEW);
+}
+
+#[test]
+fn s1_box_set_matches_the_reference() {
+    // ProjectionSet::Box with the bounds suggested in spec §2.4 (β₁ ∈ [0.5, 2]·I,
+    // β₂ ∈ [−1, 1]·I, β₃ ∈ [0, 5]·I_m); the initial estimate 0 is clamped into the box.
+    check_tol("s1_box", TOL_NEW);
+}
+
+#[test]
+fn s1_unified_altitude_matches_the_reference() {
+    // AltitudeStructure::Unified (spec §2.8 Z3): the state is m̂_p.
+    check_tol("s1_unified", TOL_NEW);
+}
+
+#[test]
+fn s1_split_outside_altitude_matches_the_reference() {
+    // AltitudeStructure::SplitOutside (spec §2.8 Z3): c_z2 outside β̂_z2 in U_p.
+    check_tol("s1_split_outside", TOL_NEW);
+}
+
+#[test]
+fn s1_paper_plus_alpha_dot_matches_the_reference() {
+    check_tol("s1_paper_plus", TOL_NEW);
+}
+
+#[test]
+fn s1_paper_minus_alpha_dot_matches_the_reference() {
+    check_tol("s1_paper_minus", TOL_NEW);
+}
+
+#[test]
+fn s1_paper_mixed_alpha_dot_matches_the_reference() {
+    // PaperMixed (spec §2.1): PaperPlus in the update laws and in the altitude law as
+    // printed in (37)–(42), PaperMinus in the attitude control laws (21), (28).
+    check_tol("s1_paper_mixed", TOL_NEW);
+}
+
+#[test]
+fn s1_fixed_point_omega_phi_matches_the_reference() {
+    // OmegaPhiEval::FixedPoint{iters = 3} (spec §1.5 gap 4), with S1's attitude sines at 1/4
+    // amplitude and no recoil so that no rotor command crosses 0 or Ω_max (where the map is
+    // discontinuous and the run amplifies round-off by ~1e10 within 10 ms).
+    check_tol("s1_fixed_point", TOL_NEW);
+}
+
+#[test]
+fn s1_bouabdallah_omega_phi_matches_the_reference() {
+    // OmegaPhiDef::Bouabdallah (spec §1.5 gap 3) in the plant and the controller.
+    check_tol("s1_bouabdallah", TOL_NEW);
+}
+
+#[test]
+fn s1_q_text_with_ix_matches_the_reference() {
+    // QDef::TextWithIx (spec §1.5 gap 5): Q = h_g m_b/(I_x m_g) in the controller.
+    check_tol("s1_q_text", TOL_NEW);
+}
+
+#[test]
+fn s1_single_gun_recoil_with_kick_matches_the_reference() {
+    // RecoilAxes::SingleGun{azimuth = 0.5} with the translational kick (spec §4.3, N13).
+    check_tol("s1_single_gun", TOL_NEW);
+}
+
+#[test]
+fn s0_matches_the_reference() {
+    // S0 (no (45) sinusoid, recoil or payload; `abc`), 0.6 s. With m_o known and nothing
+    // acting on z, z₈ ≡ 0 and β̂_z2 ≡ 0 in exact arithmetic: the column holds round-off only
+    // (max 3.5e-15 kg; the reference against itself differs by 1.8 of that), so it is
+    // compared against a 1 kg scale (the payload's size): |Δβ̂_z2| ≤ 1e-9 kg (measured 9e-17).
+    check_floor("s0_abc", TOL_NEW, &[("beta_z2_hat", 1.0)]);
+}
+
+#[test]
+fn s4_plausible_k_matches_the_reference() {
+    // S4 (plausible_k) at dt = 2.5e-5, 0.6 s: at its own dt = 1e-4 the start amplifies
+    // round-off by ~1e10 (an RK4 step-size effect, tools/reference/README.md).
+    check_tol("s4_dt25", TOL_NEW);
+}
+
+#[test]
+fn s4_plausible_k_start_matches_the_reference() {
+    // S4 at dt = 1e-4, the first 2 ms (every step), before that amplification sets in (the
+    // reference against itself: 1.4e-14; pmabc vs reference 2.2e-14).
+    check_tol("s4_start", TOL_NEW);
+}
+
+#[test]
+fn literal_start_matches_the_reference() {
+    // The `literal` preset (spec §8, every switch as printed, and the paper's ÿ) for its first
+    // 5 steps; it overflows at the sixth (docs/errata.md). TOL, not TOL_NEW: z is 6e-13 m here,
+    // the result of z̈ = U₁Δ_z/m − g with U₁ − mg ≈ 1e-6 N, so one ulp of g (1.8e-15 m/s²) is
+    // ~1e-9 of z̈ at the first step; measured 8.8e-11 of z's scale, everything else ≤ 1e-13.
+    check_tol("literal_start", TOL);
+}
+
+#[test]
+fn s1_paper26_estimators_match_the_reference() {
+    // DistEstLaw::Paper26{oracle_sign = true} (spec §2.2): ϱ̂̇ = −(γ_ϱ/2)Sz_r, χ̂̇ = −(γ_χ/2)SQz_r.
+    check_tol("s1_paper26", TOL_NEW);
+}
+
+#[test]
+fn s1_paper_pitch_yaw_with_unit_sign_matches_the_reference() {
+    // DistEstLaw::PaperPitchYaw{oracle_sign = false}: S = +1 (spec §2.2).
+    check_tol("s1_ppy_plus_one", TOL_NEW);
+}
+
+#[test]
+fn s1_disturbance_estimators_off_match_the_reference() {
+    check_tol("s1_dist_off", TOL_NEW);
+}
+
+#[test]
+fn s1_estimate_sign_matches_the_reference() {
+    // SignSource::Estimate, Sⱼ = sgn(β̂ⱼ), for the attitude DI (spec §2.3); 0.2 s without
+    // events, because sgn(β̂₂) of the zero β₂ chatters and the longer run amplifies round-off
+    // (the reference against itself: 1.1e-10 here, 3.9e-9 by 0.4 s, O(1) in the recoil).
+    check_tol("s1_sign_estimate", TOL_NEW);
+}
+
+#[test]
+fn s1_printed_mass_update_sign_matches_the_reference() {
+    // AltUpdateSign::PaperLiteral (spec §2.8 Z1) with the Lyapunov-consistent mass DI: the
+    // printed sign of (42)'s gradient term, β̂̇_z2 = γ[+z₈(g + α̇₄) + S_zD_z]
+    // (tools/reference/README.md, disagreement 10).
+    check_tol("s1_alt_paper_sign", TOL_NEW);
+}
+
+#[test]
+fn s1_without_reprojection_matches_the_reference() {
+    // reproject = false (spec §2.4); the mass interval's discrete clamp goes with it
+    // (README, disagreement 11).
+    check_tol("s1_no_reproject", TOL_NEW);
+}
+
+#[test]
+fn s1_box_set_under_the_smooth_projection_matches_the_reference() {
+    // The smooth operator (ε = 0.1) on the box set, component-wise (spec §6.4), and on the mass
+    // interval (docs/errata.md N16), `corrected` otherwise.
+    check_tol("s1_box_smooth", TOL_NEW);
+}
+
+#[test]
+fn s2_paper_y_accel_and_inversion_match_the_reference() {
+    // YAccelSign::Paper with PositionToAngle::Paper (spec §1.2, §2.9 X4: θ_d = asin(u_x),
+    // φ_d = asin(u_y), ψ ignored) on S2, 1.5 s (at 1.5322 s β̂_θ3 passes within 2e-15 of I_m at a
+    // step boundary and the oracle sgn is then decided by round-off; README observations).
+    // Without the pickup β̂_z2 is round-off only (≤ 5e-12 kg), compared against a 1 kg scale.
+    check_floor("s2_paper", TOL_NEW, &[("beta_z2_hat", 1.0)]);
 }
 
 #[test]
