@@ -23,6 +23,8 @@ cases="$cases s1_emod s1_lumped s1_pred_error s1_weighted s1_box s1_unified s1_s
 cases="$cases s1_paper_plus s1_paper_minus s1_paper_mixed s1_fixed_point s1_bouabdallah s1_q_text"
 cases="$cases s1_single_gun s0_abc s4_dt25"
 cases="$cases s1_paper26 s1_ppy_plus_one s1_dist_off s1_sign_estimate s1_alt_paper_sign s1_no_reproject s1_box_smooth s2_paper"
+# disagreement 13 fixed in pmabc (a mass interval with the projection off)
+cases="$cases s1_abc_mass_bounds_10s"
 # cases logged at every step (compared at every step, not on the 1 ms grid)
 step_cases="s4_start literal_start"
 [ -n "${ONLY_ENV:-}" ] && cases="" && step_cases=""

@@ -1151,7 +1151,7 @@ EXTRA = {
     # `abc` with mass bounds [0, 2] kg, 10 s (pmabc's scenario: s1_abc.toml with duration 10,
     # the payload at 2 / 5 s and mass_bounds = { kind = "interval", lo = 0.0, hi = 2.0 }):
     # README disagreement 14, pmabc does not enforce the bounds with the projection off
-    "s1_abc_mass_bounds_10s": (dict(duration=10.0, log_every=10),
+    "s1_abc_mass_bounds_10s": (dict(duration=10.0, log_every=500),
                                ("abc", dict(mass_bounds=(0.0, 2.0)))),
     "s3_thrust_priority_10s": (dict(duration=10.0, log_every=10, actuator="rotor_limited",
                                     allocation="thrust_priority", recoil_severity=0.1),

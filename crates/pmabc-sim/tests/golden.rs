@@ -264,6 +264,16 @@ fn s1_corrected_full_length_matches_the_reference() {
     check("s1_corrected_10s");
 }
 
+/// `abc` with the mass interval [0, 2] kg for the full 10 s: a configured interval acts also
+/// with the projection off (the boundary rule of spec §2.4). Before 15 December it had no
+/// effect there and β̂_z2 fell to −0.65 kg as if unbounded, 0.38 of its scale from the
+/// reference (tools/reference/README.md, disagreement 13). Agreement 1.5e-14 on the 1 ms grid;
+/// the reference against itself (`roundoff.py s1_abc_mass_bounds_10s`) drifts 2.1e-12.
+#[test]
+fn abc_with_a_mass_interval_matches_the_reference() {
+    check_tol("s1_abc_mass_bounds_10s", TOL_NEW);
+}
+
 #[test]
 fn s1_practical_matches_the_reference() {
     check_tol("s1_practical", TOL_NEW);
@@ -576,15 +586,20 @@ fn rotor_efficiency_matches_the_reference() {
 }
 
 /// `s2_rotor_dynamics_measured` under `practical`: the thrust-priority allocation meets a
-/// command for which U₄ = 0 is infeasible but a λ₄ > 0 is feasible (first at t = 0.91695 s).
-/// The reference takes the largest feasible λ₄ (errata N15), pmabc drops U₄ and scales
-/// (U₂, U₃) (`crates/pmabc-core/src/model/actuator.rs` `thrust_priority`, step 2 only when
-/// U₄ = 0 is feasible; docs/scenarios.md's wording). They agree to 4.8e-14 until 0.917 s and
-/// differ by 0.96 of β̂_θ3's scale after (tools/reference/README.md, environment disagreement
-/// E1). Ignored until the lead decides which reading is right.
+/// command for which U₄ = 0 is infeasible but a λ₄ > 0 is feasible (first at t = 0.91695 s,
+/// 33 RK stages). Both sides take the largest feasible λ₄ (errata N15); before 15 December
+/// pmabc dropped U₄ and scaled (U₂, U₃) there, and the case differed by 0.96 of β̂_θ3's scale
+/// after 0.917 s (tools/reference/README.md, environment disagreement E1).
+///
+/// Tolerance 1e-7: the two sides agree to 4.8e-14 until the first such stage; after it the
+/// saturated allocation amplifies round-off (the reference against itself with its RK4 sum
+/// re-associated, `roundoff_env.py s2_rotor_dynamics_practical`, drifts by 1.2e-9 over
+/// [0.8, 1) s against ≤ 6.5e-13 before), and pmabc's λ₄ (the interval of the four ratio
+/// bounds) and the reference's differ in their last bits: measured 1.3e-8 (β̂_φ3 at 0.985 s),
+/// 8× under the tolerance, and the other rule is 1e7 times over it.
 #[test]
 fn rotor_dynamics_practical_matches_the_reference() {
-    check_tol("s2_rotor_dynamics_practical", TOL_ENV);
+    check_tol("s2_rotor_dynamics_practical", 1e-7);
 }
 
 #[test]
@@ -662,14 +677,13 @@ fn constant_sensor_bias_matches_the_reference() {
     check_tol("s1_bias_practical", TOL_ENV);
 }
 
-/// Biases on the velocities and rates too, with a latency of 2 steps. The reference starts the
+/// Biases on the velocities and rates too, with a latency of 2 steps. Both sides start the
 /// `practical` filters (dirty derivatives, the composite law's ż filter) at the first
-/// measurement, so that the filtered accelerations start at 0, as
-/// `crates/pmabc-core/src/control/pmabc.rs` `initial_state_at` documents; pmabc's
-/// `ClosedLoop::initial_state` (`crates/pmabc-sim/src/closed_loop.rs:318`) passes it the true
-/// initial state instead, so â(0) = b/τ_f = −1 rad/s² and φ_f(0) = g − 0.4 m/s². With pmabc's
-/// reading the reference agrees to 7.5e-13; as is they differ by 0.36 of β̂_θ2's scale
-/// (tools/reference/README.md, environment disagreement E2). Ignored until the lead decides.
+/// measurement, bias included, so that the filtered accelerations start at 0
+/// (`ClosedLoop::initial_law_state_measured`, `Pmabc::initial_state_at`). Before 15 December
+/// pmabc started them at the true initial state (â(0) = b/τ_f = −1 rad/s², φ_f(0) = g − 0.4
+/// m/s², a transient the controller could not have computed) and the case differed by 0.36 of
+/// β̂_θ2's scale (tools/reference/README.md, environment disagreement E2).
 #[test]
 fn sensor_bias_on_rates_with_latency_matches_the_reference() {
     check_tol("s1_bias_latency_practical", TOL_ENV);

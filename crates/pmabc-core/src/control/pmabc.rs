@@ -152,7 +152,17 @@ impl Pmabc {
             sign: s.mass_sign,
             law: s.mass_law,
             alpha_dot: s.alpha_dot,
-            projection: s.projection,
+            // A configured mass interval acts also when the attitude estimates are not
+            // projected: spec §8 gives the mass bounds a row of their own, and ABC (§3) has
+            // none. Under `Off` it takes §2.4's boundary rule (N16's one-dimensional box under
+            // the standard operator); before, `abc` with an interval let β̂_z2 fall to
+            // −0.65 kg as if unbounded (found by the independent reference, 15 December).
+            projection: match (s.mass_bounds, s.projection) {
+                (MassBounds::Interval { .. }, ProjectionMode::Off) => {
+                    ProjectionMode::Standard { weighted: false }
+                }
+                (_, p) => p,
+            },
             bounds,
             report,
         };
@@ -290,8 +300,13 @@ impl ControlLaw for Pmabc {
 
     fn initial_state_at(&self, meas: &Measurement) -> CtrlState {
         // The dirty derivative's states w (spec §2.3) start at the measured φ̇, θ̇, ψ̇, ż, so
-        // the filtered acceleration (x − w)/τ starts at 0 rather than at x/τ.
+        // the filtered acceleration (x − w)/τ starts at 0 rather than at x/τ; so does the
+        // mass law's ż filter (spec §6.2: φ_f = (ż − w)/τ_m + g starts at g, not at
+        // g + ż/τ_m; found by the independent reference with a velocity bias, 15 December).
         let mut xc = self.initial_state();
+        if meas.x[idx::VZ].is_finite() {
+            xc[MASS_W] = meas.x[idx::VZ];
+        }
         if matches!(
             self.settings.switches.accel,
             AccelSource::DirtyDerivative { .. }
