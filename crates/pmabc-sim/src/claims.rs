@@ -288,7 +288,16 @@ pub fn m10(
 
 /// The metrics compared by M11, with names.
 pub fn convergence_metrics(m: &RunMetrics) -> Vec<(&'static str, f64)> {
+    let b = &m.bounded;
     let mut v = vec![
+        ("M1 max_abs_phi", b.max_abs_phi),
+        ("M1 max_abs_theta", b.max_abs_theta),
+        ("M1 max_abs_ez", b.max_abs_ez),
+        ("M1 min_u1", b.min_u1),
+        ("M1 max_u1", b.max_u1),
+        ("M1 max_abs_u2", b.max_abs_torque[0]),
+        ("M1 max_abs_u3", b.max_abs_torque[1]),
+        ("M1 max_abs_u4", b.max_abs_torque[2]),
         ("M2 rms_phi", m.rms_att[0]),
         ("M2 rms_theta", m.rms_att[1]),
         ("M2 rms_psi", m.rms_att[2]),
@@ -308,10 +317,11 @@ pub fn convergence_metrics(m: &RunMetrics) -> Vec<(&'static str, f64)> {
     v
 }
 
-/// What M11 compares: the S1 metrics of [`convergence_metrics`] (M1's bounds, M8, M10, M12 and
-/// M13 are not re-run at dt/2).
+/// What M11 compares: the S1 metrics of [`convergence_metrics`]. Not compared: M8's max f,
+/// which is 0 or a round-off-sized negative under re-projection (a relative change of it means
+/// nothing; its gate is absolute), and M10, M12, M13, which are other scenarios (S0, S3, S2).
 pub const M11_METRIC: &str =
-    "halve dt; max relative change of S1's M2-M7 and M9 metrics (M1, M8, M10, M12, M13 not compared)";
+    "halve dt; max relative change of S1's M1-M7 and M9 metrics (M8 absolute; M10, M12, M13 are other scenarios)";
 
 /// M11: relative change of every metric between a run at dt and one at dt/2.
 pub fn m11(preset: &str, coarse: &Outcome, fine: &Outcome) -> Claim {

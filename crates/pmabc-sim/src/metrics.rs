@@ -107,25 +107,27 @@ pub struct RunMetrics {
     pub reached: Reached,
 }
 
-/// Which windows and events of the metrics a run reached, i.e. observed at least one step of.
+/// Which windows and events of the metrics a run covered: observed at least one step of and,
+/// if the run stopped early, flown to the window's end (a window is cut at the run's duration).
 ///
 /// A run that stops early (or is shorter than a window's start) leaves the window's value at
-/// its initial 0 in [`RunMetrics`]; that 0 is not a measurement. [`RunMetrics::to_json`]
-/// (`summary.json`) writes it as `null` and a sweep's `runs.csv` as an empty cell, so a short
-/// or failed run never looks perfect.
+/// its initial 0, or at a value over part of the window, in [`RunMetrics`]; neither is the
+/// metric. [`RunMetrics::to_json`] (`summary.json`) writes it as `null` and a sweep's
+/// `runs.csv` as an empty cell, so a short or failed run never looks perfect.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Reached {
-    /// M2: a step on [T − 2, T].
+    /// M2: [T − 2, T] flown.
     pub m2: bool,
     /// M3: the step at t = 0.1 s.
     pub m3: bool,
-    /// M4: a step on [1, T].
+    /// M4: [1, T] flown.
     pub m4: bool,
-    /// M9: a step on [T/2, T].
+    /// M9: [T/2, T] flown.
     pub m9: bool,
-    /// M5/M6: a step at or after each payload event (in [`RunMetrics::mass_events`] order).
+    /// M5/M6: each payload event's windows flown, to the next event and to t + 1 s (in
+    /// [`RunMetrics::mass_events`] order).
     pub mass: Vec<bool>,
-    /// M7: a step at or after each shot (in [`RunMetrics::recoil_events`] order).
+    /// M7: each shot's window [t, t + 1.6 s] flown (in [`RunMetrics::recoil_events`] order).
     pub recoil: Vec<bool>,
 }
 
@@ -192,6 +194,8 @@ pub struct Metrics {
     m3_step: u64,
     mass_windows: Vec<(f64, f64)>,
     mass_ext: Vec<f64>,
+    /// Half a step [s]: a completed run's last step is within dt/2 of its duration.
+    tol: f64,
 }
 
 impl Metrics {
@@ -252,6 +256,7 @@ impl Metrics {
             rho_n: 0,
             m3_step: (M3_TIME / cfg.dt).round() as u64,
             mass_windows,
+            tol: 0.5 * cfg.dt + 1e-12,
             mass_ext: vec![f64::NAN; n_mass],
         }
     }
@@ -413,10 +418,22 @@ impl Observer for Metrics {
     }
 
     fn finish(&mut self, result: &RunResult) {
+        // A window counts only when the run flew all of it (up to the run's duration): a run
+        // that stopped inside a window has a partial value, which is not the metric (an RMS
+        // or a peak over part of the window can look better than the whole).
+        let (t_end, duration, tol) = (self.m.t_end, self.duration, self.tol);
+        let done = move |end: f64| t_end >= end.min(duration) - tol;
         let m = &mut self.m;
-        m.reached.m2 = self.rms_n > 0;
-        m.reached.m4 = self.err_n > 0;
-        m.reached.m9 = self.rho_n > 0;
+        m.reached.m2 = self.rms_n > 0 && done(duration);
+        m.reached.m4 = self.err_n > 0 && done(duration);
+        m.reached.m9 = self.rho_n > 0 && done(duration);
+        for (i, &(t0, t_next)) in self.mass_windows.iter().enumerate() {
+            // The overshoot runs to the next event, the M6 peak over [t0, t0 + 1].
+            m.reached.mass[i] &= done(t_next.max(t0 + 1.0));
+        }
+        for (i, ev) in m.recoil_events.iter().enumerate() {
+            m.reached.recoil[i] &= done(ev.t + 1.6);
+        }
         if self.rms_n > 0 {
             for i in 0..3 {
                 m.rms_att[i] = (self.rms_acc[i] / self.rms_n as f64).sqrt();

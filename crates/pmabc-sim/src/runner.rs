@@ -498,28 +498,31 @@ pub fn non_finite_output(
     first_non_finite_output(cap, est, truth)
 }
 
-/// Sums of v − v over the values fed to it: +0 when every value is finite, NaN otherwise
-/// (∞ − ∞ and NaN − NaN are NaN, and NaN absorbs every later sum). Each group's adjacent
-/// pairs go to the two lanes of `pair` (one SSE2 `subpd`/`addpd` per pair, as in
-/// `pmabc_core::math::all_finite`) and an odd group's last value to `odd`, so nothing is
-/// copied into an array first.
+/// An OR over the values fed to it of |v|'s bits plus 2⁵² (the lowest exponent bit): the sum
+/// carries into bit 63 exactly when the exponent field is all ones, i.e. when v is ±∞ or NaN
+/// (IEEE 754 binary64: |v| ≥ 0x7FF0_0000_0000_0000 ⇔ not finite), and |v| < 2⁶³ never
+/// carries further. Integer operations with a one-cycle dependency chain, where a sum of
+/// v − v chains four-cycle additions, so the check of ≈ 100 values per observed step does not
+/// wait on its own latency.
 struct FiniteFold {
-    pair: [f64; 2],
-    odd: f64,
+    acc: u64,
 }
 
 impl FiniteFold {
+    const ABS: u64 = !(1 << 63);
+    const EXP_LSB: u64 = 1 << 52;
+
     #[inline(always)]
-    #[allow(clippy::eq_op)] // v − v is the test itself (+0 when finite, NaN otherwise)
     fn add(&mut self, s: &[f64]) {
-        let mut pairs = s.chunks_exact(2);
-        for c in &mut pairs {
-            self.pair[0] += c[0] - c[0];
-            self.pair[1] += c[1] - c[1];
+        for v in s {
+            self.acc |= (v.to_bits() & Self::ABS) + Self::EXP_LSB;
         }
-        for v in pairs.remainder() {
-            self.odd += v - v;
-        }
+    }
+
+    /// True when every value fed so far is finite.
+    #[inline(always)]
+    fn finite(&self) -> bool {
+        self.acc >> 63 == 0
     }
 
     #[inline(always)]
@@ -533,10 +536,7 @@ impl FiniteFold {
 #[inline]
 pub fn outputs_finite(cap: &Capture, est: &Estimates, truth: &Estimates) -> bool {
     let r = &cap.reference;
-    let mut f = FiniteFold {
-        pair: [0.0; 2],
-        odd: 0.0,
-    };
+    let mut f = FiniteFold { acc: 0 };
     for q in [&r.z, &r.phi, &r.theta, &r.psi] {
         f.ref3(q);
     }
@@ -564,7 +564,7 @@ pub fn outputs_finite(cap: &Capture, est: &Estimates, truth: &Estimates) -> bool
     }
     // The true values' f_mass is not shown (their f is), so it is not examined either.
     f.add(&[est.f_mass]);
-    f.pair[0] + f.pair[1] + f.odd == 0.0
+    f.finite()
 }
 
 /// The ordered search of [`non_finite_output`]: the first non-finite group, by name.

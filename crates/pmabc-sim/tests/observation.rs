@@ -436,9 +436,9 @@ fn the_first_non_finite_group_is_named_in_order_whatever_comes_after() {
     assert_eq!(non_finite_output(&c, &e, &t), None);
 }
 
-/// `summary.json` writes the value of a window or event the run never reached as `null`, not
-/// as the 0 it starts from, both for a run shorter than the windows and for a run that stops
-/// early; what it did reach stays a number.
+/// `summary.json` writes the value of a window the run did not fly to its end as `null`, not
+/// as the 0 it starts from nor a value over part of the window, both for a run shorter than
+/// the windows and for a run that stops early; what it did fly stays a number.
 #[test]
 fn summary_json_writes_unreached_windows_as_null() {
     use pmabc_core::control::Preset;
@@ -478,6 +478,20 @@ fn summary_json_writes_unreached_windows_as_null() {
         "{m}"
     );
     assert!(m["mass_events"][0]["overshoot"].is_null(), "{m}");
+    // S3 at full recoil severity loses the vehicle at ≈ 0.81 s, inside the shot's window
+    // [0.4, 2.0] s: its peak and residual there are values over part of the window, not M7.
+    let mut s3 = common::config("S3");
+    s3.disturbances.recoil[0].severity = 1.0;
+    let (s, m) = metrics_of(&s3);
+    let t_stop = s.status.time().expect("S3 at severity 1 stops");
+    assert!(t_stop > 0.4 && t_stop < 2.0, "{:?}", s.status);
+    for k in ["peak_phi", "peak_theta", "residual", "settle"] {
+        assert!(m["recoil_events"][0][k].is_null(), "{k}: {m}");
+    }
+    assert!(
+        m["params_converged"].is_number(),
+        "M3 at 0.1 s was flown: {m}"
+    );
     // `literal` stops within a millisecond (docs/errata.md): nothing after that is a number.
     let (s, m) = metrics_of(&common::config("S1").with_preset(Preset::Literal));
     assert!(!s.status.is_ok(), "{:?}", s.status);

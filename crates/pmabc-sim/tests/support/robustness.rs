@@ -148,31 +148,42 @@ fn check_run(mut cfg: SimConfig) -> ExitStatus {
         dt: cfg.dt,
         duration: cfg.duration,
     };
-    // Windows the run did not reach, from the windows' definitions (spec §5 as scaled in
-    // metrics.rs: M2 on [T − 2, T], M3 at 0.1 s, M4 from 1 s, M9 from T/2, events from their
-    // times) and the time the run reached: only their values may be null.
+    // Windows the run did not reach or did not fly to their end (cut at the duration), from
+    // the windows' definitions (spec §5 as scaled in metrics.rs: M2 on [T − 2, T], M3 at 0.1 s, M4 on
+    // [1, T], M9 on [T/2, T], a payload event's to the next event and to t + 1 s, a shot's
+    // [t, t + 1.6 s]) and the time the run reached: only their values may be null.
     let m = &summary.metrics;
-    let missed = |t0: f64| m.t_end < t0 - 1e-12;
+    let t_end_ok = |end: f64| m.t_end >= end.min(cfg.duration) - 0.5 * cfg.dt - 1e-12;
     let mut unreached = Vec::new();
-    for (t0, keys) in [
-        (m.rms_window[0], &["rms_att"][..]),
-        (0.1, &["params_converged", "params_converged_each"][..]),
-        (1.0, &["param_error"][..]),
-        (0.5 * cfg.duration, &["rho_rms"][..]),
+    for (missed, keys) in [
+        (!t_end_ok(cfg.duration), &["rms_att", "rho_rms"][..]),
+        // M4's window starts at 1 s: a shorter run has none.
+        (
+            !t_end_ok(cfg.duration) || cfg.duration < 1.0,
+            &["param_error"][..],
+        ),
+        // M3 is an instant, not a window: not cut at the duration.
+        (
+            m.t_end < 0.1 - 0.5 * cfg.dt - 1e-12,
+            &["params_converged", "params_converged_each"][..],
+        ),
     ] {
-        if missed(t0) {
+        if missed {
             unreached.extend(keys.iter().map(|k| format!("summary.metrics.{k}")));
         }
     }
+    let mut events: Vec<f64> = m.mass_events.iter().map(|e| e.t).collect();
+    events.push(f64::INFINITY);
     for (i, e) in m.mass_events.iter().enumerate() {
-        if missed(e.t) {
+        let next = events[i + 1];
+        if m.t_end < e.t - 1e-12 || !t_end_ok(next.max(e.t + 1.0)) {
             for k in ["overshoot", "max_abs_ez"] {
                 unreached.push(format!("summary.metrics.mass_events[{i}].{k}"));
             }
         }
     }
     for (i, e) in m.recoil_events.iter().enumerate() {
-        if missed(e.t) {
+        if m.t_end < e.t - 1e-12 || !t_end_ok(e.t + 1.6) {
             for k in ["peak_phi", "peak_theta", "residual"] {
                 unreached.push(format!("summary.metrics.recoil_events[{i}].{k}"));
             }
