@@ -4,8 +4,9 @@
 //! SE(3) on the realism scenarios S5 and S6 (`comparison.csv`, figures `beyond_s5`/`beyond_s6`
 //! and a section of `report.md`).
 //!
-//! `--dt` and `--presets` apply to the paper's study (S0-S4); the comparison flies S5 and S6 at
-//! their own dt with its fixed controllers.
+//! `--dt` applies to every run (a convergence check of the whole output); `--presets` to the
+//! paper's study (S0-S4): the comparison flies its fixed controllers (PMABC `practical`, which
+//! needs no oracle, ABC, PID, SE(3)).
 //!
 //! Exit codes: 0 every gated claim passes; 1 a gated claim fails (or a file could not be
 //! written; the output directory is checked before anything runs); 2 invalid input.
@@ -17,7 +18,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use pmabc_core::control::Preset;
 use pmabc_report::report::{self, claim_preset, measurement, verdict, Meta};
 use pmabc_sim::compare::{compare, seeded, ComparisonTable, Contender};
-use pmabc_sim::scenario::builtin;
+use pmabc_sim::scenario::{builtin, Scenario};
 use pmabc_sim::study::{run_study, StudyOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -52,8 +53,8 @@ pub struct ReproduceArgs {
     /// The S5/S6 comparison flies its fixed controllers whatever this says.
     #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_preset)]
     presets: Option<Vec<Preset>>,
-    /// Integration step of the study (S0-S4) [s], in (0, 0.01]; the S5/S6 comparison keeps
-    /// its scenarios' dt.
+    /// Integration step [s], in (0, 0.01], of the study (S0-S4) and of the S5/S6 comparison
+    /// (whose scenarios validate it: e.g. their motor lag needs dt <= tau_m).
     #[arg(
         long,
         value_name = "S",
@@ -168,7 +169,13 @@ pub fn run(a: ReproduceArgs) -> Result<ExitCode, Failure> {
     let mut scenarios = Vec::new();
     for name in BEYOND {
         let b = builtin(name).ok_or_else(|| anyhow!("no built-in scenario {name}"))?;
-        scenarios.extend(seeded(&b.scenario(), seeds));
+        // `--dt` reaches the comparison too (its default is the scenarios' own 1e-4 s); the
+        // scenarios' validation (at `compare`) rejects a dt their models cannot take.
+        let base = Scenario {
+            dt: a.dt,
+            ..b.scenario()
+        };
+        scenarios.extend(seeded(&base, seeds));
     }
     let meta = Meta {
         comparison_dt: scenarios.first().map(|s| s.dt),

@@ -366,3 +366,34 @@ fn runs_that_stop_early_hold_no_claim_and_the_report_says_where_they_stopped() {
         assert!(md.contains(&every), "no `{every}` in the header");
     }
 }
+
+/// `--dt` reaches the comparison beyond the paper too: its S5/S6 runs fly at the chosen step
+/// (the report says so, and PMABC's S6 row is not the README's, measured at the default
+/// 1e-4 s and checked against a default run by the test above).
+#[test]
+fn dt_reaches_the_s5_s6_comparison() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("coarse");
+    let o = Command::new(env!("CARGO_BIN_EXE_pmabc"))
+        .args(["reproduce", "--quick", "--dt", "2e-4", "--out"])
+        .arg(&out)
+        .output()
+        .expect("run pmabc");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap_or_default();
+    assert!(
+        report.contains("flies S5 and S6 at dt = 0.0002 s"),
+        "{stderr}\n{report}"
+    );
+    let row = report
+        .lines()
+        .find(|l| l.starts_with("| S6 | pmabc/practical |"))
+        .expect("S6 row");
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md")).unwrap();
+    let default_row = readme
+        .lines()
+        .find(|l| l.starts_with("| S6 | pmabc/practical |"))
+        .expect("README S6 row");
+    assert_ne!(row, default_row, "the S6 run did not change with --dt");
+}

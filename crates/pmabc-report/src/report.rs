@@ -812,8 +812,8 @@ pub fn markdown(study: &Study, claims: &[Claim], meta: &Meta, figures: &[Saved])
     if let Some(cdt) = meta.comparison_dt {
         let _ = writeln!(
             s,
-            "- dt and the presets above apply to the paper's study (S0-S4); the comparison beyond \
-             the paper flies S5 and S6 at their own dt = {} s with its fixed controllers",
+            "- the presets above apply to the paper's study (S0-S4); the comparison beyond the \
+             paper flies S5 and S6 at dt = {} s with its fixed controllers",
             short(cdt)
         );
     }
