@@ -39,6 +39,9 @@ def main(rs_path, py_path, windows=None):
     }
     print("per group: max |d|, max |d|/max|v| (column-wise scale)")
     for g, members in groups.items():
+        members = [c for c in members if c in cols]
+        if not members:
+            continue
         ab = max(np.max(np.abs(dr[:n, hr.index(c)] - dp[:n, hp.index(c)])) for c in members)
         rel = max((np.max(r), c) for r, c in worst if c in members)
         print(f"  {g:14s} abs {ab:9.2e}  rel {rel[0]:9.2e} ({rel[1]})")

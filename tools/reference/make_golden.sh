@@ -7,6 +7,8 @@
 #                                               # in $CARGO_TARGET_DIR or target/) and print the
 #                                               # agreement per column (tools/reference/compare.py)
 #   ONLY_ENV=1 tools/reference/make_golden.sh   # only the environment cases (pmabc_ref_env.py)
+#   ONLY_BASELINES=1 tools/reference/make_golden.sh  # only the PID / SE(3) cases
+#                                               # (pmabc_ref_baselines.py)
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
@@ -28,6 +30,7 @@ cases="$cases s1_abc_mass_bounds_10s"
 # cases logged at every step (compared at every step, not on the 1 ms grid)
 step_cases="s4_start literal_start"
 [ -n "${ONLY_ENV:-}" ] && cases="" && step_cases=""
+[ -n "${ONLY_BASELINES:-}" ] && cases="" && step_cases=""
 for c in $cases; do
     echo "reference: $c"
     "$py" "$here/pmabc_ref.py" --case "$c" --golden --out "$gold/$c.csv"
@@ -38,9 +41,17 @@ for c in $step_cases; do
 done
 # The environment cases (actuators, wind, trajectories, sensors): tools/reference/pmabc_ref_env.py
 env_cases="s2_rotor_dynamics s2_rotor_dynamics_measured s2_rotor_dynamics_practical s2_efficiency s2_wind traj_quintic traj_circle traj_figure_eight traj_min_jerk s1_latency s1_rate s1_rate_latency s1_rate_practical s2_wind_quadratic s2_rotor_dynamics_bouabdallah traj_steps s1_bias_practical s1_bias_latency_practical s2_rotor_dynamics_rate traj_figure_eight_2s s2_rotor_dynamics_latency"
+[ -n "${ONLY_BASELINES:-}" ] && env_cases=""
 for c in $env_cases; do
     echo "reference: $c"
     "$py" "$here/pmabc_ref_env.py" --case "$c" --golden --out "$gold/$c.csv"
+done
+# The PID and SE(3) baselines: tools/reference/pmabc_ref_baselines.py (README "Baselines pass")
+baseline_cases="pid_quintic se3_quintic pid_circle se3_circle pid_s6_start se3_s6_start"
+[ -n "${ONLY_ENV:-}" ] && baseline_cases=""
+for c in $baseline_cases; do
+    echo "reference: $c"
+    "$py" "$here/pmabc_ref_baselines.py" --case "$c" --golden --out "$gold/$c.csv"
 done
 if [ "${1:-}" = "--compare" ]; then
     bin="${CARGO_TARGET_DIR:-$root/target}/release/pmabc"
@@ -61,6 +72,12 @@ if [ "${1:-}" = "--compare" ]; then
     for c in $env_cases; do
         "$bin" run "$gold/$c.toml" --log-every 10 --out "$tmp/$c" > /dev/null
         "$py" "$here/pmabc_ref_env.py" --case "$c" --log-every 10 --out "$tmp/$c/ref.csv"
+        echo "== $c (1 ms grid)"
+        "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
+    done
+    for c in $baseline_cases; do
+        "$bin" run "$gold/$c.toml" --log-every 10 --out "$tmp/$c" > /dev/null
+        "$py" "$here/pmabc_ref_baselines.py" --case "$c" --log-every 10 --out "$tmp/$c/ref.csv"
         echo "== $c (1 ms grid)"
         "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
     done

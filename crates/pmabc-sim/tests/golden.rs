@@ -718,3 +718,56 @@ fn figure_eight_heading_branch_matches_the_reference() {
 fn rotor_dynamics_with_sensor_latency_matches_the_reference() {
     check_tol("s2_rotor_dynamics_latency", 1e-7);
 }
+
+// The PID and SE(3) baselines (tools/reference/pmabc_ref_baselines.py, written from
+// docs/scenarios.md, the README, `pmabc scenario print --explicit` and the doc comments of
+// pmabc-core's control/pid.rs and control/se3.rs only; tools/reference/README.md, "Baselines
+// pass"). Six cases, ideal actuators, no sensors, the law evaluated at every RK stage:
+// `*_quintic` (an S2-like position move with S2's sinusoid and the pickup at 0.7 s, 1 s),
+// `*_circle` (traj_circle's circle with the heading along the velocity, 1 s) and `*_s6_start`
+// (the first 1.5 s of S6's figure-eight on plausible_k, no disturbances). pmabc vs the
+// reference on the 1 ms grid (`make_golden.sh --compare`), max |Δ|/max|column|: ≤ 5.7e-13
+// (`pid_quintic`, Ω_Φ), 3.5e-13 (`se3_quintic`), 4.6e-14 / 5.7e-14 (`*_circle`), 3.6e-14
+// (`pid_s6_start`), 1.9e-12 (`se3_s6_start`, U₃); the reference against itself with its RK4 sum
+// re-associated (`roundoff_baselines.py CASE`) ≤ 4.4e-11 (`se3_s6_start`, ż, whose scale is
+// only 1e-3 m/s; the others ≤ 3.1e-12). TOL_NEW = 1e-9 is 23× that worst drift, while a 0.1 %
+// change of one gain moves a case by 4.9e-6 (τ_d) to 1.3e-3 (SE(3)'s ω_n), PX4's i-factor left
+// out by 1.9e-3, and the other heading in either law's attitude inversion by far more (README).
+
+#[test]
+fn pid_baseline_quintic_move_matches_the_reference() {
+    check_tol("pid_quintic", TOL_NEW);
+}
+
+#[test]
+fn se3_baseline_quintic_move_matches_the_reference() {
+    check_tol("se3_quintic", TOL_NEW);
+}
+
+#[test]
+fn pid_baseline_circle_with_velocity_yaw_matches_the_reference() {
+    check_tol("pid_circle", TOL_NEW);
+}
+
+#[test]
+fn se3_baseline_circle_with_velocity_yaw_matches_the_reference() {
+    check_tol("se3_circle", TOL_NEW);
+}
+
+#[test]
+fn pid_baseline_s6_start_matches_the_reference() {
+    check_tol("pid_s6_start", TOL_NEW);
+}
+
+/// ψ, ψ̇ and U₄ of `se3_s6_start` are 0 in exact arithmetic (yaw reference 0, a symmetric
+/// figure-eight, no yaw disturbance) and round-off only in floating point (≤ 1e-18 on both
+/// sides), so their own max|value| is no scale: they are compared against 1 rad, 1 rad/s and
+/// 0.01 N·m (U₄'s scale in the other SE(3) cases).
+#[test]
+fn se3_baseline_s6_start_matches_the_reference() {
+    check_floor(
+        "se3_s6_start",
+        TOL_NEW,
+        &[("psi", 1.0), ("dpsi", 1.0), ("u4", 0.01)],
+    );
+}

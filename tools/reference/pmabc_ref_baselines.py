@@ -1,0 +1,463 @@
+#!/usr/bin/env python3
+"""Independent reference, part 3: the PID and SE(3) baseline controllers.
+
+Written ONLY from docs/scenarios.md ("[controller]": `kind = "pid"` / `"se3"`), the README's
+"Beyond the paper" section, `pmabc scenario print S6 --controller pid|se3 --explicit` (every
+gain) and the DOC COMMENTS (`//!`, `///` lines, never the code bodies) of
+crates/pmabc-core/src/control/{pid,se3}.rs, which cite PX4's multicopter cascade and
+T. Lee, M. Leok, N. H. McClamroch, "Geometric tracking control of a quadrotor UAV on SE(3)",
+IEEE CDC 2010 ("Lee (n)"). No Rust code body was read while it was written.
+
+The plant, the references (S2's, or a trajectory of pmabc_ref_env.py), the disturbances, the
+payload events and the fixed-step RK4 with the controller evaluated at every stage are those of
+pmabc_ref.py / pmabc_ref_env.py (imported, unchanged); only the control law is new:
+
+PID (pid.rs module docs; PX4 PositionControl / AttitudeControl / RateControl):
+  1. v_sp = K_p (p_d − p) + ṗ_d;
+  2. e_v = v_sp − v, a_sp = K_v e_v + K_i ∫e_v + p̈_d; the state ∫e_v has rate e_v
+     (horizontally e_v − (a_xy − a_xy,sat)(2/K_v), PX4's tracking anti-windup; vertically 0
+     while F_z is saturated and e_v pushes further into the saturation), its contribution
+     K_i∫e_v limited to ±acc_xy_max (x, y) and ±g (z);
+  3. a_xy limited to acc_xy_max (its norm); F_z = m_o(g + a_z) saturated to [thrust_min,
+     thrust_max]; F_xy = m_o a_xy limited to F_z tan θ_max and to √(F_max² − F_z²);
+     U₁ = |F|, d = F/|F|, d₁ = d_xC_ψ + d_yS_ψ, d₂ = d_xS_ψ − d_yC_ψ, d₃ = d_z (measured ψ),
+     φ_sp = asin d₂, θ_sp = atan2(d₁, d₃);
+  4. ω_sp = K_att (η_sp − η) + η̇_d (yaw error wrapped to (−π, π]), limited to ±rate_max;
+     η̇_d = (0, 0, ψ̇_d) with position references (the set-points φ_sp, θ_sp have no rate);
+  5. U_{2,3,4} = I (K_ω e_ω + K_ωi ∫e_ω − K_ωd ω̇_f), e_ω = ω_sp − ω, d/dt ∫e_ω =
+     max(0, 1 − (e_ω/400°/s)²)·e_ω (PX4's i-factor), the contribution limited to
+     ±rate_int_lim; ω̇_f = (ω − w)/τ_d, ẇ = ω̇_f, w(0) = ω(0).
+SE(3) (se3.rs module docs, z-up): e_x = x − x_d, e_v = v − ẋ_d,
+  A = −m_o k_x e_x − m_o k_v e_v + m_o g e₃ + m_o ẍ_d, b₃d = A/‖A‖ (e₃ if ‖A‖ < 0.01 m_o g),
+  φ_c = asin d₂, θ_c = atan2(d₁, b₃d,z) with d₁, d₂ at the heading ψ_d; φ_c, θ_c through the
+  command filter r̈ = ω_n²(c − r) − 2ζω_n ṙ (starting at rest at 0), R_d = R(φ_d, θ_d, ψ_d) of
+  the filtered angles and the yaw reference, Ω_d = (φ̇_d, θ̇_d, ψ̇_d), Ω̇_d likewise;
+  f = A·Re₃ (R = R_z(ψ)R_y(θ)R_x(φ) of the measured angles), e_R = ½ vee(R_dᵀR − RᵀR_d),
+  e_Ω = Ω − RᵀR_dΩ_d, M = −J k_R e_R − J k_Ω e_Ω + Ω × JΩ − J(Ω̂RᵀR_dΩ_d − RᵀR_dΩ̇_d)
+  with Ω = (φ̇, θ̇, ψ̇), J = diag(I_x, I_y, I_z), (U₂, U₃, U₄) = M.
+Both: Ω_Φ from (U₁, U₄) by the controller's mixer (spec §1.5 gap 4), as PMABC.
+
+    tools/reference/.venv/bin/python tools/reference/pmabc_ref_baselines.py --case NAME \
+        --out F.csv [--golden] [--log-every N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import math
+from dataclasses import dataclass
+
+import pmabc_ref as R
+import pmabc_ref_env as E
+from pmabc_ref import NPLANT
+
+# ---------------------------------------------------------------------------------------------
+# Gains (`pmabc scenario print S6 --controller pid|se3 --explicit`; pid.rs / se3.rs `///` docs)
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass
+class PidGains:
+    pos_p_xy: float = 0.95  # [1/s] MPC_XY_P
+    pos_p_z: float = 1.0  # [1/s] MPC_Z_P
+    vel_p_xy: float = 1.8  # [1/s] MPC_XY_VEL_P_ACC
+    vel_i_xy: float = 0.4  # [1/s²] MPC_XY_VEL_I_ACC
+    vel_p_z: float = 4.0  # [1/s] MPC_Z_VEL_P_ACC
+    vel_i_z: float = 2.0  # [1/s²] MPC_Z_VEL_I_ACC
+    acc_xy_max: float = 5.0  # [m/s²] MPC_ACC_HOR_MAX
+    tilt_max: float = math.pi / 4.0  # [rad] MPC_TILTMAX_AIR 45°
+    thrust_min: float | None = None  # [N] default 0.1·m_o·g
+    thrust_max: float | None = None  # [N] default 4kΩ_max²
+    att_p: float = 6.5  # [1/s] MC_ROLL_P
+    att_p_yaw: float = 2.8  # [1/s] MC_YAW_P
+    rate_max: float = math.radians(220.0)  # [rad/s] MC_ROLLRATE_MAX
+    rate_max_yaw: float = math.radians(200.0)  # [rad/s] MC_YAWRATE_MAX
+    rate_p: float = 26.0  # [1/s] 4·att_p
+    rate_i: float = 26.0 * 4.0 / 3.0  # [1/s²] PX4 I/P = 4/3
+    rate_d: float = 26.0 * 0.02  # [1] PX4 D/P = 0.02 s
+    rate_p_yaw: float = 11.2  # [1/s] 4·att_p_yaw
+    rate_i_yaw: float = 11.2 * 0.5  # [1/s²] PX4 I/P = 1/2
+    rate_d_yaw: float = 0.0  # [1] MC_YAWRATE_D
+    rate_int_lim: float | None = None  # [rad/s²] default 0.3·l·k·Ω_max²/I_x
+    tau_d: float = 1.0 / (2.0 * math.pi * 30.0)  # [s] IMU_DGYRO_CUTOFF 30 Hz
+
+
+@dataclass
+class Se3Gains:
+    k_x: float = 16.0  # [1/s²] per unit mass (Lee Section IV)
+    k_v: float = 5.6  # [1/s] per unit mass
+    k_r: float = 8.81 / 0.082  # [1/s²] per unit inertia
+    k_omega: float = 2.54 / 0.082  # [1/s] per unit inertia
+    filter_wn: float = 50.0  # [rad/s] spec §2.9
+    filter_zeta: float = 1.0
+
+
+I_FACTOR_RATE = math.radians(400.0)  # [rad/s] PX4 RateControl i-factor scale
+
+# Readings (the docs' ones; the others only for the sensitivity experiments of the README):
+# the heading of PID's thrust-to-attitude inversion ("measured" ψ, pid.rs step 3) and of
+# SE(3)'s R_d ("desired" ψ_d, se3.rs "Desired attitude")
+# PID's horizontal acceleration limit ("norm" of a_xy; "per_axis" each component) and its
+# anti-windup ("tracking" e_v − (a − a_sat)(2/K_v); "none")
+READINGS = dict(pid_heading="measured", se3_heading="desired", acc_limit="norm",
+                xy_antiwindup="tracking")
+
+# How often (RK stages) each limit of the laws acts: which branches a case exercises
+ACTIVE = collections.Counter()
+
+# controller-state slots (this file's own layout)
+VEL_INT = 0  # ∫e_v x, y, z [m]
+RATE_INT = 3  # ∫e_ω φ̇, θ̇, ψ̇ [rad]
+RATE_FILT = 6  # low-pass w of φ̇, θ̇, ψ̇ [rad/s]
+N_PID = 9
+CMD_PHI = 0  # SE(3) command filter φ, φ̇
+CMD_THETA = 2  # θ, θ̇
+N_SE3 = 4
+
+
+def wrap_pi(a):
+    """Wrap to (−π, π]."""
+    a = math.fmod(a + math.pi, 2.0 * math.pi)
+    if a <= 0.0:
+        a += 2.0 * math.pi
+    return a - math.pi
+
+
+def clamp(v, lo, hi):
+    return min(max(v, lo), hi)
+
+
+def rot_zyx(phi, th, psi):
+    """R = R_z(ψ)R_y(θ)R_x(φ), body to inertial (rows)."""
+    cf, sf, ct, st, cp, sp = (math.cos(phi), math.sin(phi), math.cos(th), math.sin(th),
+                              math.cos(psi), math.sin(psi))
+    return [[cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+            [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+            [-st, ct * sf, ct * cf]]
+
+
+def mat_tmul(a, b):
+    """AᵀB."""
+    return [[sum(a[k][i] * b[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+
+
+def mat_vec(a, v):
+    return [sum(a[i][k] * v[k] for k in range(3)) for i in range(3)]
+
+
+def cross(a, b):
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+# ---------------------------------------------------------------------------------------------
+# The closed loop with a baseline law
+# ---------------------------------------------------------------------------------------------
+
+
+class BaselineClosedLoop(E.EnvClosedLoop):
+    """pmabc_ref_env's closed loop (ideal actuators, no sensors) with PID or SE(3)."""
+
+    def __init__(self, sc: R.Scenario, env: E.Env, law: str, veh=None):
+        super().__init__(sc, R.preset("abc"), env, veh)
+        if env.actuator != "ideal" or env.wind or env.latency or env.rate_steps or env.bias:
+            raise ValueError("the baseline reference covers ideal actuators without sensors")
+        self.law = law
+        v = self.veh
+        if law == "pid":
+            g = PidGains()
+            if g.thrust_min is None:
+                g.thrust_min = 0.1 * v.m_o * v.g
+            if g.thrust_max is None:
+                g.thrust_max = 4.0 * v.k * v.omega_max ** 2
+            if g.rate_int_lim is None:
+                g.rate_int_lim = 0.3 * v.l * v.k * v.omega_max ** 2 / v.ix
+            self.pg = g
+            self.nc = N_PID
+        elif law == "se3":
+            self.sg = Se3Gains()
+            self.nc = N_SE3
+        else:
+            raise ValueError(law)
+
+    # -- references ------------------------------------------------------------------------
+    def references(self, t):
+        """(z, ψ, x, y) references, each (value, rate, acceleration)."""
+        if self.env.traj is not None:
+            return self.env.traj.refs(t)
+        zr_, psi_r, xr_, yr_ = R.refs_s2(t)
+        return zr_[:3], psi_r, xr_[:3], yr_[:3]
+
+    # -- PID ---------------------------------------------------------------------------------
+    def pid(self, t, xm, c, cdot, out):
+        v, g = self.veh, self.pg
+        zr_, psi_r, xr_, yr_ = self.references(t)
+        pos = (xm[0], xm[2], xm[4])
+        vel = (xm[1], xm[3], xm[5])
+        refs = (xr_, yr_, zr_)
+        kp = (g.pos_p_xy, g.pos_p_xy, g.pos_p_z)
+        kv = (g.vel_p_xy, g.vel_p_xy, g.vel_p_z)
+        ki = (g.vel_i_xy, g.vel_i_xy, g.vel_i_z)
+        ilim = (g.acc_xy_max, g.acc_xy_max, v.g)
+        ev, a = [0.0] * 3, [0.0] * 3
+        for i in range(3):
+            vsp = kp[i] * (refs[i][0] - pos[i]) + refs[i][1]
+            ev[i] = vsp - vel[i]
+            icon = clamp(ki[i] * c[VEL_INT + i], -ilim[i], ilim[i])
+            ACTIVE["vel_int_lim"] += abs(ki[i] * c[VEL_INT + i]) > ilim[i]
+            a[i] = kv[i] * ev[i] + icon + refs[i][2]
+        # 3. horizontal acceleration limit (norm), vertical thrust first
+        axy = math.hypot(a[0], a[1])
+        sat_xy = 1.0 if axy <= g.acc_xy_max else g.acc_xy_max / axy
+        ACTIVE["acc_xy_max"] += axy > g.acc_xy_max
+        ax, ay = a[0] * sat_xy, a[1] * sat_xy
+        if READINGS["acc_limit"] == "per_axis":
+            ax, ay = clamp(a[0], -g.acc_xy_max, g.acc_xy_max), clamp(a[1], -g.acc_xy_max,
+                                                                     g.acc_xy_max)
+        fz_raw = v.m_o * (v.g + a[2])
+        fz = clamp(fz_raw, g.thrust_min, g.thrust_max)
+        ACTIVE["thrust range"] += fz != fz_raw
+        fx, fy = v.m_o * ax, v.m_o * ay
+        fxy = math.hypot(fx, fy)
+        fxy_max = min(fz * math.tan(g.tilt_max), math.sqrt(max(g.thrust_max ** 2 - fz ** 2, 0.0)))
+        ACTIVE["tilt / thrust left"] += fxy > fxy_max
+        if fxy > fxy_max and fxy > 0.0:
+            fx, fy = fx * fxy_max / fxy, fy * fxy_max / fxy
+        u1 = math.sqrt(fx * fx + fy * fy + fz * fz)
+        dx, dy, dz_ = fx / u1, fy / u1, fz / u1
+        hd = xm[10] if READINGS["pid_heading"] == "measured" else psi_r[0]
+        cpsi, spsi = math.cos(hd), math.sin(hd)
+        d1 = dx * cpsi + dy * spsi
+        d2 = dx * spsi - dy * cpsi
+        phi_sp = math.asin(clamp(d2, -1.0, 1.0))
+        th_sp = math.atan2(d1, dz_)
+        # velocity integrators: tracking anti-windup horizontally (the acceleration actually
+        # realised: a after the norm limit), clamping vertically
+        axs = (ax, ay)
+        for i in range(2):
+            cdot[VEL_INT + i] = ev[i] - (a[i] - axs[i]) * (2.0 / kv[i])
+            if READINGS["xy_antiwindup"] == "none":
+                cdot[VEL_INT + i] = ev[i]
+        push_out = (fz_raw >= g.thrust_max and ev[2] > 0.0) or \
+                   (fz_raw <= g.thrust_min and ev[2] < 0.0)
+        cdot[VEL_INT + 2] = 0.0 if push_out else ev[2]
+        # 4. attitude P
+        e_att = (phi_sp - xm[6], th_sp - xm[8], wrap_pi(psi_r[0] - xm[10]))
+        ff = (0.0, 0.0, psi_r[1])
+        katt = (g.att_p, g.att_p, g.att_p_yaw)
+        rmax = (g.rate_max, g.rate_max, g.rate_max_yaw)
+        wsp = [clamp(katt[i] * e_att[i] + ff[i], -rmax[i], rmax[i]) for i in range(3)]
+        for i, nm in enumerate(("rate_max roll", "rate_max pitch", "rate_max_yaw")):
+            ACTIVE[nm] += abs(katt[i] * e_att[i] + ff[i]) > rmax[i]
+        # 5. rate PID
+        rates = (xm[7], xm[9], xm[11])
+        inert = (v.ix, v.iy, v.iz)
+        kw = (g.rate_p, g.rate_p, g.rate_p_yaw)
+        kwi = (g.rate_i, g.rate_i, g.rate_i_yaw)
+        kwd = (g.rate_d, g.rate_d, g.rate_d_yaw)
+        u = [0.0] * 3
+        for i in range(3):
+            ew = wsp[i] - rates[i]
+            wdot = (rates[i] - c[RATE_FILT + i]) / g.tau_d
+            cdot[RATE_FILT + i] = wdot
+            icon = clamp(kwi[i] * c[RATE_INT + i], -g.rate_int_lim, g.rate_int_lim)
+            ACTIVE["rate_int_lim"] += abs(kwi[i] * c[RATE_INT + i]) > g.rate_int_lim
+            u[i] = inert[i] * (kw[i] * ew + icon - kwd[i] * wdot)
+            ifac = max(0.0, 1.0 - (ew / I_FACTOR_RATE) ** 2)
+            ACTIVE["i-factor < 0.99"] += ifac < 0.99
+            ACTIVE["i-factor 0"] += ifac == 0.0
+            cdot[RATE_INT + i] = ifac * ew
+        if out is not None:
+            out.update(phi_d=phi_sp, theta_d=th_sp, z_d=zr_[0], psi_d=psi_r[0],
+                       x_d=xr_[0], y_d=yr_[0])
+        return u1, u[0], u[1], u[2]
+
+    # -- SE(3) -------------------------------------------------------------------------------
+    def se3(self, t, xm, c, cdot, out):
+        v, g = self.veh, self.sg
+        zr_, psi_r, xr_, yr_ = self.references(t)
+        refs = (xr_, yr_, zr_)
+        pos = (xm[0], xm[2], xm[4])
+        vel = (xm[1], xm[3], xm[5])
+        m = v.m_o
+        A = [-m * g.k_x * (pos[i] - refs[i][0]) - m * g.k_v * (vel[i] - refs[i][1])
+             + m * refs[i][2] for i in range(3)]
+        A[2] += m * v.g
+        na = math.sqrt(A[0] * A[0] + A[1] * A[1] + A[2] * A[2])
+        ACTIVE["SE(3) |A| guard"] += na < 0.01 * m * v.g
+        if na < 0.01 * m * v.g:
+            b3 = (0.0, 0.0, 1.0)
+        else:
+            b3 = (A[0] / na, A[1] / na, A[2] / na)
+        psi_d, dpsi_d, ddpsi_d = psi_r
+        hd = psi_d if READINGS["se3_heading"] == "desired" else xm[10]
+        cp, sp = math.cos(hd), math.sin(hd)
+        d1 = b3[0] * cp + b3[1] * sp
+        d2 = b3[0] * sp - b3[1] * cp
+        phi_c = math.asin(clamp(d2, -1.0, 1.0))
+        th_c = math.atan2(d1, b3[2])
+        wn, ze = g.filter_wn, g.filter_zeta
+        fr, frd, ftr, ftrd = c[CMD_PHI], c[CMD_PHI + 1], c[CMD_THETA], c[CMD_THETA + 1]
+        frdd = wn * wn * (phi_c - fr) - 2.0 * ze * wn * frd
+        ftrdd = wn * wn * (th_c - ftr) - 2.0 * ze * wn * ftrd
+        cdot[CMD_PHI], cdot[CMD_PHI + 1] = frd, frdd
+        cdot[CMD_THETA], cdot[CMD_THETA + 1] = ftrd, ftrdd
+        Rm = rot_zyx(xm[6], xm[8], xm[10])
+        Rd = rot_zyx(fr, ftr, psi_d)
+        re3 = (Rm[0][2], Rm[1][2], Rm[2][2])
+        f = A[0] * re3[0] + A[1] * re3[1] + A[2] * re3[2]
+        RdtR = mat_tmul(Rd, Rm)
+        RtRd = mat_tmul(Rm, Rd)
+        S = [[RdtR[i][j] - RtRd[i][j] for j in range(3)] for i in range(3)]
+        e_r = [0.5 * S[2][1], 0.5 * S[0][2], 0.5 * S[1][0]]
+        Om = [xm[7], xm[9], xm[11]]
+        Om_d = [frd, ftrd, dpsi_d]
+        dOm_d = [frdd, ftrdd, ddpsi_d]
+        w_d = mat_vec(RtRd, Om_d)
+        dw_d = mat_vec(RtRd, dOm_d)
+        e_w = [Om[i] - w_d[i] for i in range(3)]
+        J = (v.ix, v.iy, v.iz)
+        JOm = [J[i] * Om[i] for i in range(3)]
+        gyro = cross(Om, JOm)
+        hat_w = cross(Om, w_d)  # Ω̂ RᵀR_dΩ_d
+        M = [-J[i] * g.k_r * e_r[i] - J[i] * g.k_omega * e_w[i] + gyro[i]
+             - J[i] * (hat_w[i] - dw_d[i]) for i in range(3)]
+        if out is not None:
+            out.update(phi_d=fr, theta_d=ftr, z_d=zr_[0], psi_d=psi_d, x_d=xr_[0], y_d=yr_[0])
+        return f, M[0], M[1], M[2]
+
+    # -- the joint right-hand side ---------------------------------------------------------
+    def rhs(self, t: float, x, m_p: float, out: dict | None = None):
+        v, sc = self.veh, self.sc
+        p = x[:NPLANT]
+        c = x[NPLANT:]
+        cdot = [0.0] * self.nc
+        law = self.pid if self.law == "pid" else self.se3
+        u1, u2, u3, u4 = law(t, p, c, cdot, out)
+        om = R.omega_phi_from_u1u4(v, u1, u4)
+        # the plant (pmabc_ref_env.py step 8 with ideal actuators and no wind)
+        y1, y2, y3, y4, y5, y6, y7, y8, y9, y10, y11, y12 = p
+        pc, ps = math.cos(y7), math.sin(y7)
+        tc, ts = math.cos(y9), math.sin(y9)
+        qc, qs = math.cos(y11), math.sin(y11)
+        m = v.m_o + m_p
+        rho = sc.dist_amp * math.sin(sc.dist_omega * t)
+        d_phi, d_th = R.recoil(v, sc, t)
+        pd = [0.0] * NPLANT
+        pd[0] = y2
+        pd[1] = (u1 / m) * (ts * pc * qc + ps * qs)
+        pd[2] = y4
+        pd[3] = (u1 / m) * (ts * pc * qs - ps * qc)
+        pd[4] = y6
+        pd[5] = (u1 / m) * tc * pc - v.g
+        pd[6] = y8
+        pd[7] = v.a1 * y10 * y12 - v.a2 * om * y10 + u2 / v.ix + rho - d_phi
+        pd[8] = y10
+        pd[9] = v.a3 * y8 * y12 + v.a4 * om * y8 + u3 / v.iy + rho - d_th
+        pd[10] = y12
+        pd[11] = v.a5 * y8 * y10 + u4 / v.iz + rho
+        if out is not None:
+            out.update(u1=u1, u2=u2, u3=u3, u4=u4, omega_phi=om)
+        return pd + cdot
+
+    def initial_state(self):
+        x = [0.0] * (NPLANT + self.nc)
+        for i, name in enumerate(E.PLANT_NAMES):
+            x[i] = float(self.env.initial.get(name, 0.0))
+        if self.law == "pid":
+            # the derivative low-pass starts at the measured rates (ω̇_f(0) = 0)
+            for i, j in enumerate((7, 9, 11)):
+                x[NPLANT + RATE_FILT + i] = x[j]
+        return x
+
+    def after_step(self, x):
+        return x
+
+    def log_row(self, t, x, m_p, out):
+        row = {"t": t}
+        row.update(zip(E.PLANT_NAMES, x[:NPLANT]))
+        row.update({k: out[k] for k in ("u1", "u2", "u3", "u4", "omega_phi")})
+        row.update(z_ref=out["z_d"], psi_ref=out["psi_d"], x_ref=out["x_d"], y_ref=out["y_d"],
+                   phi_sp=out["phi_d"], theta_sp=out["theta_d"], m_p=m_p)
+        for i in range(self.nc):
+            row[f"c{i}"] = x[NPLANT + i]
+        return row
+
+
+# ---------------------------------------------------------------------------------------------
+# Cases: (Scenario keywords, law, Env keywords). pmabc scenario: tests/golden/<name>.toml
+# ---------------------------------------------------------------------------------------------
+
+# S2-like: S2's sinusoid (45), no recoil, the payload picked up at 0.7 s, 1 s; a quintic move
+QUINTIC = dict(traj=E.Trajectory(E.Quintic3([0.0, 0.0, 0.0], [0.2, -0.15, 0.6], 0.1, 0.8)))
+S2_LIKE = dict(duration=1.0, payload=[(0.7, 1.0)], log_every=50, recoil_severity=0.0)
+
+# S6's trajectory start: the figure-eight about (0, 0, 2) m (a = 1.5 m, b = 1 m, period 10 s,
+# ramp 2 s, yaw 0) on plausible_k, from rest at z = 2 m; no disturbances, no payload, 1.5 s
+S6_TRAJ = dict(traj=E.Trajectory(E.Figure8([0.0, 0.0, 2.0], 1.5, 1.0, 10.0, ramp=2.0)),
+               initial=dict(z=2.0))
+S6_START = dict(duration=1.5, payload=[], log_every=50, dist_amp=0.0, recoil_severity=0.0,
+                vehicle="plausible_k")
+
+# traj_circle's trajectory with the heading along the velocity (ψ_d from 0 down to about
+# −2.4 rad within 1 s, ψ̇_d → −π rad/s): the yaw paths (wrap, ψ̇_d feed-forward, the measured ψ
+# of PID's inversion against SE(3)'s ψ_d); S2_LIKE otherwise
+CIRCLE = dict(traj=E.Trajectory(E.Circle([0.0, -0.5, 0.5], 0.5, 2.0, phase=0.5 * math.pi,
+                                         clockwise=True, ramp=0.5), yaw="velocity"),
+              initial=dict(z=0.5))
+
+CASES = {
+    "pid_circle": (S2_LIKE, "pid", CIRCLE),
+    "se3_circle": (S2_LIKE, "se3", CIRCLE),
+    "pid_quintic": (S2_LIKE, "pid", QUINTIC),
+    "se3_quintic": (S2_LIKE, "se3", QUINTIC),
+    "pid_s6_start": (S6_START, "pid", S6_TRAJ),
+    "se3_s6_start": (S6_START, "se3", S6_TRAJ),
+}
+
+GOLDEN_COLUMNS = [
+    "t", "x", "vx", "y", "vy", "z", "vz", "phi", "dphi", "theta", "dtheta", "psi", "dpsi",
+    "z_ref", "psi_ref", "x_ref", "y_ref", "u1", "u2", "u3", "u4", "omega_phi", "m_p",
+]
+
+
+def make(case):
+    kw, law, ekw = CASES[case]
+    return BaselineClosedLoop(R.Scenario(**kw), E.Env(**ekw), law)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--case", choices=sorted(CASES), required=True)
+    ap.add_argument("--log-every", type=int, help="log interval [steps] (default: the case's)")
+    ap.add_argument("--golden", action="store_true", help="golden file (#max line, columns)")
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--count", action="store_true", help="print how often each limit acted")
+    a = ap.parse_args(argv)
+    cl = make(a.case)
+    if a.log_every:
+        cl.sc.log_every = a.log_every
+    if not a.golden:
+        R.write_csv(a.out, cl.run())
+        if a.count:
+            print(f"{a.case}: RK stages where a limit acted: {dict(ACTIVE) or 'none'}")
+        return
+    every = cl.sc.log_every
+    cl.sc.log_every = 10
+    fine = cl.run()
+    cols = GOLDEN_COLUMNS
+    scale = {c: max(abs(r[c]) for r in fine) for c in cols}
+    rows = [r for i, r in enumerate(fine) if (i * 10) % every == 0]
+    comment = [
+        f"golden data of case {a.case} (controller {CASES[a.case][1]}), written by "
+        "tools/reference/pmabc_ref_baselines.py",
+        "(an independent implementation written from the docs; regenerate with "
+        "tools/reference/make_golden.sh)",
+        f"duration {cl.sc.duration} s, dt {cl.sc.dt} s, a row every {every} steps; the #max "
+        "line: max|column| on the 1 ms grid",
+    ]
+    R.write_csv(a.out, rows, cols, comment, scale)
+
+
+if __name__ == "__main__":
+    main()
