@@ -15,7 +15,8 @@ pmabc_ref.py / pmabc_ref_env.py (imported, unchanged); only the control law is n
 PID (pid.rs module docs; PX4 PositionControl / AttitudeControl / RateControl):
   1. v_sp = K_p (p_d − p) + ṗ_d;
   2. e_v = v_sp − v, a_sp = K_v e_v + K_i ∫e_v + p̈_d; the state ∫e_v has rate e_v
-     (horizontally e_v − (a_xy − a_xy,sat)(2/K_v), PX4's tracking anti-windup; vertically 0
+     (horizontally e_v − (a_xy − a_xy,sat)(2/K_v), PX4's tracking anti-windup with a_xy,sat
+     the acceleration m_o⁻¹F_xy the limited force produces (PX4's acc_sp_xy_produced); vertically 0
      while F_z is saturated and e_v pushes further into the saturation), its contribution
      K_i∫e_v limited to ±acc_xy_max (x, y) and ±g (z);
   3. a_xy limited to acc_xy_max (its norm); F_z = m_o(g + a_z) saturated to [thrust_min,
@@ -98,10 +99,13 @@ I_FACTOR_RATE = math.radians(400.0)  # [rad/s] PX4 RateControl i-factor scale
 # Readings (the docs' ones; the others only for the sensitivity experiments of the README):
 # the heading of PID's thrust-to-attitude inversion ("measured" ψ, pid.rs step 3) and of
 # SE(3)'s R_d ("desired" ψ_d, se3.rs "Desired attitude")
-# PID's horizontal acceleration limit ("norm" of a_xy; "per_axis" each component) and its
-# anti-windup ("tracking" e_v − (a − a_sat)(2/K_v); "none")
+# PID's horizontal acceleration limit ("norm" of a_xy; "per_axis" each component), its
+# anti-windup ("tracking" e_v − (a − a_sat)(2/K_v); "none") and the a_sat it reads
+# ("produced": the horizontal force after every limit, acc_xy_max, the tilt and the thrust
+# left, over m_o, PX4's `acc_sp_xy_produced`; "acc_limit": after acc_xy_max only, the first
+# reading, README "Baselines pass", disagreement B1)
 READINGS = dict(pid_heading="measured", se3_heading="desired", acc_limit="norm",
-                xy_antiwindup="tracking")
+                xy_antiwindup="tracking", xy_sat="produced", ifactor_floor=True)
 
 # How often (RK stages) each limit of the laws acts: which branches a case exercises
 ACTIVE = collections.Counter()
@@ -188,8 +192,14 @@ class BaselineClosedLoop(E.EnvClosedLoop):
         zr_, psi_r, xr_, yr_ = R.refs_s2(t)
         return zr_[:3], psi_r, xr_[:3], yr_[:3]
 
+    def attitude_mode(self):
+        """No position references (S0/S1): the attitude references are flown directly."""
+        return self.env.traj is None and not self.sc.position
+
     # -- PID ---------------------------------------------------------------------------------
     def pid(self, t, xm, c, cdot, out):
+        if self.attitude_mode():
+            return self.pid_attitude(t, xm, c, cdot, out)
         v, g = self.veh, self.pg
         zr_, psi_r, xr_, yr_ = self.references(t)
         pos = (xm[0], xm[2], xm[4])
@@ -231,9 +241,12 @@ class BaselineClosedLoop(E.EnvClosedLoop):
         d2 = dx * spsi - dy * cpsi
         phi_sp = math.asin(clamp(d2, -1.0, 1.0))
         th_sp = math.atan2(d1, dz_)
-        # velocity integrators: tracking anti-windup horizontally (the acceleration actually
-        # realised: a after the norm limit), clamping vertically
+        # velocity integrators: tracking anti-windup horizontally (a_sat the acceleration the
+        # limited force produces, PX4's acc_sp_xy_produced; README disagreement B1), clamping
+        # vertically
         axs = (ax, ay)
+        if READINGS["xy_sat"] == "produced":
+            axs = (fx / v.m_o, fy / v.m_o)
         for i in range(2):
             cdot[VEL_INT + i] = ev[i] - (a[i] - axs[i]) * (2.0 / kv[i])
             if READINGS["xy_antiwindup"] == "none":
@@ -249,7 +262,47 @@ class BaselineClosedLoop(E.EnvClosedLoop):
         wsp = [clamp(katt[i] * e_att[i] + ff[i], -rmax[i], rmax[i]) for i in range(3)]
         for i, nm in enumerate(("rate_max roll", "rate_max pitch", "rate_max_yaw")):
             ACTIVE[nm] += abs(katt[i] * e_att[i] + ff[i]) > rmax[i]
-        # 5. rate PID
+        u = self.rate_pid(xm, c, cdot, wsp)
+        if out is not None:
+            out.update(phi_d=phi_sp, theta_d=th_sp, z_d=zr_[0], psi_d=psi_r[0],
+                       x_d=xr_[0], y_d=yr_[0])
+        return u1, u[0], u[1], u[2]
+
+    def pid_attitude(self, t, xm, c, cdot, out):
+        """pid.rs "Without position references": steps 1-3 for z only, the attitude
+        set-points the references with their rates as feed-forward, U₁ = F_z/(C_θC_φ)
+        saturated to thrust_max (no Δ_z guard here: |φ|, |θ| stay far from π/2)."""
+        v, g = self.veh, self.pg
+        zr_, phi_r, th_r, psi_r = R.refs_s1(t)
+        vsp = g.pos_p_z * (zr_[0] - xm[4]) + zr_[1]
+        ev = vsp - xm[5]
+        icon = clamp(g.vel_i_z * c[VEL_INT + 2], -v.g, v.g)
+        ACTIVE["vel_int_lim"] += abs(g.vel_i_z * c[VEL_INT + 2]) > v.g
+        az = g.vel_p_z * ev + icon + zr_[2]
+        fz_raw = v.m_o * (v.g + az)
+        fz = clamp(fz_raw, g.thrust_min, g.thrust_max)
+        ACTIVE["thrust range"] += fz != fz_raw
+        push_out = (fz_raw >= g.thrust_max and ev > 0.0) or (fz_raw <= g.thrust_min and ev < 0.0)
+        cdot[VEL_INT + 2] = 0.0 if push_out else ev
+        dz = math.cos(xm[8]) * math.cos(xm[6])
+        u1 = min(fz / dz, g.thrust_max)
+        ACTIVE["U1 > thrust_max"] += fz / dz > g.thrust_max
+        e_att = (phi_r[0] - xm[6], th_r[0] - xm[8], wrap_pi(psi_r[0] - xm[10]))
+        ff = (phi_r[1], th_r[1], psi_r[1])
+        katt = (g.att_p, g.att_p, g.att_p_yaw)
+        rmax = (g.rate_max, g.rate_max, g.rate_max_yaw)
+        wsp = [clamp(katt[i] * e_att[i] + ff[i], -rmax[i], rmax[i]) for i in range(3)]
+        for i, nm in enumerate(("rate_max roll", "rate_max pitch", "rate_max_yaw")):
+            ACTIVE[nm] += abs(katt[i] * e_att[i] + ff[i]) > rmax[i]
+        u = self.rate_pid(xm, c, cdot, wsp)
+        if out is not None:
+            out.update(phi_d=phi_r[0], theta_d=th_r[0], z_d=zr_[0], psi_d=psi_r[0],
+                       x_d=0.0, y_d=0.0)
+        return u1, u[0], u[1], u[2]
+
+    def rate_pid(self, xm, c, cdot, wsp):
+        """pid.rs step 5 (the rate integrators' states and the low-pass in `cdot`)."""
+        v, g = self.veh, self.pg
         rates = (xm[7], xm[9], xm[11])
         inert = (v.ix, v.iy, v.iz)
         kw = (g.rate_p, g.rate_p, g.rate_p_yaw)
@@ -263,17 +316,18 @@ class BaselineClosedLoop(E.EnvClosedLoop):
             icon = clamp(kwi[i] * c[RATE_INT + i], -g.rate_int_lim, g.rate_int_lim)
             ACTIVE["rate_int_lim"] += abs(kwi[i] * c[RATE_INT + i]) > g.rate_int_lim
             u[i] = inert[i] * (kw[i] * ew + icon - kwd[i] * wdot)
-            ifac = max(0.0, 1.0 - (ew / I_FACTOR_RATE) ** 2)
+            ifac = 1.0 - (ew / I_FACTOR_RATE) ** 2
+            if READINGS["ifactor_floor"]:
+                ifac = max(0.0, ifac)
             ACTIVE["i-factor < 0.99"] += ifac < 0.99
             ACTIVE["i-factor 0"] += ifac == 0.0
             cdot[RATE_INT + i] = ifac * ew
-        if out is not None:
-            out.update(phi_d=phi_sp, theta_d=th_sp, z_d=zr_[0], psi_d=psi_r[0],
-                       x_d=xr_[0], y_d=yr_[0])
-        return u1, u[0], u[1], u[2]
+        return u
 
     # -- SE(3) -------------------------------------------------------------------------------
     def se3(self, t, xm, c, cdot, out):
+        if self.attitude_mode():
+            return self.se3_attitude(t, xm, out)
         v, g = self.veh, self.sg
         zr_, psi_r, xr_, yr_ = self.references(t)
         refs = (xr_, yr_, zr_)
@@ -303,9 +357,37 @@ class BaselineClosedLoop(E.EnvClosedLoop):
         cdot[CMD_PHI], cdot[CMD_PHI + 1] = frd, frdd
         cdot[CMD_THETA], cdot[CMD_THETA + 1] = ftrd, ftrdd
         Rm = rot_zyx(xm[6], xm[8], xm[10])
-        Rd = rot_zyx(fr, ftr, psi_d)
         re3 = (Rm[0][2], Rm[1][2], Rm[2][2])
         f = A[0] * re3[0] + A[1] * re3[1] + A[2] * re3[2]
+        M = self.se3_moment(xm, Rm, (fr, frd, frdd), (ftr, ftrd, ftrdd), psi_r)
+        if out is not None:
+            out.update(phi_d=fr, theta_d=ftr, z_d=zr_[0], psi_d=psi_d, x_d=xr_[0], y_d=yr_[0])
+        return f, M[0], M[1], M[2]
+
+    def se3_attitude(self, t, xm, out):
+        """se3.rs "Without position references": A_z only, R_d = R(φ_d, θ_d, ψ_d) of the
+        references with their derivatives as Ω_d, Ω̇_d (no filter), f = A_z/(Re₃)_z (no Δ_z
+        guard here: |φ|, |θ| stay far from π/2)."""
+        v, g = self.veh, self.sg
+        zr_, phi_r, th_r, psi_r = R.refs_s1(t)
+        m = v.m_o
+        az = -m * g.k_x * (xm[4] - zr_[0]) - m * g.k_v * (xm[5] - zr_[1]) + m * v.g \
+            + m * zr_[2]
+        Rm = rot_zyx(xm[6], xm[8], xm[10])
+        f = az / Rm[2][2]
+        M = self.se3_moment(xm, Rm, phi_r, th_r, psi_r)
+        if out is not None:
+            out.update(phi_d=phi_r[0], theta_d=th_r[0], z_d=zr_[0], psi_d=psi_r[0],
+                       x_d=0.0, y_d=0.0)
+        return f, M[0], M[1], M[2]
+
+    def se3_moment(self, xm, Rm, phi_d, th_d, psi_d):
+        """Lee (8), (9), (14) with R_d = R(φ_d, θ_d, ψ_d), Ω_d, Ω̇_d their rates, accelerations."""
+        v, g = self.veh, self.sg
+        fr, frd, frdd = phi_d
+        ftr, ftrd, ftrdd = th_d
+        psi_d, dpsi_d, ddpsi_d = psi_d
+        Rd = rot_zyx(fr, ftr, psi_d)
         RdtR = mat_tmul(Rd, Rm)
         RtRd = mat_tmul(Rm, Rd)
         S = [[RdtR[i][j] - RtRd[i][j] for j in range(3)] for i in range(3)]
@@ -320,11 +402,8 @@ class BaselineClosedLoop(E.EnvClosedLoop):
         JOm = [J[i] * Om[i] for i in range(3)]
         gyro = cross(Om, JOm)
         hat_w = cross(Om, w_d)  # Ω̂ RᵀR_dΩ_d
-        M = [-J[i] * g.k_r * e_r[i] - J[i] * g.k_omega * e_w[i] + gyro[i]
-             - J[i] * (hat_w[i] - dw_d[i]) for i in range(3)]
-        if out is not None:
-            out.update(phi_d=fr, theta_d=ftr, z_d=zr_[0], psi_d=psi_d, x_d=xr_[0], y_d=yr_[0])
-        return f, M[0], M[1], M[2]
+        return [-J[i] * g.k_r * e_r[i] - J[i] * g.k_omega * e_w[i] + gyro[i]
+                - J[i] * (hat_w[i] - dw_d[i]) for i in range(3)]
 
     # -- the joint right-hand side ---------------------------------------------------------
     def rhs(self, t: float, x, m_p: float, out: dict | None = None):
@@ -379,6 +458,9 @@ class BaselineClosedLoop(E.EnvClosedLoop):
         row.update({k: out[k] for k in ("u1", "u2", "u3", "u4", "omega_phi")})
         row.update(z_ref=out["z_d"], psi_ref=out["psi_d"], x_ref=out["x_d"], y_ref=out["y_d"],
                    phi_sp=out["phi_d"], theta_sp=out["theta_d"], m_p=m_p)
+        if self.attitude_mode():
+            # the attitude references are the scenario's (pmabc's phi_ref, theta_ref columns)
+            row.update(phi_ref=out["phi_d"], theta_ref=out["theta_d"])
         for i in range(self.nc):
             row[f"c{i}"] = x[NPLANT + i]
         return row
@@ -406,7 +488,19 @@ CIRCLE = dict(traj=E.Trajectory(E.Circle([0.0, -0.5, 0.5], 0.5, 2.0, phase=0.5 *
                                          clockwise=True, ramp=0.5), yaw="velocity"),
               initial=dict(z=0.5))
 
+# set-point steps that drive the PID into its limits: x by 1 m and z down by 3 m at 0.1 s
+# (F_z = m_o(g + a_z) < thrust_min: the vertical clamping and the tilt limit on F_xy), and back
+# up at 0.5 s; S2_LIKE otherwise
+STEPS = dict(traj=E.Trajectory(E.Steps([(0.0, [0.0, 0.0, 0.0]), (0.1, [1.0, 0.0, -3.0]),
+                                        (0.5, [1.0, 0.5, 0.0])])))
+
 CASES = {
+    "pid_steps": (S2_LIKE, "pid", STEPS),
+    # S1 (no position references: the attitude-only mode of both laws), 0.6 s, payload at
+    # 0.2 / 0.5 s, S1's sinusoid and the full recoil at 0.4 s (PID: the rate limits and the
+    # i-factor's 0 act)
+    "pid_s1_recoil": (dict(R.SHORT), "pid", {}),
+    "se3_s1_recoil": (dict(R.SHORT), "se3", {}),
     "pid_circle": (S2_LIKE, "pid", CIRCLE),
     "se3_circle": (S2_LIKE, "se3", CIRCLE),
     "pid_quintic": (S2_LIKE, "pid", QUINTIC),
@@ -419,6 +513,14 @@ GOLDEN_COLUMNS = [
     "t", "x", "vx", "y", "vy", "z", "vz", "phi", "dphi", "theta", "dtheta", "psi", "dpsi",
     "z_ref", "psi_ref", "x_ref", "y_ref", "u1", "u2", "u3", "u4", "omega_phi", "m_p",
 ]
+
+
+ATTITUDE_COLUMNS = [c for c in GOLDEN_COLUMNS if c not in ("x_ref", "y_ref")] + [
+    "phi_ref", "theta_ref"]
+
+
+def golden_columns(cl):
+    return ATTITUDE_COLUMNS if cl.attitude_mode() else GOLDEN_COLUMNS
 
 
 def make(case):
@@ -445,7 +547,7 @@ def main(argv=None):
     every = cl.sc.log_every
     cl.sc.log_every = 10
     fine = cl.run()
-    cols = GOLDEN_COLUMNS
+    cols = golden_columns(cl)
     scale = {c: max(abs(r[c]) for r in fine) for c in cols}
     rows = [r for i, r in enumerate(fine) if (i * 10) % every == 0]
     comment = [
