@@ -48,7 +48,7 @@ for c in $env_cases; do
 done
 # The PID and SE(3) baselines: tools/reference/pmabc_ref_baselines.py (README "Baselines pass")
 baseline_cases="pid_quintic se3_quintic pid_circle se3_circle pid_s6_start se3_s6_start"
-baseline_cases="$baseline_cases pid_steps pid_s1_recoil se3_s1_recoil"
+baseline_cases="$baseline_cases pid_steps pid_s1_recoil se3_s1_recoil pid_steps_up"
 [ -n "${ONLY_ENV:-}" ] && baseline_cases=""
 for c in $baseline_cases; do
     echo "reference: $c"

@@ -247,8 +247,10 @@ class BaselineClosedLoop(E.EnvClosedLoop):
         axs = (ax, ay)
         if READINGS["xy_sat"] == "produced":
             axs = (fx / v.m_o, fy / v.m_o)
+        # PX4 runs the anti-windup only while the set-point exceeds what is produced
+        arw = a[0] * a[0] + a[1] * a[1] > axs[0] * axs[0] + axs[1] * axs[1]
         for i in range(2):
-            cdot[VEL_INT + i] = ev[i] - (a[i] - axs[i]) * (2.0 / kv[i])
+            cdot[VEL_INT + i] = ev[i] - (a[i] - axs[i]) * (2.0 / kv[i]) if arw else ev[i]
             if READINGS["xy_antiwindup"] == "none":
                 cdot[VEL_INT + i] = ev[i]
         push_out = (fz_raw >= g.thrust_max and ev[2] > 0.0) or \
@@ -494,8 +496,14 @@ CIRCLE = dict(traj=E.Trajectory(E.Circle([0.0, -0.5, 0.5], 0.5, 2.0, phase=0.5 *
 STEPS = dict(traj=E.Trajectory(E.Steps([(0.0, [0.0, 0.0, 0.0]), (0.1, [1.0, 0.0, -3.0]),
                                         (0.5, [1.0, 0.5, 0.0])])))
 
+# up by 8 m and across by 2 m at 0.1 s: F_z = m_o(g + a_z) above thrust_max (the thrust
+# ceiling, where the thrust left for F_xy is 0), then back at 0.5 s
+STEPS_UP = dict(traj=E.Trajectory(E.Steps([(0.0, [0.0, 0.0, 0.0]), (0.1, [2.0, 0.0, 8.0]),
+                                           (0.5, [0.0, 0.0, 0.0])])))
+
 CASES = {
     "pid_steps": (S2_LIKE, "pid", STEPS),
+    "pid_steps_up": (S2_LIKE, "pid", STEPS_UP),
     # S1 (no position references: the attitude-only mode of both laws), 0.6 s, payload at
     # 0.2 / 0.5 s, S1's sinusoid and the full recoil at 0.4 s (PID: the rate limits and the
     # i-factor's 0 act)

@@ -722,14 +722,15 @@ fn rotor_dynamics_with_sensor_latency_matches_the_reference() {
 // The PID and SE(3) baselines (tools/reference/pmabc_ref_baselines.py, written from
 // docs/scenarios.md, the README, `pmabc scenario print --explicit` and the doc comments of
 // pmabc-core's control/pid.rs and control/se3.rs only; tools/reference/README.md, "Baselines
-// pass"). Nine cases, ideal actuators, no sensors, the law evaluated at every RK stage:
+// pass"). Ten cases, ideal actuators, no sensors, the law evaluated at every RK stage:
 // `*_quintic` (an S2-like position move with S2's sinusoid and the pickup at 0.7 s, 1 s),
 // `*_circle` (traj_circle's circle with the heading along the velocity, 1 s), `*_s6_start`
 // (the first 1.5 s of S6's figure-eight on plausible_k, no disturbances), `pid_steps`
-// (set-point steps that put the PID at its thrust floor and tilt limit) and `*_s1_recoil`
+// (set-point steps that put the PID at its thrust floor and tilt limit), `pid_steps_up` (at its
+// thrust ceiling, no thrust left for F_xy) and `*_s1_recoil`
 // (S1 without position references, the laws' attitude-only mode, with the full recoil).
 // pmabc vs the reference on the 1 ms grid (`make_golden.sh --compare`), max |Δ|/max|column|:
-// ≤ 8.3e-13 (`pid_steps`, Ω_Φ), 5.7e-13 (`pid_quintic`), 3.5e-13 (`se3_quintic`), 1.9e-12
+// ≤ 8.3e-13 (`pid_steps`, Ω_Φ), 2.2e-13 (`pid_steps_up`), 5.7e-13 (`pid_quintic`), 3.5e-13 (`se3_quintic`), 1.9e-12
 // (`se3_s6_start`, U₃), ≤ 5.7e-14 for the others; the reference against itself with its RK4
 // sum re-associated (`roundoff_baselines.py CASE`) ≤ 4.4e-11 (`se3_s6_start`, ż, whose scale is
 // only 1e-3 m/s; the others ≤ 3.1e-12). TOL_NEW = 1e-9 is 23× that worst drift, while a 0.1 %
@@ -790,4 +791,9 @@ fn pid_baseline_attitude_mode_with_recoil_matches_the_reference() {
 #[test]
 fn se3_baseline_attitude_mode_with_recoil_matches_the_reference() {
     check_tol("se3_s1_recoil", TOL_NEW);
+}
+
+#[test]
+fn pid_baseline_at_its_thrust_ceiling_matches_the_reference() {
+    check_tol("pid_steps_up", TOL_NEW);
 }
