@@ -273,7 +273,7 @@ class BaselineClosedLoop(E.EnvClosedLoop):
     def pid_attitude(self, t, xm, c, cdot, out):
         """pid.rs "Without position references": steps 1-3 for z only, the attitude
         set-points the references with their rates as feed-forward, U₁ = F_z/(C_θC_φ)
-        saturated to thrust_max (no Δ_z guard here: |φ|, |θ| stay far from π/2)."""
+        saturated to thrust_max (no Δ_z guard here: |φ|, |θ| ≤ 0.51 rad in the cases)."""
         v, g = self.veh, self.pg
         zr_, phi_r, th_r, psi_r = R.refs_s1(t)
         vsp = g.pos_p_z * (zr_[0] - xm[4]) + zr_[1]
@@ -369,7 +369,7 @@ class BaselineClosedLoop(E.EnvClosedLoop):
     def se3_attitude(self, t, xm, out):
         """se3.rs "Without position references": A_z only, R_d = R(φ_d, θ_d, ψ_d) of the
         references with their derivatives as Ω_d, Ω̇_d (no filter), f = A_z/(Re₃)_z (no Δ_z
-        guard here: |φ|, |θ| stay far from π/2)."""
+        guard here: |φ|, |θ| ≤ 0.51 rad in the cases)."""
         v, g = self.veh, self.sg
         zr_, phi_r, th_r, psi_r = R.refs_s1(t)
         m = v.m_o
