@@ -13,7 +13,9 @@
 //!    `_velocityControl`: vertically, *clamping* (the integrator stops when the vertical thrust
 //!    is saturated and the error pushes further into the saturation) and the integral
 //!    contribution limited to ±g; horizontally, PX4's *tracking* anti-windup
-//!    e_v,lim = e_v − (a_xy − a_xy,sat)·(2/K_v) and the contribution limited to the horizontal
+//!    e_v,lim = e_v − (a_xy − a_xy,sat)·(2/K_v), where a_xy,sat is the acceleration the
+//!    limited horizontal force of step 3 produces (after `acc_xy_max`, the tilt limit and the
+//!    thrust left: PX4's `acc_sp_xy_produced`), and the contribution limited to the horizontal
 //!    acceleration limit.
 //! 3. **Acceleration → thrust and attitude** (`_accelerationControl`, `thrustToAttitude`):
 //!    the horizontal acceleration is limited to `acc_xy_max`; the *vertical thrust first*:
