@@ -999,6 +999,18 @@ class ClosedLoop:
         """The classical RK4 update x + dt/6·(k1 + 2k2 + 2k3 + k4) of one component."""
         return a + dt / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
 
+    def rk4_step(self, t, x, m_p, dt, combine):
+        """One classical RK4 step of the joint state from t, the law evaluated at every stage
+        (spec §4.7), the payload held at m_p; `combine` forms each component's update."""
+        k1 = self.rhs(t, x, m_p)
+        xa = [a + 0.5 * dt * b for a, b in zip(x, k1)]
+        k2 = self.rhs(t + 0.5 * dt, xa, m_p)
+        xb = [a + 0.5 * dt * b for a, b in zip(x, k2)]
+        k3 = self.rhs(t + 0.5 * dt, xb, m_p)
+        xc = [a + dt * b for a, b in zip(x, k3)]
+        k4 = self.rhs(t + dt, xc, m_p)
+        return [combine(a, b1, b2, b3, b4, dt) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
+
     def run(self, combine=None):
         """Fixed-step classical RK4 (spec §4.7); log every log_every steps.
 
@@ -1019,15 +1031,7 @@ class ClosedLoop:
                 rows.append(self.log_row(t, x, m_p, out))
             if k == n:
                 break
-            k1 = self.rhs(t, x, m_p)
-            xa = [a + 0.5 * dt * b for a, b in zip(x, k1)]
-            k2 = self.rhs(t + 0.5 * dt, xa, m_p)
-            xb = [a + 0.5 * dt * b for a, b in zip(x, k2)]
-            k3 = self.rhs(t + 0.5 * dt, xb, m_p)
-            xc = [a + dt * b for a, b in zip(x, k3)]
-            k4 = self.rhs(t + dt, xc, m_p)
-            x = [combine(a, b1, b2, b3, b4, dt) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
-            x = self.after_step(x)
+            x = self.after_step(self.rk4_step(t, x, m_p, dt, combine))
             if not all(math.isfinite(v) for v in x):
                 print(f"non-finite state at t = {t + dt}", file=sys.stderr)
                 break

@@ -640,15 +640,7 @@ class EnvClosedLoop(R.ClosedLoop):
                 rows.append(self.log_row(t, x, m_p, out))
             if k == n:
                 break
-            k1 = self.rhs(t, x, m_p)
-            xa = [a + 0.5 * dt * b for a, b in zip(x, k1)]
-            k2 = self.rhs(t + 0.5 * dt, xa, m_p)
-            xb = [a + 0.5 * dt * b for a, b in zip(x, k2)]
-            k3 = self.rhs(t + 0.5 * dt, xb, m_p)
-            xc = [a + dt * b for a, b in zip(x, k3)]
-            k4 = self.rhs(t + dt, xc, m_p)
-            x = [combine(a, b1, b2, b3, b4, dt) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
-            x = self.after_step(x)
+            x = self.after_step(self.rk4_step(t, x, m_p, dt, combine))
             if not all(math.isfinite(v) for v in x):
                 print(f"non-finite state at t = {t + dt}", file=sys.stderr)
                 break
