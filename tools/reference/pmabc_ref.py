@@ -1199,6 +1199,25 @@ def write_csv(path, rows, columns=None, comment=None, scale=None):
             w.writerow([repr(float(r[c])) for c in columns])
 
 
+def write_golden(out, sc, run, cols, about):
+    """A golden file: every `sc.log_every`-th step of `run()` (which flies the case at
+    `sc.log_every`), with the comment lines `about` and the scale line "#max,…" = max|column|
+    over the whole run on the 1 ms grid, the scale of the agreement test (a coarse row grid
+    alone misses the peaks of short transients and would understate the scale)."""
+    every = sc.log_every
+    fine_every = min(10, every)  # every step for the cases logged at every step
+    sc.log_every = fine_every
+    fine = run()
+    scale = {c: max(abs(r[c]) for r in fine) for c in cols}
+    rows = [r for i, r in enumerate(fine) if (i * fine_every) % every == 0]
+    comment = list(about) + [
+        f"duration {sc.duration} s, dt {sc.dt} s, a row every {every} steps; the #max line: "
+        + ("max|column| on the 1 ms grid" if fine_every == 10 and sc.dt == 1e-4 else
+           f"max|column| on the grid of every {fine_every} steps"),
+    ]
+    write_csv(out, rows, cols, comment, scale)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", choices=sorted(CASES) + sorted(EXTRA), help="a named case")
@@ -1238,25 +1257,12 @@ def main(argv=None):
     if not a.golden:
         write_csv(a.out, ClosedLoop(sc, sw).run())
         return
-    # Golden file: every log_every-th step, plus the scale line "#max,…" = max|column| over
-    # the whole run on the 1 ms grid, the scale of the agreement test (a coarse row grid alone
-    # misses the peaks of short transients and would understate the scale).
-    every = sc.log_every
-    fine_every = min(10, every)  # every step for the cases logged at every step
-    sc.log_every = fine_every
-    fine = ClosedLoop(sc, sw).run()
-    scale = {c: max(abs(r[c]) for r in fine) for c in golden_columns(sc, sw)}
-    rows = [r for i, r in enumerate(fine) if (i * fine_every) % every == 0]
-    comment = [
+    write_golden(a.out, sc, ClosedLoop(sc, sw).run, golden_columns(sc, sw), [
         f"golden data of case {a.case or 'custom'} (preset {pre}), written by "
         "tools/reference/pmabc_ref.py",
         "(an independent implementation written from the spec; regenerate with "
         "tools/reference/make_golden.sh)",
-        f"duration {sc.duration} s, dt {sc.dt} s, a row every {every} steps; the #max line: "
-        + ("max|column| on the 1 ms grid" if fine_every == 10 and sc.dt == 1e-4 else
-           f"max|column| on the grid of every {fine_every} steps"),
-    ]
-    write_csv(a.out, rows, golden_columns(sc, sw), comment, scale)
+    ])
 
 if __name__ == "__main__":
     main()

@@ -773,21 +773,12 @@ def main(argv=None):
     if not a.golden:
         R.write_csv(a.out, cl.run())
         return
-    every = cl.sc.log_every
-    cl.sc.log_every = 10
-    fine = cl.run()
-    cols = golden_columns(cl)
-    scale = {c: max(abs(r[c]) for r in fine) for c in cols}
-    rows = [r for i, r in enumerate(fine) if (i * 10) % every == 0]
-    comment = [
+    R.write_golden(a.out, cl.sc, cl.run, golden_columns(cl), [
         f"golden data of case {a.case} (preset {(CASES | EXTRA)[a.case][1]}), written by "
         "tools/reference/pmabc_ref_env.py",
         "(an independent implementation written from the spec and docs; regenerate with "
         "tools/reference/make_golden.sh)",
-        f"duration {cl.sc.duration} s, dt {cl.sc.dt} s, a row every {every} steps; the #max "
-        "line: max|column| on the 1 ms grid",
-    ]
-    R.write_csv(a.out, rows, cols, comment, scale)
+    ])
 
 
 if __name__ == "__main__":
