@@ -61,6 +61,15 @@ def s_quintic(u):
             60.0 * u * (1.0 - 3.0 * u + 2.0 * u * u))
 
 
+
+def rot_zyx(phi, th, psi):
+    """R = R_z(ψ)R_y(θ)R_x(φ), body to inertial (ZYX Euler angles, spec §1.1)."""
+    cf, sf, ct, st, cp, sp = (math.cos(phi), math.sin(phi), math.cos(th), math.sin(th),
+                              math.cos(psi), math.sin(psi))
+    return [[cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+            [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+            [-st, ct * sf, ct * cf]]
+
 class Phase:
     """The ramped phase angle: Θ̇ = ω s(t/T_r); Θ = ωT_r S(t/T_r) on [0, T_r] with
     S(u) = 5u⁴/2 − 3u⁵ + u⁶, Θ = ω(t − T_r/2) after; Θ = 0 for t ≤ 0; T_r = 0: Θ = ωt."""
@@ -365,13 +374,8 @@ class EnvClosedLoop(R.ClosedLoop):
             F = [-e.drag[i] * nv * vr[i] for i in range(3)]
         else:
             F = [-e.drag[i] * vr[i] for i in range(3)]
-        phi, th, psi = p[6], p[8], p[10]
-        cf, sf, ct, st, cp, sp = (math.cos(phi), math.sin(phi), math.cos(th), math.sin(th),
-                                  math.cos(psi), math.sin(psi))
-        # R = R_z(ψ)R_y(θ)R_x(φ), body to inertial; F_body = Rᵀ F
-        Rm = [[cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
-              [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
-              [-st, ct * sf, ct * cf]]
+        # F_body = Rᵀ F
+        Rm = rot_zyx(p[6], p[8], p[10])
         Fb = [sum(Rm[j][i] * F[j] for j in range(3)) for i in range(3)]
         r = e.r_cp
         tq = [r[1] * Fb[2] - r[2] * Fb[1], r[2] * Fb[0] - r[0] * Fb[2], r[0] * Fb[1] - r[1] * Fb[0]]

@@ -69,12 +69,7 @@ def torque_r_not_rt(cl):
         e = cl.env
         vel = (p[1], p[3], p[5])
         F = [-e.drag[i] * (vel[i] - cl.w_hold[i]) for i in range(3)]
-        phi, th, psi = p[6], p[8], p[10]
-        cf, sf, ct, st, cp, sp = (math.cos(phi), math.sin(phi), math.cos(th), math.sin(th),
-                                  math.cos(psi), math.sin(psi))
-        Rm = [[cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
-              [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
-              [-st, ct * sf, ct * cf]]
+        Rm = E.rot_zyx(p[6], p[8], p[10])
         Fb = [sum(Rm[i][j] * F[j] for j in range(3)) for i in range(3)]
         r = e.r_cp
         return F, [r[1] * Fb[2] - r[2] * Fb[1], r[2] * Fb[0] - r[0] * Fb[2],
