@@ -635,6 +635,25 @@ def dist_rates(sw, g_rho, g_chi, zr, q, truth1, bh1):
 # ---------------------------------------------------------------------------------------------
 
 
+def project_mass(sw, bz, rz):
+    """β̂̇_z2 kept in the mass interval `sw.mass_bounds` (none: unchanged). Under the smooth
+    projection spec §6.4's "a box version applies component-wise": f_ε of the normalised
+    coordinate s = (β̂ − c)/w (c the centre, w the half-width, θ_max = 1), the outward rate
+    scaled by 1 − f_ε; f_ε ≤ 1 (N2; README, disagreement 4). Otherwise the boundary rule."""
+    if sw.mass_bounds is None:
+        return rz
+    lo, hi = sw.mass_bounds
+    if sw.projection == "smooth" and sw.mass_smooth:
+        cc, ww = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        ss = (bz - cc) / ww
+        fe = min(((1.0 + sw.eps) * ss * ss - 1.0) / sw.eps, 1.0)
+        if fe > 0.0 and ss * rz > 0.0:
+            rz = rz - fe * rz
+    elif (bz >= hi and rz > 0.0) or (bz <= lo and rz < 0.0):
+        rz = 0.0
+    return rz
+
+
 class ClosedLoop:
     def __init__(self, sc: Scenario, sw: Switches, veh: Vehicle | None = None,
                  gains: Gains | None = None):
@@ -936,20 +955,7 @@ class ClosedLoop:
             rz -= gn.gamma_z1 * sw.kappa * phi_f * eps_pred
             cdot[self.mf] = (u1 * dz - yf) / tm
             cdot[self.mf + 1] = (x6 - wz) / tm
-        if sw.mass_bounds is not None:
-            lo, hi = sw.mass_bounds
-            if sw.projection == "smooth" and sw.mass_smooth:
-                # spec §6.4 "a box version applies component-wise": f_ε of the normalised
-                # coordinate s = (β̂ − c)/w (c the centre, w the half-width, θ_max = 1), the
-                # outward rate scaled by 1 − f_ε; f_ε ≤ 1 (N2). See README, disagreement 4.
-                cc, ww = 0.5 * (lo + hi), 0.5 * (hi - lo)
-                ss = (bz - cc) / ww
-                fe = min(((1.0 + sw.eps) * ss * ss - 1.0) / sw.eps, 1.0)
-                if fe > 0.0 and ss * rz > 0.0:
-                    rz = rz - fe * rz
-            elif (bz >= hi and rz > 0.0) or (bz <= lo and rz < 0.0):
-                rz = 0.0
-        cdot[BZ] = rz
+        cdot[BZ] = project_mass(sw, bz, rz)
 
         if saturated and sw.freeze_on_saturation:
             # spec §6.6: adaptation frozen (every β̂, ϱ̂, χ̂ and the mass estimate) while any

@@ -259,16 +259,22 @@ class BaselineClosedLoop(E.EnvClosedLoop):
         # 4. attitude P
         e_att = (phi_sp - xm[6], th_sp - xm[8], wrap_pi(psi_r[0] - xm[10]))
         ff = (0.0, 0.0, psi_r[1])
+        u = self.attitude_p(xm, c, cdot, e_att, ff)
+        if out is not None:
+            out.update(phi_d=phi_sp, theta_d=th_sp, z_d=zr_[0], psi_d=psi_r[0],
+                       x_d=xr_[0], y_d=yr_[0])
+        return u1, u[0], u[1], u[2]
+
+    def attitude_p(self, xm, c, cdot, e_att, ff):
+        """pid.rs step 4, attitude P: rate set-points K·e + feed-forward, limited to the rate
+        limits; then the rate PID (step 5)."""
+        g = self.pg
         katt = (g.att_p, g.att_p, g.att_p_yaw)
         rmax = (g.rate_max, g.rate_max, g.rate_max_yaw)
         wsp = [clamp(katt[i] * e_att[i] + ff[i], -rmax[i], rmax[i]) for i in range(3)]
         for i, nm in enumerate(("rate_max roll", "rate_max pitch", "rate_max_yaw")):
             ACTIVE[nm] += abs(katt[i] * e_att[i] + ff[i]) > rmax[i]
-        u = self.rate_pid(xm, c, cdot, wsp)
-        if out is not None:
-            out.update(phi_d=phi_sp, theta_d=th_sp, z_d=zr_[0], psi_d=psi_r[0],
-                       x_d=xr_[0], y_d=yr_[0])
-        return u1, u[0], u[1], u[2]
+        return self.rate_pid(xm, c, cdot, wsp)
 
     def pid_attitude(self, t, xm, c, cdot, out):
         """pid.rs "Without position references": steps 1-3 for z only, the attitude
@@ -291,12 +297,7 @@ class BaselineClosedLoop(E.EnvClosedLoop):
         ACTIVE["U1 > thrust_max"] += fz / dz > g.thrust_max
         e_att = (phi_r[0] - xm[6], th_r[0] - xm[8], wrap_pi(psi_r[0] - xm[10]))
         ff = (phi_r[1], th_r[1], psi_r[1])
-        katt = (g.att_p, g.att_p, g.att_p_yaw)
-        rmax = (g.rate_max, g.rate_max, g.rate_max_yaw)
-        wsp = [clamp(katt[i] * e_att[i] + ff[i], -rmax[i], rmax[i]) for i in range(3)]
-        for i, nm in enumerate(("rate_max roll", "rate_max pitch", "rate_max_yaw")):
-            ACTIVE[nm] += abs(katt[i] * e_att[i] + ff[i]) > rmax[i]
-        u = self.rate_pid(xm, c, cdot, wsp)
+        u = self.attitude_p(xm, c, cdot, e_att, ff)
         if out is not None:
             out.update(phi_d=phi_r[0], theta_d=th_r[0], z_d=zr_[0], psi_d=psi_r[0],
                        x_d=0.0, y_d=0.0)

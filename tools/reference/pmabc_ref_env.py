@@ -566,17 +566,7 @@ class EnvClosedLoop(R.ClosedLoop):
             rz -= gn.gamma_z1 * sw.kappa * phi_f * eps_pred
             cdot[self.mf] = (cmd[0] * dz - yf) / tm
             cdot[self.mf + 1] = (x6 - wz) / tm
-        if sw.mass_bounds is not None:
-            lo, hi = sw.mass_bounds
-            if sw.projection == "smooth" and sw.mass_smooth:
-                cc, ww = 0.5 * (lo + hi), 0.5 * (hi - lo)
-                ss = (bz - cc) / ww
-                fe = min(((1.0 + sw.eps) * ss * ss - 1.0) / sw.eps, 1.0)
-                if fe > 0.0 and ss * rz > 0.0:
-                    rz = rz - fe * rz
-            elif (bz >= hi and rz > 0.0) or (bz <= lo and rz < 0.0):
-                rz = 0.0
-        cdot[BZ] = rz
+        cdot[BZ] = R.project_mass(sw, bz, rz)
         if saturated and sw.freeze_on_saturation:
             for i in range(BZ + 1):
                 cdot[i] = 0.0

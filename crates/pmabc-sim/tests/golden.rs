@@ -223,8 +223,14 @@ fn check(case: &str) {
 /// Run the case and require agreement with its golden file to `tol`·max|column|.
 fn check_tol(case: &str, tol: f64) {
     let want = golden(case);
+    assert_agrees(case, &want, tol);
+}
+
+/// Run the case and require agreement with `want` (its golden data, scales possibly raised)
+/// to `tol`·max|column|.
+fn assert_agrees(case: &str, want: &Table, tol: f64) {
     let got = simulate(case);
-    let (worst, failures) = compare(case, &want, &got, tol);
+    let (worst, failures) = compare(case, want, &got, tol);
     eprintln!(
         "{case}: worst |Δ|/max|column| = {:.3e} ({})",
         worst.0, worst.1
@@ -308,20 +314,7 @@ fn check_floor(case: &str, tol: f64, floors: &[(&str, f64)]) {
             scale[i - 1] = scale[i - 1].max(floor);
         }
     }
-    let got = simulate(case);
-    let (worst, failures) = compare(case, &want, &got, tol);
-    eprintln!(
-        "{case}: worst |Δ|/max|column| = {:.3e} ({})",
-        worst.0, worst.1
-    );
-    assert!(
-        failures.is_empty(),
-        "{case}: disagreement with the independent reference beyond {tol:e}·max|column| \
-         (worst {:.3e}, {}):\n{}",
-        worst.0,
-        worst.1,
-        failures.join("\n")
-    );
+    assert_agrees(case, &want, tol);
 }
 
 #[test]
