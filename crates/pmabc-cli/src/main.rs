@@ -296,6 +296,9 @@ fn run(cli: Cli) -> Result<ExitCode, Failure> {
                 Ok(ExitCode::SUCCESS)
             } else {
                 eprintln!("error: the flight did not complete: {}", summary.status);
+                if let Some(c) = &summary.step_check {
+                    eprintln!("note: {}", c.note());
+                }
                 Ok(ExitCode::from(1))
             }
         }

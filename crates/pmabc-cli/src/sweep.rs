@@ -9,6 +9,7 @@ use crate::Failure;
 use anyhow::anyhow;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
+use pmabc_sim::step_check::StepVerdict;
 use pmabc_sim::sweep::{run_sweep, SweepError, SweepOptions, SweepSpec};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -74,6 +75,13 @@ pub fn run(a: SweepArgs) -> Result<ExitCode, Failure> {
         100.0 * s.success_rate,
         s.status
     );
+    if let Some(&n) = s.step_check.get(StepVerdict::StepSize.name()) {
+        say!(
+            "note: {n} of the stopped runs fly past their stop at a quarter of the step \
+             (runs.csv column step_check = step_size): the step size stopped them, not the \
+             controller; fly the sweep with a smaller dt before reading them as failures"
+        );
+    }
     say!(
         "wrote {} and {}",
         a.out.join("runs.csv").display(),

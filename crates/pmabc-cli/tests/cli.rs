@@ -189,6 +189,39 @@ fn run_writes_the_timeseries_and_the_summary() {
 }
 
 #[test]
+fn a_stop_the_step_caused_is_said_so_with_the_step_to_fly_instead() {
+    // S1 0.09 rad off in roll outruns RK4 at 1e-4 s (docs/scenarios.md, "Was it the step?");
+    // tests/step_check.rs in pmabc-sim shows the finer-step solution completes.
+    let dir = tempfile::tempdir().unwrap();
+    let s1 = text(&pmabc(&["scenario", "print", "S1"], dir.path()).stdout);
+    assert!(s1.contains("\nphi = 0.0\n"), "{s1}");
+    let case = s1.replacen("\nphi = 0.0\n", "\nphi = -0.09\n", 1);
+    std::fs::write(dir.path().join("case.toml"), case).unwrap();
+    let o = pmabc(
+        &["run", "case.toml", "--out", "out", "--duration", "0.05"],
+        dir.path(),
+    );
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "stderr:\n{err}");
+    assert!(
+        err.contains("error: the flight did not complete: over_spin"),
+        "{err}"
+    );
+    assert!(
+        err.contains("note: at dt/4 = 2.5e-5 s the same flight passes")
+            && err.contains("--dt 2.5e-5"),
+        "{err}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("out/summary.json")).unwrap())
+            .unwrap();
+    let check = &summary["status"]["step_check"];
+    assert_eq!(check["verdict"], "step_size", "{summary}");
+    assert_eq!(check["status"], "ok", "{summary}");
+    assert_eq!(check["dt"], 2.5e-5, "{summary}");
+}
+
+#[test]
 fn printed_scenarios_are_accepted_unchanged_and_resolve_alike() {
     let dir = tempfile::tempdir().unwrap();
     for name in ["S0", "S1", "S2", "S3", "S4", "S5", "S6"] {

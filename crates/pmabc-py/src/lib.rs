@@ -20,7 +20,7 @@ use pmabc_core::model::{
 };
 use pmabc_sim::log::{TraceRecorder, COLUMNS};
 use pmabc_sim::metrics::Metrics;
-use pmabc_sim::output::{controller_label, RunSummary};
+use pmabc_sim::output::RunSummary;
 use pmabc_sim::runner::{run, Observer};
 use pmabc_sim::scenario::schema::ControllerKind;
 use pmabc_sim::scenario::{
@@ -153,15 +153,7 @@ fn simulate<'py>(
                 let mut obs: [&mut dyn Observer; 2] = [&mut rec, &mut metrics];
                 run(&cfg, &mut obs).map_err(|e| format!("invalid controller settings: {e}"))?
             };
-            let summary = RunSummary {
-                scenario: cfg.name.clone(),
-                controller: controller_label(&cfg),
-                status: result.status.clone(),
-                result,
-                metrics: metrics.into_result(),
-                dt: cfg.dt,
-                duration: cfg.duration,
-            };
+            let summary = RunSummary::new(&cfg, result, metrics.into_result());
             Ok((rec.trace.rows, summary.to_json().to_string()))
         })
         .map_err(PyValueError::new_err)?;

@@ -38,6 +38,7 @@ pub mod reference;
 pub mod runner;
 pub mod scenario;
 pub mod sensors;
+pub mod step_check;
 pub mod study;
 pub mod sweep;
 pub mod trajectory;

@@ -6,6 +6,7 @@ use crate::config::{ControllerConfig, SimConfig};
 use crate::log::ThreadedCsvLog;
 use crate::metrics::{Metrics, RunMetrics};
 use crate::runner::{run, ExitStatus, Observer, RunResult};
+use crate::step_check::{check_step, StepCheck};
 use serde_json::json;
 use std::fs;
 use std::io::{BufWriter, Write};
@@ -44,9 +45,27 @@ pub struct RunSummary {
     pub dt: f64,
     /// Requested duration [s].
     pub duration: f64,
+    /// For a stopped fixed-step run: the same flight at a quarter of the step, and whether
+    /// the stop was the step's ([`crate::step_check`]).
+    pub step_check: Option<StepCheck>,
 }
 
 impl RunSummary {
+    /// The summary of a run of `cfg`; a stopped run is checked at a quarter of its step
+    /// ([`check_step`]), which flies again up to a little past the stop.
+    pub fn new(cfg: &SimConfig, result: RunResult, metrics: RunMetrics) -> Self {
+        RunSummary {
+            scenario: cfg.name.clone(),
+            controller: controller_label(cfg),
+            status: result.status.clone(),
+            step_check: check_step(cfg, &result.status),
+            result,
+            metrics,
+            dt: cfg.dt,
+            duration: cfg.duration,
+        }
+    }
+
     /// The summary as JSON.
     pub fn to_json(&self) -> serde_json::Value {
         let flags: Vec<&str> = self.result.flags.names().collect();
@@ -58,6 +77,7 @@ impl RunSummary {
                 "ok": self.status.is_ok(),
                 "message": self.status.to_string(),
                 "t": self.status.time(),
+                "step_check": self.step_check.as_ref().map(StepCheck::to_json),
             },
             "duration": self.duration,
             "dt": self.dt,
@@ -144,15 +164,7 @@ pub fn run_to_dir(cfg: &SimConfig, dir: &Path) -> Result<RunSummary, OutputError
     })?;
     file.sync_all().map_err(io(&csv_path))?;
     fs::rename(&tmp, &csv_path).map_err(io(&csv_path))?;
-    let summary = RunSummary {
-        scenario: cfg.name.clone(),
-        controller: controller_label(cfg),
-        status: result.status.clone(),
-        result,
-        metrics: metrics.into_result(),
-        dt: cfg.dt,
-        duration: cfg.duration,
-    };
+    let summary = RunSummary::new(cfg, result, metrics.into_result());
     let json = serde_json::to_vec_pretty(&summary.to_json()).expect("summary serialises");
     write_atomic(&dir.join("summary.json"), &json)?;
     Ok(summary)

@@ -27,6 +27,12 @@
 //! parameters' distributions. The `seed` column of runs.csv is the run's *scenario* seed,
 //! [`run_seed`]`(seed, i)` (the wind and sensor streams of the flight), not a sampling seed.
 //!
+//! A run that stops is flown again at a quarter of its step, to a little past the stop
+//! ([`crate::step_check`]); the `step_check` column says what that showed (`step_size`: the
+//! stop was the step's, not the controller's; `converged`: the stop is the closed loop's;
+//! `inconclusive`; empty for a completed run), and summary.json counts the verdicts. A stop
+//! the step caused would otherwise count against the controller's success rate.
+//!
 //! A new (not `--resume`d) sweep removes the directory's `runs.csv`, `summary.json` and
 //! `runs.parquet` before its first run, so no file of an earlier sweep outlives it.
 
@@ -36,6 +42,7 @@ use crate::config::SimConfig;
 use crate::metrics::{Metrics, RunMetrics};
 use crate::runner::{run, ExitStatus, Observer};
 use crate::scenario::{self, Scenario};
+use crate::step_check::check_step;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -535,7 +542,7 @@ impl SweepSpec {
     pub fn csv_header(&self) -> String {
         let mut h = vec!["run".to_string(), "seed".to_string()];
         h.extend(self.params.iter().map(|p| p.spec.key.clone()));
-        h.extend(["status", "t_end", "bounded"].map(String::from));
+        h.extend(["status", "t_end", "bounded", "step_check"].map(String::from));
         h.extend(
             [
                 "max_abs_phi",
@@ -597,6 +604,9 @@ impl SweepSpec {
                 f.push(o.status.kind().to_string());
                 f.push(fmt(o.metrics.t_end));
                 f.push((bounded(&o) as u8).to_string());
+                // A stopped run flown again at dt/4: was the stop the step's (step_check.rs)?
+                let check = check_step(&cfg, &o.status);
+                f.push(check.map_or("", |c| c.verdict.name()).to_string());
                 f.extend(metric_fields(&o.metrics, self.n_mass, self.n_recoil));
             }
         }
@@ -723,6 +733,10 @@ pub struct SweepSummary {
     pub executed: u64,
     /// Runs per exit-status kind.
     pub status: std::collections::BTreeMap<String, u64>,
+    /// Stopped runs per verdict of their check at a quarter of the step
+    /// ([`crate::step_check`]): `step_size` runs stopped because of the step, not the
+    /// controller; fly the sweep at a smaller `dt` before reading them as failures.
+    pub step_check: std::collections::BTreeMap<String, u64>,
     /// Fraction of the sweep's runs 0..runs (each counted once) that completed and stayed
     /// bounded (spec §5 M1); an `invalid` sample counts as a failure.
     pub success_rate: f64,
@@ -938,7 +952,9 @@ fn summarize(
     let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
     let col = |name: &str| header.iter().position(|h| *h == name);
     let (st, bd) = (col("status").unwrap_or(0), col("bounded").unwrap_or(0));
+    let sc = col("step_check");
     let mut status = std::collections::BTreeMap::new();
+    let mut step_check = std::collections::BTreeMap::new();
     let mut ok = 0u64;
     let keys = [
         "rms_phi",
@@ -967,6 +983,9 @@ fn summarize(
         if f.get(bd) == Some(&"1") {
             ok += 1;
         }
+        if let Some(v) = sc.and_then(|c| f.get(c)).filter(|v| !v.is_empty()) {
+            *step_check.entry(v.to_string()).or_insert(0) += 1;
+        }
         if f.get(st) == Some(&"ok") {
             for (k, key) in keys.iter().enumerate() {
                 if let Some(v) = col(key)
@@ -994,6 +1013,7 @@ fn summarize(
         resumed,
         executed,
         status,
+        step_check,
         success_rate: if rows > 0 {
             ok as f64 / rows as f64
         } else {

@@ -346,3 +346,53 @@ fn a_new_sweep_leaves_no_file_of_an_earlier_one_while_it_runs() {
     let summary = std::fs::read_to_string(tmp.path().join("summary.json")).unwrap();
     assert!(summary.contains("\"runs\": 2"), "{summary}");
 }
+
+#[test]
+fn stopped_runs_carry_their_step_check_and_the_summary_counts_the_verdicts() {
+    // S1 0.09 rad off in roll outruns RK4 at 1e-4 s and stops within 1 ms, while its
+    // finer-step solution completes (tests/step_check.rs shows it); S1 from its own start
+    // completes at 1e-4 s. So the stopped runs are `step_size`, the others have no check.
+    let text = r#"
+        base = "S1"
+        runs = 6
+        seed = 3
+        [[fixed]]
+        key = "duration"
+        value = 0.05
+        [[fixed]]
+        key = "events.payload[0].t"
+        value = 0.02
+        [[fixed]]
+        key = "events.payload[1].t"
+        value = 0.04
+        [[fixed]]
+        key = "disturbances.recoil[0].t0"
+        value = 0.03
+        [[param]]
+        key = "initial.phi"
+        dist = { kind = "choice", values = [-0.09, 0.0] }
+    "#;
+    let spec = SweepSpec::from_toml(text, "<test>").unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let s = run_sweep(&spec, tmp.path(), &SweepOptions::default(), &|_, _| {}).unwrap();
+    let (header, rows) = sorted_rows(tmp.path());
+    let h: Vec<&str> = header.split(',').collect();
+    let col = |name: &str| h.iter().position(|c| *c == name).unwrap();
+    let (phi, status, check) = (col("initial.phi"), col("status"), col("step_check"));
+    let mut stopped = 0;
+    for r in &rows {
+        let f: Vec<&str> = r.split(',').collect();
+        if f[phi] == "-0.09" {
+            stopped += 1;
+            assert_eq!((f[status], f[check]), ("over_spin", "step_size"), "{r}");
+        } else {
+            assert_eq!((f[status], f[check]), ("ok", ""), "{r}");
+        }
+    }
+    assert!(
+        stopped > 0 && stopped < rows.len(),
+        "both kinds drawn: {rows:?}"
+    );
+    assert_eq!(s.step_check.get("step_size"), Some(&(stopped as u64)));
+    assert_eq!(s.step_check.len(), 1, "{:?}", s.step_check);
+}

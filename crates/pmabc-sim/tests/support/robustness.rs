@@ -10,7 +10,7 @@
 use pmabc_sim::config::{IntegratorConfig, SimConfig};
 use pmabc_sim::log::{CsvLog, COLUMNS};
 use pmabc_sim::metrics::Metrics;
-use pmabc_sim::output::{controller_label, RunSummary};
+use pmabc_sim::output::RunSummary;
 use pmabc_sim::runner::{run, ExitStatus, Observer};
 use pmabc_sim::scenario::{load, Overrides, PrintStyle, Scenario, ScenarioErrors};
 
@@ -139,15 +139,7 @@ fn check_run(mut cfg: SimConfig) -> ExitStatus {
     }
     assert!(rows >= 1, "no row logged");
 
-    let summary = RunSummary {
-        scenario: cfg.name.clone(),
-        controller: controller_label(&cfg),
-        status: result.status.clone(),
-        result: result.clone(),
-        metrics: metrics.into_result(),
-        dt: cfg.dt,
-        duration: cfg.duration,
-    };
+    let summary = RunSummary::new(&cfg, result.clone(), metrics.into_result());
     // Windows the run did not reach or did not fly to their end (cut at the duration), from
     // the windows' definitions (spec §5 as scaled in metrics.rs: M2 on [T − 2, T], M3 at 0.1 s, M4 on
     // [1, T], M9 on [T/2, T], a payload event's to the next event and to t + 1 s, a shot's
@@ -188,6 +180,18 @@ fn check_run(mut cfg: SimConfig) -> ExitStatus {
                 unreached.push(format!("summary.metrics.recoil_events[{i}].{k}"));
             }
         }
+    }
+    // A stopped fixed-step run is flown again at dt/4 (pmabc_sim::step_check); a completed
+    // or adaptive-step run is not, and only then is `status.step_check` null.
+    let rk4 = matches!(cfg.integrator, pmabc_sim::config::IntegratorConfig::Rk4);
+    assert_eq!(
+        summary.step_check.is_some(),
+        !result.status.is_ok() && rk4,
+        "{:?}",
+        summary.step_check
+    );
+    if summary.step_check.is_none() {
+        unreached.push("summary.status.step_check".to_string());
     }
     no_null(&summary.to_json(), "summary", &unreached);
     result.status

@@ -1,0 +1,165 @@
+//! Was it the step? A stopped fixed-step run flown again at a quarter of its step.
+//!
+//! A run that stops (a rate over its limit, a non-finite state, …) either stopped because the
+//! closed loop's solution does, or because classical RK4 at the run's `dt` does not follow
+//! that solution. The second happens in practice: a mode whose eigenvalue λ has |λ|·dt beyond
+//! RK4's stability region (2√2 ≈ 2.83 on the imaginary axis) grows by a factor |R(λ·dt)| > 1
+//! per step, whatever the continuous system does. In PMABC the (z_r, β̃ⱼ) adaptation loop of a
+//! channel oscillates at ω ≈ |Yⱼ|·√(γⱼ/β₁) (β₁ż_r = −Yⱼβ̃ⱼ + …, β̃̇ⱼ = γⱼYⱼz_r), and its
+//! regressor Y₃ = Ω_Φ·θ̇ reaches ≈ 1400 rad/s × 5 rad/s when S1 starts 0.1 rad off its
+//! reference. At dt = 1e-4 s that flight stops after 0.9 ms with |φ̇| ≈ 1e6 rad/s, while at
+//! 5e-5, 2e-5 and 1e-5 s it flies with max |φ̇| = 5.37, 5.40 and 5.41 rad/s (converging). In a
+//! Monte Carlo campaign such a stop would be counted as the controller's failure.
+//!
+//! [`check_step`] tells the two apart the way a numerical analyst would: it flies the same
+//! configuration at dt/[`DIVISOR`] from the start to a little past the stop, without
+//! observers, and compares ([`StepVerdict`]). The cost is paid only by stopped runs: about
+//! `DIVISOR` times the flown part.
+
+use crate::config::{IntegratorConfig, SimConfig};
+use crate::runner::{run, ExitStatus};
+use serde_json::json;
+
+/// The check's step is `dt / DIVISOR`. Four: a mode with |λ|·dt up to 4 × 2.83 ≈ 11 is
+/// inside RK4's stability region at dt/4, and RK4's global error, O(dt⁴), falls 256-fold, so
+/// a stop the step resolved happens again at the same time; while the re-run costs only four
+/// times the flown part.
+pub const DIVISOR: f64 = 4.0;
+
+/// How far past the stop the check flies: `max(MARGIN_STEPS·dt, MARGIN_FRACTION·t)` [s],
+/// clipped at the run's duration. Twenty steps: an RK4 instability at dt grows by orders of
+/// magnitude within a few steps (the S1 case above: from 0.1 rad to 1e6 rad/s in 9 steps),
+/// so a run that survives twenty of the run's steps past it at dt/4 has left it behind.
+pub const MARGIN_STEPS: f64 = 20.0;
+
+/// See [`MARGIN_STEPS`]: 1 % of the time of the stop, for stops late in a run.
+pub const MARGIN_FRACTION: f64 = 0.01;
+
+/// Two stops count as the same time when they differ by at most `max(2·dt, 1 % of t)`: the
+/// run detects a stop on its own step grid (to within one dt), and a stop of the continuous
+/// solution moves with the step by RK4's error, far less than a step.
+pub const SAME_TIME_STEPS: f64 = 2.0;
+
+/// What flying at dt/[`DIVISOR`] showed about a stopped run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepVerdict {
+    /// At dt/4 the flight passes the stop (by the margin, or to the run's end) without
+    /// stopping: the stop came from the step size, not from the closed loop. Fly it at a
+    /// smaller `dt`.
+    StepSize,
+    /// At dt/4 the flight stops the same way at the same time: the step resolved the
+    /// closed loop's solution, and the stop is that solution's.
+    Converged,
+    /// At dt/4 the flight stops otherwise (another kind, or another time): the solution is
+    /// sensitive to the step (chattering sign terms, noise drawn per step) or the step is
+    /// still too large; neither is shown.
+    Inconclusive,
+}
+
+impl StepVerdict {
+    /// `step_size`, `converged` or `inconclusive` (the runs.csv and summary.json spelling).
+    pub fn name(self) -> &'static str {
+        match self {
+            StepVerdict::StepSize => "step_size",
+            StepVerdict::Converged => "converged",
+            StepVerdict::Inconclusive => "inconclusive",
+        }
+    }
+
+    /// Every verdict, in the order summaries list them.
+    pub const ALL: [StepVerdict; 3] = [
+        StepVerdict::StepSize,
+        StepVerdict::Converged,
+        StepVerdict::Inconclusive,
+    ];
+}
+
+/// The check of one stopped run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepCheck {
+    /// The run's step [s].
+    pub dt_run: f64,
+    /// The check's step, dt/[`DIVISOR`] [s].
+    pub dt: f64,
+    /// The time the check flew to [s].
+    pub horizon: f64,
+    /// How the check's flight ended.
+    pub status: ExitStatus,
+    /// What that shows.
+    pub verdict: StepVerdict,
+}
+
+impl StepCheck {
+    /// The check as JSON (`summary.json`'s `status.step_check`).
+    pub fn to_json(&self) -> serde_json::Value {
+        json!({
+            "verdict": self.verdict.name(),
+            "dt": self.dt,
+            "horizon": self.horizon,
+            "status": self.status.kind(),
+            "message": self.status.to_string(),
+        })
+    }
+
+    /// One sentence for a person: what the check did and what it shows.
+    pub fn note(&self) -> String {
+        let (dt, h) = (self.dt, self.horizon);
+        match self.verdict {
+            StepVerdict::StepSize => format!(
+                "at dt/{DIVISOR} = {dt:e} s the same flight passes t = {h:.4} s without stopping: \
+                 the stop comes from the step size (a mode too fast for RK4 at dt = {:e} s), \
+                 not from the closed loop; fly it with a smaller dt (e.g. --dt {dt:e})",
+                self.dt_run
+            ),
+            StepVerdict::Converged => format!(
+                "at dt/{DIVISOR} = {dt:e} s the same flight stops the same way ({}): the stop is \
+                 the closed loop's, not the step's",
+                self.status
+            ),
+            StepVerdict::Inconclusive => format!(
+                "at dt/{DIVISOR} = {dt:e} s the same flight ends otherwise ({}): the outcome \
+                 depends on the step; compare at a smaller dt",
+                self.status
+            ),
+        }
+    }
+}
+
+/// Fly a stopped fixed-step run again at dt/[`DIVISOR`] and say whether its stop was the
+/// step's (module docs). `None` for a completed run, for the adaptive integrator (its step
+/// is already error-controlled) and for settings the law rejects.
+///
+/// ```
+/// use pmabc_sim::runner::ExitStatus;
+/// use pmabc_sim::scenario::builtin;
+/// use pmabc_sim::step_check::check_step;
+/// let cfg = builtin("S1").unwrap().scenario().resolve().unwrap();
+/// assert!(check_step(&cfg, &ExitStatus::Ok).is_none()); // nothing to check
+/// ```
+pub fn check_step(cfg: &SimConfig, status: &ExitStatus) -> Option<StepCheck> {
+    let t_stop = status.time()?;
+    if !matches!(cfg.integrator, IntegratorConfig::Rk4) {
+        return None;
+    }
+    let margin = (MARGIN_STEPS * cfg.dt).max(MARGIN_FRACTION * t_stop);
+    let horizon = (t_stop + margin).min(cfg.duration);
+    let mut c = cfg.clone();
+    c.dt = cfg.dt / DIVISOR;
+    c.duration = horizon;
+    let r = run(&c, &mut []).ok()?;
+    let same_time = (SAME_TIME_STEPS * cfg.dt).max(MARGIN_FRACTION * t_stop);
+    let verdict = match r.status.time() {
+        None => StepVerdict::StepSize,
+        Some(t) if r.status.kind() == status.kind() && (t - t_stop).abs() <= same_time => {
+            StepVerdict::Converged
+        }
+        Some(_) => StepVerdict::Inconclusive,
+    };
+    Some(StepCheck {
+        dt_run: cfg.dt,
+        dt: c.dt,
+        horizon,
+        status: r.status,
+        verdict,
+    })
+}

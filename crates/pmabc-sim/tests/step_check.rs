@@ -1,0 +1,100 @@
+//! The check of a stopped run at a quarter of its step (`pmabc_sim::step_check`): a stop the
+//! step caused is told apart from a stop of the closed loop's solution, each shown here by an
+//! independent reason (the solution's convergence as dt falls, and the paper's recoil peak).
+
+use pmabc_core::model::idx;
+use pmabc_sim::config::{IntegratorConfig, SimConfig};
+use pmabc_sim::runner::{run, ExitStatus, Observer, StepView};
+use pmabc_sim::scenario::builtin;
+use pmabc_sim::step_check::{check_step, StepVerdict, DIVISOR};
+
+fn s1() -> SimConfig {
+    builtin("S1").unwrap().scenario().resolve().unwrap()
+}
+
+/// S1 starting 0.09 rad off in roll: the gyroscopic adaptation mode (step_check.rs module
+/// docs) is too fast for RK4 at the spec's 1e-4 s.
+fn s1_rolled(dt: f64, duration: f64) -> SimConfig {
+    let mut c = s1();
+    c.initial_state[idx::PHI] = -0.09;
+    c.dt = dt;
+    c.duration = duration;
+    c
+}
+
+/// The largest |φ̇| a run reaches.
+#[derive(Default)]
+struct MaxRollRate(f64);
+impl Observer for MaxRollRate {
+    fn observe(&mut self, v: &StepView<'_>) {
+        self.0 = self.0.max(v.x[idx::DPHI].abs());
+    }
+}
+
+fn max_roll_rate(c: &SimConfig) -> (ExitStatus, f64) {
+    let mut m = MaxRollRate::default();
+    let r = run(c, &mut [&mut m]).unwrap();
+    (r.status, m.0)
+}
+
+#[test]
+fn a_stop_the_step_caused_is_classified_step_size() {
+    let duration = 0.05;
+    let coarse = s1_rolled(1e-4, duration);
+    let (status, _) = max_roll_rate(&coarse);
+    assert_eq!(status.kind(), "over_spin", "{status}");
+    assert!(status.time().unwrap() < 0.005, "{status}");
+
+    // The independent reason: the closed loop's solution does not stop. Flown at two finer
+    // steps, it completes, and its largest roll rate agrees between them to 1 % (RK4's error
+    // falls 16-fold from one to the other), at a few rad/s: nowhere near the 100 rad/s limit.
+    let (s_a, w_a) = max_roll_rate(&s1_rolled(2.5e-5, duration));
+    let (s_b, w_b) = max_roll_rate(&s1_rolled(1.25e-5, duration));
+    assert!(s_a.is_ok() && s_b.is_ok(), "{s_a}; {s_b}");
+    assert!((w_a - w_b).abs() <= 0.01 * w_b, "{w_a} vs {w_b}");
+    assert!(w_b < 20.0, "{w_b}");
+
+    let c = check_step(&coarse, &status).expect("a stopped RK4 run is checked");
+    assert_eq!(c.verdict, StepVerdict::StepSize, "{c:?}");
+    assert_eq!(c.dt, 1e-4 / DIVISOR);
+    assert!(
+        c.status.is_ok() && c.horizon > status.time().unwrap(),
+        "{c:?}"
+    );
+    assert!(c.note().contains("step size"), "{}", c.note());
+}
+
+#[test]
+fn a_stop_of_the_solution_is_classified_converged() {
+    // S1's roll reference starts at φ̇_d(0) = 0.2π ≈ 0.63 rad/s (φ_d = 0.2 sin πt) while the
+    // vehicle starts at rest, so its roll rate rises through 0.5 rad/s within the first
+    // 0.1 s as it catches up (α = −c₁z_a + φ̇_d, c_φ1 = 20 1/s): the solution itself crosses
+    // a 0.5 rad/s rate limit, transversally.
+    let mut c = s1();
+    c.duration = 0.3;
+    c.limits.rate = 0.5;
+    let status = run(&c, &mut []).unwrap().status;
+    assert_eq!(status.kind(), "over_spin", "{status}");
+    let t = status.time().unwrap();
+    assert!(t > 0.0 && t < 0.1, "{status}");
+
+    let check = check_step(&c, &status).unwrap();
+    assert_eq!(check.verdict, StepVerdict::Converged, "{check:?}");
+    let t_check = check.status.time().unwrap();
+    assert!((t_check - t).abs() <= 2.0 * c.dt, "{t_check} vs {t}");
+    assert!(check.note().contains("closed loop's"), "{}", check.note());
+}
+
+#[test]
+fn completed_and_adaptive_runs_are_not_checked() {
+    let c = s1();
+    assert!(check_step(&c, &ExitStatus::Ok).is_none());
+    // Dormand–Prince controls its own error: a quarter of its output interval says nothing.
+    let mut d = s1_rolled(1e-4, 0.01);
+    d.integrator = IntegratorConfig::Dopri5 {
+        rtol: 1e-6,
+        atol: 1e-9,
+    };
+    let stop = ExitStatus::IntegratorFailure { t: 0.001 };
+    assert!(check_step(&d, &stop).is_none());
+}
