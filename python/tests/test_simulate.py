@@ -144,3 +144,24 @@ def test_controller_selects_the_baselines_as_the_cli_does() -> None:
         pmabc.simulate("S6", controller="lqr")
     with pytest.raises(pmabc.ScenarioError, match="cannot be combined with --controller pid"):
         pmabc.simulate("S6", controller="pid", preset="abc")
+
+
+def test_a_stop_the_step_caused_is_flagged_in_the_summary():
+    # GIVEN S1 started 0.09 rad off in roll, which outruns RK4 at the spec's 1e-4 s
+    # (docs/scenarios.md, "Was it the step?"),
+    d = pmabc.scenario("S1")
+    d.setdefault("initial", {})["phi"] = -0.09
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the --duration note on the dropped events
+        out = pmabc.simulate(d, duration=0.05)
+    status = out["summary"]["status"]
+    # THEN the flight stops, and its check at a quarter of the step flies past the stop,
+    assert status["kind"] == "over_spin"
+    check = status["step_check"]
+    assert check["verdict"] == "step_size" and check["status"] == "ok"
+    assert check["dt"] == 2.5e-5
+    # while the completed flight from S1's own start has no check.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ok = pmabc.simulate("S1", duration=0.05)
+    assert ok["summary"]["status"]["step_check"] is None
