@@ -31,6 +31,7 @@ import csv
 import math
 import sys
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -721,23 +722,58 @@ class ClosedLoop:
                 m = mass
         return m
 
+    # -- the joint right-hand side ------------------------------------------------------------
+    # One right-hand side for every closed loop of the reference, in the spec §2.10 order:
+    # measurement → control law (steps 1–6) → actuator (step 7) → plant (step 8) → adaptation
+    # (steps 9–10). pmabc_ref_env.py (sensors, actuators, wind, trajectories) and
+    # pmabc_ref_baselines.py (PID, SE(3)) override the hooks below, never `rhs` itself:
+    # `measurement`, `law_references`, `law_omega_phi`, `actuate`, `external_wrench`, `report`
+    # (the environment) and `control`, `adapt` (the baselines' laws).
     def rhs(self, t: float, x, m_p: float, out: dict | None = None):
         """One evaluation of the joint plant + controller ODE (spec §2.10 order)."""
-        v, gn, sw, sc = self.veh, self.gn, self.sw, self.sc
         p = x[:NPLANT]
         c = x[NPLANT:]
-        x1, x2, x3, x4, x5, x6, x7, x8, x9, x10, x11, x12 = p
-        q = self.q
         cdot = [0.0] * self.nc
+        xm = self.measurement(p)
+        law = self.control(t, xm, c, cdot, out)
+        applied, om_plant, saturated = self.actuate(law.cmd, law.om, c, cdot)
+        pd, d_phi, d_th = self.plant_rhs(t, p, m_p, applied, om_plant)
+        self.adapt(law, xm, c, cdot, pd, m_p, saturated)
+        if out is not None:
+            self.report(out, law, applied, d_phi, d_th, c)
+        return pd + cdot
+
+    def measurement(self, p):
+        """The plant state the law reads: here the stage's true state (no sensors)."""
+        return p
+
+    def law_references(self, t):
+        """(z, φ, θ, ψ, x, y) references, each (value, rate, acceleration), or None where the
+        scenario has none: S1's attitude sines (spec §4.6), or S2's position moves (the
+        attitude references then come from the position loop (44))."""
+        if self.sc.position:
+            zr_, psi_r, xr_, yr_ = refs_s2(t)
+            return zr_, None, None, psi_r, xr_, yr_
+        zr_, phi_r, th_r, psi_r = refs_s1(t)
+        if self.sc.att_ref_scale != 1.0:
+            k_ = self.sc.att_ref_scale
+            phi_r, th_r, psi_r = (tuple(k_ * v_ for v_ in r_) for r_ in (phi_r, th_r, psi_r))
+        return zr_, phi_r, th_r, psi_r, None, None
+
+    def law_omega_phi(self, u1, u4, c):
+        """The controller's Ω_Φ: from (U₁, U₄), spec §1.5 gap 4."""
+        return omega_phi_from_u1u4(self.veh, u1, u4)
+
+    def control(self, t, xm, c, cdot, out=None):
+        """spec §2.10 steps 1–6, PMABC on the measured state `xm`: the command U₁ … U₄, the
+        controller's Ω_Φ, the command filters' derivatives (into `cdot`), and what the update
+        laws (`adapt`) and the log need."""
+        v, gn, sw, sc = self.veh, self.gn, self.sw, self.sc
+        x1, x2, x3, x4, x5, x6, x7, x8, x9, x10, x11, x12 = xm
+        q = self.q
 
         # 1. references
-        if sc.position:
-            zr_, psi_r, xr_, yr_ = refs_s2(t)
-        else:
-            zr_, phi_r, th_r, psi_r = refs_s1(t)
-            if sc.att_ref_scale != 1.0:
-                k_ = sc.att_ref_scale
-                phi_r, th_r, psi_r = (tuple(k_ * v_ for v_ in r_) for r_ in (phi_r, th_r, psi_r))
+        zr_, phi_r, th_r, psi_r, xr_, yr_ = self.law_references(t)
 
         # 2. altitude (35)-(42), spec §2.8: split U₁ = U_o + U_p, sign(β_z) = +1 (E26)
         cphi, sphi = math.cos(x7), math.sin(x7)
@@ -765,7 +801,7 @@ class ClosedLoop:
                 u_p = -z7 + bz * (v.g + a4dot_u - gn.c_z2 * z8)  # (42), c_z2 inside (E27)
             u1 = u_o + u_p
 
-        # 3. position loop (44), spec §2.9 (S2 only)
+        # 3. position loop (44), spec §2.9 (S2 and the trajectories only)
         if sc.position:
             # under paper_mixed, (44) as printed (PaperPlus) unless mixed_altitude = "minus"
             pos_form = 1 if sw.alpha_dot == "paper_mixed" and sw.mixed_altitude == "plus" else 0
@@ -812,8 +848,8 @@ class ClosedLoop:
                                          [x8 * x10], c[RHO + 2], 0.0, q, sw.alpha_dot,
                                          c[self.ld + 2] if lump else None)
 
-        # 5. Ω_Φ from (U₁, U₄), spec §1.5 gap 4
-        om = omega_phi_from_u1u4(v, u1, u4)
+        # 5. Ω_Φ (spec §1.5 gap 4)
+        om = self.law_omega_phi(u1, u4, c)
         if sw.omega_phi_eval != "from_u1u4":
             # FixedPoint{iters}: starting from the FromU1U4 value, iters times: U₂, U₃ with
             # the current Ω_Φ, then Ω_Φ from all four U; U₂, U₃ of step 6 use the last Ω_Φ
@@ -838,18 +874,41 @@ class ClosedLoop:
                                        [x8 * x12, self.gyro_sign * om * x8], c[RHO + 1],
                                        c[CHI + 1], q, sw.alpha_dot,
                                        c[self.ld + 1] if lump else None)
+        log = dict(z_d=zd, phi_d=phi_r[0], theta_d=th_r[0], psi_d=psi_r[0],
+                   x_d=xr_[0] if sc.position else 0.0, y_d=yr_[0] if sc.position else 0.0)
+        return SimpleNamespace(
+            cmd=(u1, u2, u3, u4), om=om, log=log, phi_r=phi_r, th_r=th_r, psi_r=psi_r,
+            zr_phi=zr_phi, yp_phi=yp_phi, zr_th=zr_th, yp_th=yp_th, zr_psi=zr_psi,
+            yp_psi=yp_psi, dz=dz, z8=z8, a4dot=a4dot, zdd=zdd, zddd=zddd)
 
-        # 7. actuator (spec §1.7): Ideal applies U; RotorLimited clamps each Ωᵢ² of the inverse
-        #    mixer (spec §1.3) to [Ω_min², Ω_max²] and recomputes U with the forward mixer (2);
-        #    Ω_Φ stays the value of step 5 (spec §2.10 step 7)
-        cmd = (u1, u2, u3, u4)
+    def actuate(self, cmd, om, c, cdot):
+        """spec §2.10 step 7, the actuator (spec §1.7): Ideal applies U; RotorLimited clamps
+        each Ωᵢ² of the inverse mixer (spec §1.3) to [Ω_min², Ω_max²] and recomputes U with the
+        forward mixer (2) (or the thrust-priority allocation, spec §6.6, N15). Returns the
+        applied U, the plant's Ω_Φ (the controller's, spec §2.10 step 7) and whether the
+        allocation changed U."""
+        u1, u2, u3, u4 = cmd
         saturated = False
-        if sc.actuator == "rotor_limited":
-            if sc.allocation == "thrust_priority":
-                u1, u2, u3, u4, saturated = thrust_priority(v, u1, u2, u3, u4)
+        if self.sc.actuator == "rotor_limited":
+            if self.sc.allocation == "thrust_priority":
+                u1, u2, u3, u4, saturated = thrust_priority(self.veh, u1, u2, u3, u4)
             else:
-                u1, u2, u3, u4, saturated = rotor_limited(v, u1, u2, u3, u4)
-        # 8. plant (spec §1.2)
+                u1, u2, u3, u4, saturated = rotor_limited(self.veh, u1, u2, u3, u4)
+        return (u1, u2, u3, u4), om, saturated
+
+    def external_wrench(self, p):
+        """An external force (world frame) and torque (body frame) on the plant, or None."""
+        return None
+
+    def plant_rhs(self, t, p, m_p, u, om):
+        """spec §2.10 step 8, the plant (spec §1.2) on its true state `p` with the applied U
+        and Ω_Φ; returns its derivative and the recoil torques (d_φ, d_θ)."""
+        v, sc = self.veh, self.sc
+        u1, u2, u3, u4 = u
+        x1, x2, x3, x4, x5, x6, x7, x8, x9, x10, x11, x12 = p
+        cphi, sphi = math.cos(x7), math.sin(x7)
+        cth, sth = math.cos(x9), math.sin(x9)
+        cpsi, spsi = math.cos(x11), math.sin(x11)
         m = v.m_o + m_p
         rho = sc.dist_amp * math.sin(sc.dist_omega * t)  # (45)
         d_phi, d_th = recoil(v, sc, t)
@@ -859,10 +918,6 @@ class ClosedLoop:
         pd[2] = x4
         ysg = 1.0 if sc.y_accel == "paper" else -1.0  # E1: −S_φC_ψ [C], + as printed
         pd[3] = (u1 / m) * (sth * cphi * spsi + ysg * sphi * cpsi)
-        if sc.recoil_translational:
-            kx, ky = recoil_kick(v, sc, t, x11, m)
-            pd[1] += kx
-            pd[3] += ky
         pd[4] = x6
         pd[5] = (u1 / m) * cth * cphi - v.g
         pd[6] = x8
@@ -871,7 +926,28 @@ class ClosedLoop:
         pd[9] = v.a3 * x8 * x12 + v.a4 * om * x8 + u3 / v.iy + rho - d_th
         pd[10] = x12
         pd[11] = v.a5 * x8 * x10 + u4 / v.iz + rho
+        wrench = self.external_wrench(p)
+        if wrench is not None:
+            (fx, fy, fz), (tx, ty, tz) = wrench
+            pd[1] += fx / m
+            pd[3] += fy / m
+            pd[5] += fz / m
+            pd[7] += tx / v.ix
+            pd[9] += ty / v.iy
+            pd[11] += tz / v.iz
+        if sc.recoil_translational:
+            kx, ky = recoil_kick(v, sc, t, x11, m)
+            pd[1] += kx
+            pd[3] += ky
+        return pd, d_phi, d_th
 
+    def adapt(self, law, xm, c, cdot, pd, m_p, saturated):
+        """spec §2.10 steps 9–10: the DI accelerations and every update law (into `cdot`)."""
+        v, gn, sw = self.veh, self.gn, self.sw
+        x6, x8, x10, x12 = xm[5], xm[7], xm[9], xm[11]
+        phi_r, th_r, psi_r = law.phi_r, law.th_r, law.psi_r
+        bphi, bth, bpsi, bz = c[BR], c[BP], c[BY], c[BZ]
+        q = self.q
         # 9. DI accelerations: Oracle = the plant's ẋ₈, ẋ₁₀, ẋ₁₂ of step 8; DirtyDerivative
         #    (spec §2.3): â = (x_r − w)/τ_f, ẇ = (x_r − w)/τ_f, i.e. s/(τ_f s + 1) of the rate
         if self.dd is None:
@@ -883,30 +959,32 @@ class ClosedLoop:
                 cdot[self.dd + i] = acc[i]
         # 10. adaptive derivatives
         third = True  # 3rd law printed with the leading minus (roll; pitch as printed)
-        r_phi = adapt_channel(sw, gn.roll, bphi, self.sign_phi, zr_phi, yp_phi, third,
+        r_phi = adapt_channel(sw, gn.roll, bphi, self.sign_phi, law.zr_phi, law.yp_phi, third,
                               acc[0] - phi_r[2], x8 - phi_r[1], self.bm_phi, self.nom_phi,
                               self.box_phi)
-        r_th = adapt_channel(sw, gn.pitch, bth, self.sign_theta, zr_th, yp_th, third,
+        r_th = adapt_channel(sw, gn.pitch, bth, self.sign_theta, law.zr_th, law.yp_th, third,
                              acc[1] - th_r[2], x10 - th_r[1], self.bm_theta, self.nom_theta,
                              self.box_theta)
-        r_psi = adapt_channel(sw, gn.yaw, bpsi, self.sign_psi, zr_psi, yp_psi, False,
+        r_psi = adapt_channel(sw, gn.yaw, bpsi, self.sign_psi, law.zr_psi, law.yp_psi, False,
                               acc[2] - psi_r[2], x12 - psi_r[1], self.bm_psi, self.nom_psi,
                               self.box_psi)
-        if lump:
+        if self.ld is not None:
             # spec §6.5: d̂̇ = γ_d z_r per channel
             cdot[self.ld], cdot[self.ld + 1], cdot[self.ld + 2] = (
-                sw.gamma_d * zr_phi, sw.gamma_d * zr_th, sw.gamma_d * zr_psi)
+                sw.gamma_d * law.zr_phi, sw.gamma_d * law.zr_th, sw.gamma_d * law.zr_psi)
         cdot[0:3] = r_phi
         cdot[3:6] = r_th
         cdot[6:8] = r_psi
-        cdot[RHO], cdot[CHI] = dist_rates(sw, gn.roll["g_rho"], gn.roll["g_chi"], zr_phi, q,
+        cdot[RHO], cdot[CHI] = dist_rates(sw, gn.roll["g_rho"], gn.roll["g_chi"], law.zr_phi, q,
                                           self.beta_phi[0], bphi[0])
         cdot[RHO + 1], cdot[CHI + 1] = dist_rates(sw, gn.pitch["g_rho"], gn.pitch["g_chi"],
-                                                  zr_th, q, self.beta_theta[0], bth[0])
-        cdot[RHO + 2], _ = dist_rates(sw, gn.yaw["g_rho"], 0.0, zr_psi, q, self.beta_psi[0],
-                                      bpsi[0])
+                                                  law.zr_th, q, self.beta_theta[0], bth[0])
+        cdot[RHO + 2], _ = dist_rates(sw, gn.yaw["g_rho"], 0.0, law.zr_psi, q,
+                                      self.beta_psi[0], bpsi[0])
 
-        # altitude update (42) [C] (E25): β̂̇_z2 = γ_z1[−z₈(g + α̇₄) + S_z D_z]
+        # altitude update (42) [C] (E25): β̂̇_z2 = γ_z1[−z₈(g + α̇₄) + S_z D_z]; the oracle
+        # acceleration z̈ is the plant's
+        dz, z8, zdd, zddd = law.dz, law.z8, law.zdd, law.zddd
         dzi = gn.kd_z1 * abs(pd[5] - zddd) + gn.ki_z1 * abs(x6 - zdd)
         unified = sw.alt_structure == "unified"
         if sw.mass_sign == "oracle":
@@ -919,7 +997,7 @@ class ClosedLoop:
             s_z = sgn(-((v.m_o + (bz if unified else bz * dz)) * phi_f - yf))
         else:
             s_z = sgn(bz)  # Z4/E28 as printed: sgn(β̂_z2)
-        reg = v.g + a4dot
+        reg = v.g + law.a4dot
         if sw.mass_di == "off":
             rz = gn.gamma_z1 * (-z8 * reg)
         elif sw.mass_di == "lyapunov":
@@ -939,22 +1017,21 @@ class ClosedLoop:
             # gradient term only, β̂̇ = γ[+z₈(g + α̇₄) + S_zD_z]; the Lyapunov-consistent DI is
             # not part of (42) and keeps its sign
             rz += 2.0 * gn.gamma_z1 * z8 * reg
-        if self.mf is not None and sw.mass_law != "composite":
-            tm = sw.tau_m
-            cdot[self.mf] = (u1 * dz - c[self.mf]) / tm
-            cdot[self.mf + 1] = (x6 - c[self.mf + 1]) / tm
-        if self.mf is not None and sw.mass_law == "composite":
-            # composite adaptation, spec §6.2 (Slotine & Li 1989), filter F = 1/(τ_m s + 1):
-            # y_f = F[U₁Δ_z], φ_f = F[z̈] + g = (ż − w)/τ_m + g with ẇ = (ż − w)/τ_m,
-            # ε = (m_o + m̂_p)φ_f − y_f with m̂_p = β̂_z2Δ_z (spec §2.8: m̂ = m_o + β̂_z2Δ_z),
-            # β̂̇_z2 = γ_z1[−z₈(g + α̇₄) − κφ_f ε] + the DI term (off in `practical`)
+        if self.mf is not None:
+            # the filters of spec §6.2, F = 1/(τ_m s + 1): y_f = F[U₁Δ_z] of the controller's
+            # own command U₁ (not the allocated one), w = F[ż]
             tm = sw.tau_m
             yf, wz = c[self.mf], c[self.mf + 1]
-            phi_f = (x6 - wz) / tm + v.g
-            eps_pred = (v.m_o + bz * dz) * phi_f - yf
-            rz -= gn.gamma_z1 * sw.kappa * phi_f * eps_pred
-            cdot[self.mf] = (u1 * dz - yf) / tm
+            cdot[self.mf] = (law.cmd[0] * dz - yf) / tm
             cdot[self.mf + 1] = (x6 - wz) / tm
+            if sw.mass_law == "composite":
+                # composite adaptation, spec §6.2 (Slotine & Li 1989): φ_f = F[z̈] + g =
+                # (ż − w)/τ_m + g, ε = (m_o + m̂_p)φ_f − y_f with m̂_p = β̂_z2Δ_z (spec §2.8:
+                # m̂ = m_o + β̂_z2Δ_z), β̂̇_z2 = γ_z1[−z₈(g + α̇₄) − κφ_f ε] + the DI term (off
+                # in `practical`)
+                phi_f = (x6 - wz) / tm + v.g
+                eps_pred = (v.m_o + bz * dz) * phi_f - yf
+                rz -= gn.gamma_z1 * sw.kappa * phi_f * eps_pred
         cdot[BZ] = project_mass(sw, bz, rz)
 
         if saturated and sw.freeze_on_saturation:
@@ -962,12 +1039,16 @@ class ClosedLoop:
             # rotor saturates, decided at each RK stage; the filters keep running
             for i in range(BZ + 1):
                 cdot[i] = 0.0
-        if out is not None:
-            out.update(u1_applied=u1, u2_applied=u2, u3_applied=u3, u4_applied=u4)
-            u1, u2, u3, u4 = cmd
-            out.update(u1=u1, u2=u2, u3=u3, u4=u4, omega_phi=om, d_phi=d_phi, d_theta=d_th,
-                       z_d=zd, phi_d=phi_r[0], theta_d=th_r[0], psi_d=psi_r[0])
-        return pd + cdot
+
+    def report(self, out, law, applied, d_phi, d_th, c):
+        """The logged signals of one evaluation (the command, the applied U, Ω_Φ, the
+        disturbance torques, the references)."""
+        out.update(u1_applied=applied[0], u2_applied=applied[1], u3_applied=applied[2],
+                   u4_applied=applied[3])
+        u1, u2, u3, u4 = law.cmd
+        out.update(u1=u1, u2=u2, u3=u3, u4=u4, omega_phi=law.om, d_phi=d_phi, d_theta=d_th,
+                   command=law.cmd)
+        out.update(law.log)
 
     def after_step(self, x):
         """spec §2.4 discrete re-projection and the mass interval clamp (spec §2.10 step 11)."""
@@ -1031,6 +1112,7 @@ class ClosedLoop:
         for k in range(n + 1):
             t = k * dt
             m_p = self.payload_at_step(k)
+            self.before_step(k, t, x, m_p)
             if k % sc.log_every == 0:
                 out = {}
                 self.rhs(t, x, m_p, out)
@@ -1042,6 +1124,11 @@ class ClosedLoop:
                 print(f"non-finite state at t = {t + dt}", file=sys.stderr)
                 break
         return rows
+
+    def before_step(self, k, t, x, m_p):
+        """What happens once per step k at t = k·dt before it is logged and integrated (here
+        nothing; pmabc_ref_env.py: the wind sample, the sensors' measurement, the held
+        command)."""
 
     def log_row(self, t, x, m_p, out):
         p, c = x[:NPLANT], x[NPLANT:]

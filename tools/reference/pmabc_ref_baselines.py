@@ -48,6 +48,7 @@ import argparse
 import collections
 import math
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import pmabc_ref as R
 import pmabc_ref_env as E
@@ -408,39 +409,17 @@ class BaselineClosedLoop(E.EnvClosedLoop):
         return [-J[i] * g.k_r * e_r[i] - J[i] * g.k_omega * e_w[i] + gyro[i]
                 - J[i] * (hat_w[i] - dw_d[i]) for i in range(3)]
 
-    # -- the joint right-hand side ---------------------------------------------------------
-    def rhs(self, t: float, x, m_p: float, out: dict | None = None):
-        v, sc = self.veh, self.sc
-        p = x[:NPLANT]
-        c = x[NPLANT:]
-        cdot = [0.0] * self.nc
+    # -- the hooks of pmabc_ref.ClosedLoop.rhs (its one right-hand side): the baseline law
+    #    in place of PMABC; the measurement, actuator and plant are pmabc_ref_env.py's ------
+    def control(self, t, xm, c, cdot, out=None):
+        """PID or SE(3) on the measured state (the law's own state derivatives into `cdot`);
+        Ω_Φ from (U₁, U₄) by the controller's mixer (spec §1.5 gap 4), as PMABC."""
         law = self.pid if self.law == "pid" else self.se3
-        u1, u2, u3, u4 = law(t, p, c, cdot, out)
-        om = R.omega_phi_from_u1u4(v, u1, u4)
-        # the plant (pmabc_ref_env.py step 8 with ideal actuators and no wind)
-        y1, y2, y3, y4, y5, y6, y7, y8, y9, y10, y11, y12 = p
-        pc, ps = math.cos(y7), math.sin(y7)
-        tc, ts = math.cos(y9), math.sin(y9)
-        qc, qs = math.cos(y11), math.sin(y11)
-        m = v.m_o + m_p
-        rho = sc.dist_amp * math.sin(sc.dist_omega * t)
-        d_phi, d_th = R.recoil(v, sc, t)
-        pd = [0.0] * NPLANT
-        pd[0] = y2
-        pd[1] = (u1 / m) * (ts * pc * qc + ps * qs)
-        pd[2] = y4
-        pd[3] = (u1 / m) * (ts * pc * qs - ps * qc)
-        pd[4] = y6
-        pd[5] = (u1 / m) * tc * pc - v.g
-        pd[6] = y8
-        pd[7] = v.a1 * y10 * y12 - v.a2 * om * y10 + u2 / v.ix + rho - d_phi
-        pd[8] = y10
-        pd[9] = v.a3 * y8 * y12 + v.a4 * om * y8 + u3 / v.iy + rho - d_th
-        pd[10] = y12
-        pd[11] = v.a5 * y8 * y10 + u4 / v.iz + rho
-        if out is not None:
-            out.update(u1=u1, u2=u2, u3=u3, u4=u4, omega_phi=om)
-        return pd + cdot
+        cmd = tuple(law(t, xm, c, cdot, out))
+        return SimpleNamespace(cmd=cmd, om=self.law_omega_phi(cmd[0], cmd[3], c), log={})
+
+    def adapt(self, law, xm, c, cdot, pd, m_p, saturated):
+        """No update laws beyond the law's own states (written by `control`)."""
 
     def initial_state(self):
         x = [0.0] * (NPLANT + self.nc)

@@ -26,25 +26,26 @@ place of the formulas. No Rust code was read while writing it.
     dt with the measurement held);
   * quadratic drag −C ⊙ ‖v_r‖ v_r, set-point steps, Bouabdallah's Ω_Φ (spec §1.5 gap 3).
 
-The closed-loop right-hand side of pmabc_ref.py is one function, so EnvClosedLoop.rhs below
-is a copy of it (same order, same expressions), split into what the controller sees (the
-measurement) and what the plant integrates (the true state), with the hooks above added. The
-controller formulas are pmabc_ref.py's (the presets `corrected`, `abc` and `practical` are
-exercised here). Readings, cases, measured agreement and the disagreements E1, E2 are in
-README.md ("Environment pass").
+The closed-loop right-hand side is pmabc_ref.ClosedLoop.rhs (one function for every
+closed loop of the reference): EnvClosedLoop overrides only its hooks, what the controller sees
+(`measurement`: the held, delayed or biased state), the references (`law_references`: a
+trajectory), the controller's Ω_Φ (`law_omega_phi`), the actuator (`actuate`: sample-and-hold,
+allocation, efficiencies, rotor lags) and the wind (`external_wrench`); the plant integrates
+the true state. The controller formulas are pmabc_ref.py's (the presets `corrected`, `abc` and
+`practical` are exercised here). Readings, cases, measured agreement and the disagreements E1,
+E2 are in README.md ("Environment pass").
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-import sys
 from dataclasses import dataclass, field
 
 import numpy as np
 
 import pmabc_ref as R
-from pmabc_ref import BP, BR, BY, BZ, CHI, FLT, NPLANT, RHO, sgn
+from pmabc_ref import NPLANT
 
 # ---------------------------------------------------------------------------------------------
 # Trajectories (trajectory.rs module docs; docs/scenarios.md "Trajectories")
@@ -381,105 +382,49 @@ class EnvClosedLoop(R.ClosedLoop):
         tq = [r[1] * Fb[2] - r[2] * Fb[1], r[2] * Fb[0] - r[0] * Fb[2], r[0] * Fb[1] - r[1] * Fb[0]]
         return F, tq
 
-    # -- the joint right-hand side ----------------------------------------------------------
-    def rhs(self, t: float, x, m_p: float, out: dict | None = None):
-        v, gn, sw, sc, env = self.veh, self.gn, self.sw, self.sc, self.env
-        p = x[:NPLANT]
-        c = x[NPLANT:]
+    # -- the hooks of pmabc_ref.ClosedLoop.rhs (its one right-hand side) -----------------------
+    def measurement(self, p):
+        """The held (delayed or sampled) measurement, or with a bias alone the stage's true
+        state plus the bias (no latency, no sample-and-hold), else the true state."""
         if self.meas is not None:
-            xm = self.meas  # the held (delayed or sampled) measurement
-        elif self.bias_vec is not None:
-            # no latency, no sample-and-hold: the bias is an offset on each stage's true state
-            xm = [p[i] + self.bias_vec[i] for i in range(NPLANT)]
-        else:
-            xm = p
-        x1, x2, x3, x4, x5, x6, x7, x8, x9, x10, x11, x12 = xm
-        q = self.q
-        cdot = [0.0] * self.nc
+            return self.meas
+        if self.bias_vec is not None:
+            return [p[i] + self.bias_vec[i] for i in range(NPLANT)]
+        return p
 
-        # 1. references
-        if env.traj is not None:
-            zr_, psi_r, xr_, yr_ = env.traj.refs(t)
-        elif sc.position:
-            zr_, psi_r, xr_, yr_ = R.refs_s2(t)
-        else:
-            zr_, phi_r, th_r, psi_r = R.refs_s1(t)
+    def law_references(self, t):
+        """A trajectory's (z, ψ, x, y) references (the position loop flies it), else S1's / S2's."""
+        if self.env.traj is not None:
+            zr_, psi_r, xr_, yr_ = self.env.traj.refs(t)
+            return zr_, None, None, psi_r, xr_, yr_
+        return super().law_references(t)
 
-        # 2. altitude (pmabc_ref.py)
-        cphi, sphi = math.cos(x7), math.sin(x7)
-        cth, sth = math.cos(x9), math.sin(x9)
-        cpsi, spsi = math.cos(x11), math.sin(x11)
-        dz = cth * cphi
-        zd, zdd, zddd = zr_
-        z7 = x5 - zd
-        a4 = -gn.c_z1 * z7 + zdd
-        z8 = x6 - a4
-        a4dot = -gn.c_z1 * (x6 - zdd) + zddd
-        bz = c[BZ]
-        u_o = -z7 + (v.m_o / dz) * (v.g + a4dot) - gn.c_z2 * z8
-        u_p = -z7 + bz * (v.g + a4dot - gn.c_z2 * z8)
-        u1 = u_o + u_p
+    def dsign(self):
+        """+1 for Ω_Φ = Ω₁ − Ω₂ + Ω₃ − Ω₄, −1 for Bouabdallah's Ω₂ + Ω₄ − Ω₁ − Ω₃."""
+        return -1.0 if self.env.omega_phi_def == "bouabdallah" else 1.0
 
-        # 3. position loop (44)
-        if sc.position:
-            xd, xdd, xddd = xr_
-            yd, ydd, yddd = yr_
-            z9 = x1 - xd
-            a5 = -gn.c_x1 * z9 + xdd
-            z10 = x2 - a5
-            a5dot = -gn.c_x1 * (x2 - xdd) + xddd
-            z11 = x3 - yd
-            a6 = -gn.c_y1 * z11 + ydd
-            z12 = x4 - a6
-            a6dot = -gn.c_y1 * (x4 - ydd) + yddd
-            m_hat = v.m_o + bz * dz
-            beta_hat = m_hat / u1 if u1 != 0.0 else 0.0
-            smax = math.sin(gn.tilt_max)
-            ux = min(max(-z9 + beta_hat * a5dot - gn.c_x2 * z10, -smax), smax)
-            uy = min(max(-z11 + beta_hat * a6dot - gn.c_y2 * z12, -smax), smax)
-            s_phi = ux * spsi - uy * cpsi
-            phi_c = math.asin(min(max(s_phi, -1.0), 1.0))
-            cpc = math.cos(phi_c)
-            s_th = (ux * cpsi + uy * spsi) / cpc
-            th_c = math.asin(min(max(s_th, -1.0), 1.0))
-            wn, ze = gn.filter_wn, gn.filter_zeta
-            fr, frd, ftr, ftrd = c[FLT], c[FLT + 1], c[FLT + 2], c[FLT + 3]
-            frdd = wn * wn * (phi_c - fr) - 2.0 * ze * wn * frd
-            ftrdd = wn * wn * (th_c - ftr) - 2.0 * ze * wn * ftrd
-            cdot[FLT], cdot[FLT + 1], cdot[FLT + 2], cdot[FLT + 3] = frd, frdd, ftrd, ftrdd
-            phi_r = (fr, frd, frdd)
-            th_r = (ftr, ftrd, ftrdd)
+    def rotor_omega_phi(self, c):
+        """Ω_Φ of the rotor states (rotor_dynamics)."""
+        r = self.rot
+        return self.dsign() * (c[r] - c[r + 1] + c[r + 2] - c[r + 3])
 
-        # 4. yaw
-        bpsi = c[BY]
-        u4, zr_psi, yp_psi = R.channel_law(x11, x12, *psi_r, gn.yaw["c1"], gn.yaw["c2"], bpsi,
-                                           [x8 * x10], c[RHO + 2], 0.0, q)
+    def law_omega_phi(self, u1, u4, c):
+        """The controller's Ω_Φ: from (U₁, U₄) (spec §1.5 gap 4), or under omega_phi_eval =
+        "measured" Ω₁ − Ω₂ + Ω₃ − Ω₄ of the rotor states (errata N7)."""
+        if self.env.omega_phi_eval == "measured" and self.rot is not None:
+            return self.rotor_omega_phi(c)
+        return self.dsign() * R.omega_phi_from_u1u4(self.veh, u1, u4)
 
-        # 5. the controller's Ω_Φ: from (U₁, U₄) (spec §1.5 gap 4), or under
-        #    omega_phi_eval = "measured" Ω₁ − Ω₂ + Ω₃ − Ω₄ of the rotor states (errata N7)
-        dsign = -1.0 if env.omega_phi_def == "bouabdallah" else 1.0
-        if self.rot is not None:
-            om_rot = dsign * (c[self.rot] - c[self.rot + 1] + c[self.rot + 2] - c[self.rot + 3])
-        if env.omega_phi_eval == "measured" and self.rot is not None:
-            om = om_rot
-        else:
-            om = dsign * R.omega_phi_from_u1u4(v, u1, u4)
-
-        # 6. roll, pitch
-        bphi = c[BR]
-        u2, zr_phi, yp_phi = R.channel_law(x7, x8, *phi_r, gn.roll["c1"], gn.roll["c2"], bphi,
-                                           [x10 * x12, -om * x10], c[RHO], c[CHI], q)
-        bth = c[BP]
-        u3, zr_th, yp_th = R.channel_law(x9, x10, *th_r, gn.pitch["c1"], gn.pitch["c2"], bth,
-                                         [x8 * x12, self.gyro_sign * om * x8], c[RHO + 1],
-                                         c[CHI + 1], q)
-
-        # 7. actuator. Under sample-and-hold the plant gets the held command.
-        cmd = (u1, u2, u3, u4)
-        if self.cmd_hold is not None:
-            u1, u2, u3, u4 = self.cmd_hold
+    def actuate(self, cmd, om, c, cdot):
+        """The actuator. Under sample-and-hold the plant gets the held command (and Ω_Φ of
+        it); rotor_limited: the allocation, then the forward mixer with the efficiencies;
+        rotor_dynamics: each rotor's first-order lag towards its allocated speed, the plant's
+        U and Ω_Φ from the rotor states."""
+        v, env = self.veh, self.env
+        u1, u2, u3, u4 = cmd if self.cmd_hold is None else self.cmd_hold
         saturated = False
-        om_plant = dsign * R.omega_phi_from_u1u4(v, u1, u4) if self.cmd_hold is not None else om
+        om_plant = (self.dsign() * R.omega_phi_from_u1u4(v, u1, u4)
+                    if self.cmd_hold is not None else om)
         if env.actuator == "rotor_limited":
             w2, saturated = allocate(v, env, u1, u2, u3, u4)
             u1, u2, u3, u4 = forward_mix(v, w2, env.efficiency)
@@ -489,97 +434,23 @@ class EnvClosedLoop(R.ClosedLoop):
                 cdot[self.rot + i] = (math.sqrt(w2[i]) - c[self.rot + i]) / env.tau_m[i]
             ws = [c[self.rot + i] ** 2 for i in range(4)]
             u1, u2, u3, u4 = forward_mix(v, ws, env.efficiency)
-            om_plant = om_rot
+            om_plant = self.rotor_omega_phi(c)
         elif env.efficiency != (1.0, 1.0, 1.0, 1.0):
             raise ValueError("efficiency needs rotor_limited or rotor_dynamics")
+        return (u1, u2, u3, u4), om_plant, saturated
 
-        # 8. plant (true state)
-        y1, y2, y3, y4, y5, y6, y7, y8, y9, y10, y11, y12 = p
-        pc, ps = math.cos(y7), math.sin(y7)
-        tc, ts = math.cos(y9), math.sin(y9)
-        qc, qs = math.cos(y11), math.sin(y11)
-        m = v.m_o + m_p
-        rho = sc.dist_amp * math.sin(sc.dist_omega * t)
-        d_phi, d_th = R.recoil(v, sc, t)
-        if env.wind:
-            F, tq = self.wind_force_torque(p)
-        else:
-            F, tq = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
-        pd = [0.0] * NPLANT
-        pd[0] = y2
-        pd[1] = (u1 / m) * (ts * pc * qc + ps * qs) + F[0] / m
-        pd[2] = y4
-        pd[3] = (u1 / m) * (ts * pc * qs - ps * qc) + F[1] / m
-        pd[4] = y6
-        pd[5] = (u1 / m) * tc * pc - v.g + F[2] / m
-        pd[6] = y8
-        pd[7] = v.a1 * y10 * y12 - v.a2 * om_plant * y10 + u2 / v.ix + rho - d_phi + tq[0] / v.ix
-        pd[8] = y10
-        pd[9] = v.a3 * y8 * y12 + v.a4 * om_plant * y8 + u3 / v.iy + rho - d_th + tq[1] / v.iy
-        pd[10] = y12
-        pd[11] = v.a5 * y8 * y10 + u4 / v.iz + rho + tq[2] / v.iz
+    def external_wrench(self, p):
+        """The wind's drag force and its torque about the centre of mass (wind.rs docs)."""
+        return self.wind_force_torque(p) if self.env.wind else None
 
-        # 9. DI accelerations: the oracle reads the plant's (true) accelerations
-        if self.dd is None:
-            acc = (pd[7], pd[9], pd[11])
-        else:
-            tf = sw.tau_f
-            acc = tuple((xr - c[self.dd + i]) / tf for i, xr in enumerate((x8, x10, x12)))
-            for i in range(3):
-                cdot[self.dd + i] = acc[i]
-        # 10. adaptive derivatives (pmabc_ref.py)
-        r_phi = R.adapt_channel(sw, gn.roll, bphi, self.sign_phi, zr_phi, yp_phi, True,
-                                acc[0] - phi_r[2], x8 - phi_r[1], self.bm_phi)
-        r_th = R.adapt_channel(sw, gn.pitch, bth, self.sign_theta, zr_th, yp_th, True,
-                               acc[1] - th_r[2], x10 - th_r[1], self.bm_theta)
-        r_psi = R.adapt_channel(sw, gn.yaw, bpsi, self.sign_psi, zr_psi, yp_psi, False,
-                                acc[2] - psi_r[2], x12 - psi_r[1], self.bm_psi)
-        cdot[0:3] = r_phi
-        cdot[3:6] = r_th
-        cdot[6:8] = r_psi
-        cdot[RHO], cdot[CHI] = R.dist_rates(sw, gn.roll["g_rho"], gn.roll["g_chi"], zr_phi, q,
-                                            self.beta_phi[0], bphi[0])
-        cdot[RHO + 1], cdot[CHI + 1] = R.dist_rates(sw, gn.pitch["g_rho"], gn.pitch["g_chi"],
-                                                    zr_th, q, self.beta_theta[0], bth[0])
-        cdot[RHO + 2], _ = R.dist_rates(sw, gn.yaw["g_rho"], 0.0, zr_psi, q, self.beta_psi[0],
-                                        bpsi[0])
-        # altitude update (42) [C]; the oracle acceleration z̈ is the plant's
-        dzi = gn.kd_z1 * abs(pd[5] - zddd) + gn.ki_z1 * abs(x6 - zdd)
-        if sw.mass_sign == "oracle":
-            s_z = sgn(m_p / dz - bz)
-        else:
-            s_z = sgn(bz)
-        reg = v.g + a4dot
-        if sw.mass_di == "off":
-            rz = gn.gamma_z1 * (-z8 * reg)
-        elif sw.mass_di == "lyapunov":
-            rz = gn.gamma_z1 * (-z8 * reg + s_z * dzi)
-        elif sw.mass_di == "paper":
-            rz = -gn.gamma_z1 * z8 * (reg - s_z * dzi)
-        else:
-            raise ValueError(sw.mass_di)
-        if self.mf is not None:
-            tm = sw.tau_m
-            yf, wz = c[self.mf], c[self.mf + 1]
-            phi_f = (x6 - wz) / tm + v.g
-            eps_pred = (v.m_o + bz * dz) * phi_f - yf
-            rz -= gn.gamma_z1 * sw.kappa * phi_f * eps_pred
-            cdot[self.mf] = (cmd[0] * dz - yf) / tm
-            cdot[self.mf + 1] = (x6 - wz) / tm
-        cdot[BZ] = R.project_mass(sw, bz, rz)
-        if saturated and sw.freeze_on_saturation:
-            for i in range(BZ + 1):
-                cdot[i] = 0.0
-        if out is not None:
-            out.update(u1_applied=u1, u2_applied=u2, u3_applied=u3, u4_applied=u4)
-            lu = self.cmd_hold if self.cmd_hold is not None else cmd
-            out.update(u1=lu[0], u2=lu[1], u3=lu[2], u4=lu[3], omega_phi=om, d_phi=d_phi,
-                       d_theta=d_th, z_d=zd, phi_d=phi_r[0], theta_d=th_r[0], psi_d=psi_r[0],
-                       x_d=xr_[0] if sc.position else 0.0, y_d=yr_[0] if sc.position else 0.0,
-                       command=cmd)
-            if self.rot is not None:
-                out.update({f"omega{i + 1}": c[self.rot + i] for i in range(4)})
-        return pd + cdot
+    def report(self, out, law, applied, d_phi, d_th, c):
+        """The logged command is the held one under sample-and-hold; the rotor speeds."""
+        super().report(out, law, applied, d_phi, d_th, c)
+        if self.cmd_hold is not None:
+            out.update(u1=self.cmd_hold[0], u2=self.cmd_hold[1], u3=self.cmd_hold[2],
+                       u4=self.cmd_hold[3])
+        if self.rot is not None:
+            out.update({f"omega{i + 1}": c[self.rot + i] for i in range(4)})
 
     def initial_state(self):
         x = super().initial_state()
@@ -601,44 +472,28 @@ class EnvClosedLoop(R.ClosedLoop):
                 x[NPLANT + self.rot + i] = wh
         return x
 
-    def run(self, combine=None):
-        """RK4 as pmabc_ref.ClosedLoop.run, with the per-step environment: the wind held over
-        the step, the sensors' held measurement, the sample-and-hold command."""
-        combine = combine or self.rk4_combine
-        sc, env = self.sc, self.env
-        dt = sc.dt
-        n = int(round(sc.duration / dt))
-        x = self.initial_state()
-        rows = []
-        samples = []  # the measurements y_j (true plant states, no noise)
+    def before_step(self, k, t, x, m_p):
+        """The per-step environment of pmabc_ref.ClosedLoop.run: the wind sampled at t_k and
+        held over the step, the sensors' held measurement (y_j = the true plant state at the
+        sample steps, no noise; the one `latency` samples back) and the sample-and-hold
+        command (the law's command at each sample step)."""
+        env = self.env
+        if k == 0:
+            self.samples, self.meas, self.cmd_hold = [], None, None
+        if env.wind:
+            self.w_hold = self.wind_at(t)
         M = env.rate_steps
-        for k in range(n + 1):
-            t = k * dt
-            m_p = self.payload_at_step(k)
-            if env.wind:
-                self.w_hold = self.wind_at(t)
-            if M is None:
-                if env.latency > 0:
-                    samples.append(self.sample(x))
-                    self.meas = samples[max(0, len(samples) - 1 - env.latency)]
-            elif k % M == 0:
-                samples.append(self.sample(x))
-                self.meas = samples[max(0, len(samples) - 1 - env.latency)]
-                self.cmd_hold = None
-                o = {}
-                self.rhs(t, x, m_p, o)
-                self.cmd_hold = o["command"]
-            if k % sc.log_every == 0:
-                out = {}
-                self.rhs(t, x, m_p, out)
-                rows.append(self.log_row(t, x, m_p, out))
-            if k == n:
-                break
-            x = self.after_step(self.rk4_step(t, x, m_p, dt, combine))
-            if not all(math.isfinite(v) for v in x):
-                print(f"non-finite state at t = {t + dt}", file=sys.stderr)
-                break
-        return rows
+        if M is None:
+            if env.latency > 0:
+                self.samples.append(self.sample(x))
+                self.meas = self.samples[max(0, len(self.samples) - 1 - env.latency)]
+        elif k % M == 0:
+            self.samples.append(self.sample(x))
+            self.meas = self.samples[max(0, len(self.samples) - 1 - env.latency)]
+            self.cmd_hold = None
+            o = {}
+            self.rhs(t, x, m_p, o)
+            self.cmd_hold = o["command"]
 
     def sample(self, x):
         """y = x + b (no noise)."""
