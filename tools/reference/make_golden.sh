@@ -27,6 +27,8 @@ cases="$cases s1_single_gun s0_abc s4_dt25"
 cases="$cases s1_paper26 s1_ppy_plus_one s1_dist_off s1_sign_estimate s1_alt_paper_sign s1_no_reproject s1_box_smooth s2_paper"
 # disagreement 13 fixed in pmabc (a mass interval with the projection off)
 cases="$cases s1_abc_mass_bounds_10s"
+# golden6 pass (README "golden6 pass"): the fire-control hold and the force/torque injections
+cases="$cases s1_fire_hold s1_injection"
 # cases logged at every step (compared at every step, not on the 1 ms grid)
 step_cases="s4_start literal_start"
 [ -n "${ONLY_ENV:-}" ] && cases="" && step_cases=""
@@ -49,6 +51,9 @@ done
 # The PID and SE(3) baselines: tools/reference/pmabc_ref_baselines.py (README "Baselines pass")
 baseline_cases="pid_quintic se3_quintic pid_circle se3_circle pid_s6_start se3_s6_start"
 baseline_cases="$baseline_cases pid_steps pid_s1_recoil se3_s1_recoil pid_steps_up"
+# golden6 pass: the baselines with rotor limits and with noise-free sensors (latency, biases)
+baseline_cases="$baseline_cases pid_s1_rotor se3_s1_rotor pid_quintic_sensors se3_quintic_sensors"
+baseline_cases="$baseline_cases pid_s1_thrust_priority se3_quintic_rate"
 [ -n "${ONLY_ENV:-}" ] && baseline_cases=""
 for c in $baseline_cases; do
     echo "reference: $c"

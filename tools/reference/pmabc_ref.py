@@ -157,7 +157,8 @@ def thrust_priority(veh: Vehicle, u1: float, u2: float, u3: float, u4: float):
     infeasible, λ₄ = 0 and (U₂, U₃) are scaled by the largest feasible common λ ∈ [0, 1].
     Returns the applied (U₁, …, U₄) and whether anything was changed."""
     lo, hi = veh.omega_min ** 2, veh.omega_max ** 2
-    a = min(max(u1 / (4.0 * veh.k), lo), hi)
+    a0 = u1 / (4.0 * veh.k)
+    a = min(max(a0, lo), hi)
     u1a = 4.0 * veh.k * a
     p2, p3, c = u2 / (2.0 * veh.l * veh.k), u3 / (2.0 * veh.l * veh.k), u4 / (4.0 * veh.b)
     base = [a + p3, a - p2, a - p3, a + p2]  # Ω₁² … Ω₄² without U₄
@@ -168,7 +169,9 @@ def thrust_priority(veh: Vehicle, u1: float, u2: float, u3: float, u4: float):
         lam4 = 0.0
         lam = _lam_max([a] * 4, [p3, -p2, -p3, p2], lo, hi)
         lam = 0.0 if lam is None else lam
-    changed = u1a != u1 or lam4 != 1.0 or lam != 1.0
+    # "changed": U₁ clamped, or a factor below 1. Not `u1a != u1`: 4k·(U₁/(4k)) is U₁ only up
+    # to an ulp, which flagged unsaturated stages as saturated (README golden6 pass, G1)
+    changed = a != a0 or lam4 != 1.0 or lam != 1.0
     return u1a, lam * u2, lam * u3, lam4 * u4, changed
 
 
@@ -233,6 +236,15 @@ class Scenario:
     # payload events, spec §4.4: list of (t, mass)
     payload: list = field(default_factory=lambda: [(2.0, 1.0), (5.0, 0.0)])
     payload_initial: float = 0.0
+    # golden6 pass (docs/scenarios.md "[[disturbances.injection]]"): constant force [N,
+    # inertial] and torque [N·m, body] windows (t_start, t_end or None, force[3], torque[3]),
+    # acting at the RK stage times t with t_start ≤ t < t_end (t_end None: until the end)
+    injections: list = field(default_factory=list)
+    # docs/scenarios.md `[events] fire_hold` [s] (docs/errata.md N6): the estimates held from
+    # the shot's start t_r until fire_hold after its pulse ends, i.e. over every step whose
+    # start t_k lies in [t_r, t_r + T_r + fire_hold] (disturbance.rs doc: the windows
+    # `[t_r, t_r + T_r + hold]`, asked at the step times); None: no hold (the paper)
+    fire_hold: float | None = None
     # S2: position references on (spec §4.6 S2), psi_d = 0
     position: bool = False
     # spec §1.7 actuator: "ideal" | "rotor_limited" (each Ωᵢ² clamped to [Ω_min², Ω_max²])
@@ -714,6 +726,7 @@ class ClosedLoop:
             self.ld = self.nc  # d̂_φ, d̂_θ, d̂_ψ (spec §6.5)
             self.nc += 3
         self.events = sorted((event_step(t, sc.dt), m) for t, m in sc.payload)
+        self.hold = False  # the fire-control hold over the current step (before_step)
 
     def payload_at_step(self, k: int) -> float:
         m = self.sc.payload_initial
@@ -896,9 +909,15 @@ class ClosedLoop:
                 u1, u2, u3, u4, saturated = rotor_limited(self.veh, u1, u2, u3, u4)
         return (u1, u2, u3, u4), om, saturated
 
-    def external_wrench(self, p):
-        """An external force (world frame) and torque (body frame) on the plant, or None."""
-        return None
+    def external_wrench(self, t, p):
+        """An external force (world frame) and torque (body frame) on the plant, or None:
+        the sum of the injections active at the stage time t (t_start ≤ t < t_end)."""
+        act = [(f, tq) for t0, t1, f, tq in self.sc.injections
+               if t0 <= t and (t1 is None or t < t1)]
+        if not act:
+            return None
+        return ([sum(f[i] for f, _ in act) for i in range(3)],
+                [sum(tq[i] for _, tq in act) for i in range(3)])
 
     def plant_rhs(self, t, p, m_p, u, om):
         """spec §2.10 step 8, the plant (spec §1.2) on its true state `p` with the applied U
@@ -926,7 +945,7 @@ class ClosedLoop:
         pd[9] = v.a3 * x8 * x12 + v.a4 * om * x8 + u3 / v.iy + rho - d_th
         pd[10] = x12
         pd[11] = v.a5 * x8 * x10 + u4 / v.iz + rho
-        wrench = self.external_wrench(p)
+        wrench = self.external_wrench(t, p)
         if wrench is not None:
             (fx, fy, fz), (tx, ty, tz) = wrench
             pd[1] += fx / m
@@ -1034,6 +1053,13 @@ class ClosedLoop:
                 rz -= gn.gamma_z1 * sw.kappa * phi_f * eps_pred
         cdot[BZ] = project_mass(sw, bz, rz)
 
+        if self.hold:
+            # docs/errata.md N6, Probe::hold_adaptation doc: the spec §6.6 freeze set (every
+            # β̂, ϱ̂, χ̂, d̂ and the mass estimate) held over the step; filters keep running
+            for i in range(BZ + 1):
+                cdot[i] = 0.0
+            if self.ld is not None:
+                cdot[self.ld:self.ld + 3] = [0.0, 0.0, 0.0]
         if saturated and sw.freeze_on_saturation:
             # spec §6.6: adaptation frozen (every β̂, ϱ̂, χ̂ and the mass estimate) while any
             # rotor saturates, decided at each RK stage; the filters keep running
@@ -1127,8 +1153,11 @@ class ClosedLoop:
 
     def before_step(self, k, t, x, m_p):
         """What happens once per step k at t = k·dt before it is logged and integrated (here
-        nothing; pmabc_ref_env.py: the wind sample, the sensors' measurement, the held
-        command)."""
+        pmabc_ref_env.py adds the wind sample, the sensors' measurement and the held command):
+        the fire-control hold of the step, t_k ∈ [t_r, t_r + T_r + fire_hold]."""
+        sc = self.sc
+        self.hold = (sc.fire_hold is not None and sc.recoil_severity != 0.0
+                     and sc.recoil_t0 <= t <= sc.recoil_t0 + sc.recoil_width + sc.fire_hold)
 
     def log_row(self, t, x, m_p, out):
         p, c = x[:NPLANT], x[NPLANT:]
@@ -1230,6 +1259,15 @@ SWITCH_CASES.update({
                  ("corrected", dict(pos_to_angle="paper"))),
 })
 CASES.update(SWITCH_CASES)
+# golden6 pass (README "golden6 pass"): the fire-control hold and the injections, 1 s of S1
+# with the SHORT events. The injection edges lie between RK stage times (≥ 1e-5 s from every
+# k·dt and k·dt + dt/2), so that no stage time is within round-off of an edge.
+INJECTIONS = [(0.15003, 0.35007, (0.5, -0.3, 1.0), (0.01, -0.02, 0.005)),
+              (0.55002, None, (-0.2, 0.4, -0.5), (-0.005, 0.01, 0.002))]
+CASES.update({
+    "s1_fire_hold": (dict(SHORT, duration=1.0, fire_hold=0.05), "corrected"),
+    "s1_injection": (dict(SHORT, duration=1.0, injections=INJECTIONS), "corrected"),
+})
 
 # Extra comparison cases (not golden): N1's printed projection rule, which is ill-posed under
 # round-off (see README.md), and the full-length ABC and Faithful runs.

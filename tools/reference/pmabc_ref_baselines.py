@@ -165,8 +165,9 @@ class BaselineClosedLoop(E.EnvClosedLoop):
 
     def __init__(self, sc: R.Scenario, env: E.Env, law: str, veh=None):
         super().__init__(sc, R.preset("abc"), env, veh)
-        if env.actuator != "ideal" or env.wind or env.latency or env.rate_steps or env.bias:
-            raise ValueError("the baseline reference covers ideal actuators without sensors")
+        if env.actuator == "rotor_dynamics":
+            # the rotor states would need slots after the law's own (not covered)
+            raise ValueError("the baseline reference covers ideal and rotor_limited actuators")
         self.law = law
         v = self.veh
         if law == "pid":
@@ -419,16 +420,23 @@ class BaselineClosedLoop(E.EnvClosedLoop):
         return SimpleNamespace(cmd=cmd, om=self.law_omega_phi(cmd[0], cmd[3], c), log={})
 
     def adapt(self, law, xm, c, cdot, pd, m_p, saturated):
-        """No update laws beyond the law's own states (written by `control`)."""
+        """No update laws beyond the law's own states (written by `control`), except PID's
+        rate integrators, frozen while the actuators saturate (pid.rs step 5: the allocation
+        changed U at this RK stage, as PMABC's freeze_on_saturation)."""
+        if saturated and self.law == "pid":
+            ACTIVE["rate integrators frozen (saturated)"] += 1
+            cdot[RATE_INT:RATE_INT + 3] = [0.0, 0.0, 0.0]
 
     def initial_state(self):
         x = [0.0] * (NPLANT + self.nc)
         for i, name in enumerate(E.PLANT_NAMES):
             x[i] = float(self.env.initial.get(name, 0.0))
         if self.law == "pid":
-            # the derivative low-pass starts at the measured rates (ω̇_f(0) = 0)
+            # the derivative low-pass starts at the measured rates (ω̇_f(0) = 0; with a rate
+            # bias the measured rate is the true one plus the bias, sensors.rs docs)
+            y0 = self.sample(x)
             for i, j in enumerate((7, 9, 11)):
-                x[NPLANT + RATE_FILT + i] = x[j]
+                x[NPLANT + RATE_FILT + i] = y0[j]
         return x
 
     def after_step(self, x):
@@ -443,6 +451,8 @@ class BaselineClosedLoop(E.EnvClosedLoop):
         if self.attitude_mode():
             # the attitude references are the scenario's (pmabc's phi_ref, theta_ref columns)
             row.update(phi_ref=out["phi_d"], theta_ref=out["theta_d"])
+        if self.env.actuator == "rotor_limited":
+            row.update({f"u{i}_applied": out[f"u{i}_applied"] for i in range(1, 5)})
         for i in range(self.nc):
             row[f"c{i}"] = x[NPLANT + i]
         return row
@@ -497,6 +507,26 @@ CASES = {
     "se3_s6_start": (S6_START, "se3", S6_TRAJ),
 }
 
+# golden6 pass (README "golden6 pass"): the baselines with rotor limits (S1 with its recoil,
+# the clamp allocation) and with noise-free sensors (latency 2 samples and constant
+# biases on every group, the quintic move)
+SENSORS = dict(latency=2, bias=dict(position=0.01, velocity=-0.02, attitude=0.002, rate=-0.005))
+CASES.update({
+    "pid_s1_rotor": (dict(R.SHORT), "pid", dict(actuator="rotor_limited")),
+    # SE(3) at recoil severity 0.5: the rotors saturate 0.405–0.426 s and the flight recovers
+    # (at the full severity both implementations agree to 3e-14 until the vehicle tumbles,
+    # |θ| > 1.5 rad at 0.54 s, which ends pmabc's run)
+    "se3_s1_rotor": (dict(R.SHORT, recoil_severity=0.5), "se3", dict(actuator="rotor_limited")),
+    "pid_quintic_sensors": (S2_LIKE, "pid", dict(QUINTIC, **SENSORS)),
+    "se3_quintic_sensors": (S2_LIKE, "se3", dict(QUINTIC, **SENSORS)),
+    # the thrust-priority allocation (docs/scenarios.md "Actuators", N15) under PID at recoil
+    # severity 0.5 (the full recoil tumbles it on both sides, |θ| > 1.5 rad at 0.51 s), and
+    # sample-and-hold at 2 kHz (every 5 steps) with a latency of 1 sample under SE(3)
+    "pid_s1_thrust_priority": (dict(R.SHORT, recoil_severity=0.5), "pid", dict(
+        actuator="rotor_limited", allocation="thrust_priority")),
+    "se3_quintic_rate": (S2_LIKE, "se3", dict(QUINTIC, rate_steps=5, latency=1)),
+})
+
 GOLDEN_COLUMNS = [
     "t", "x", "vx", "y", "vy", "z", "vz", "phi", "dphi", "theta", "dtheta", "psi", "dpsi",
     "z_ref", "psi_ref", "x_ref", "y_ref", "u1", "u2", "u3", "u4", "omega_phi", "m_p",
@@ -508,7 +538,10 @@ ATTITUDE_COLUMNS = [c for c in GOLDEN_COLUMNS if c not in ("x_ref", "y_ref")] + 
 
 
 def golden_columns(cl):
-    return ATTITUDE_COLUMNS if cl.attitude_mode() else GOLDEN_COLUMNS
+    cols = list(ATTITUDE_COLUMNS if cl.attitude_mode() else GOLDEN_COLUMNS)
+    if cl.env.actuator == "rotor_limited":
+        cols += [f"u{i}_applied" for i in range(1, 5)]  # the allocation's applied U
+    return cols
 
 
 def make(case):

@@ -439,9 +439,16 @@ class EnvClosedLoop(R.ClosedLoop):
             raise ValueError("efficiency needs rotor_limited or rotor_dynamics")
         return (u1, u2, u3, u4), om_plant, saturated
 
-    def external_wrench(self, p):
-        """The wind's drag force and its torque about the centre of mass (wind.rs docs)."""
-        return self.wind_force_torque(p) if self.env.wind else None
+    def external_wrench(self, t, p):
+        """The wind's drag force and its torque about the centre of mass (wind.rs docs), and
+        the scenario's injections (pmabc_ref.py)."""
+        inj = super().external_wrench(t, p)
+        if not self.env.wind:
+            return inj
+        F, tq = self.wind_force_torque(p)
+        if inj is None:
+            return F, tq
+        return ([F[i] + inj[0][i] for i in range(3)], [tq[i] + inj[1][i] for i in range(3)])
 
     def report(self, out, law, applied, d_phi, d_th, c):
         """The logged command is the held one under sample-and-hold; the rotor speeds."""
@@ -477,6 +484,7 @@ class EnvClosedLoop(R.ClosedLoop):
         held over the step, the sensors' held measurement (y_j = the true plant state at the
         sample steps, no noise; the one `latency` samples back) and the sample-and-hold
         command (the law's command at each sample step)."""
+        super().before_step(k, t, x, m_p)
         env = self.env
         if k == 0:
             self.samples, self.meas, self.cmd_hold = [], None, None

@@ -790,3 +790,75 @@ fn se3_baseline_attitude_mode_with_recoil_matches_the_reference() {
 fn pid_baseline_at_its_thrust_ceiling_matches_the_reference() {
     check_tol("pid_steps_up", TOL_NEW);
 }
+
+// golden6 pass (tools/reference/README.md, "golden6 pass"): what the reference did not cover
+// before, written from docs/scenarios.md, docs/errata.md N6 and doc comments only, compared
+// before any Rust was read.
+// * `s1_fire_hold`: S1 (`corrected`, 1 s, payload at 0.2 / 0.5 s, recoil at 0.4 s) with
+//   `[events] fire_hold = 0.05`: the estimates (β̂, ϱ̂, χ̂, β̂_z2) held over every step whose
+//   start lies in [t_r, t_r + T_r + 0.05] = [0.4, 0.46] s. pmabc vs the reference 1.2e-12
+//   (β̂_θ2); the reference against itself (`roundoff.py s1_fire_hold`) 1.8e-11. TOL_NEW is 55×
+//   that, while no hold moves the case by 59 (χ̂_θ's scale), the window read half-open (the
+//   step at 0.46 s not held) by 0.80, the hold decided per RK stage instead of per step by
+//   0.57 and fire_hold = 0.0501 by 0.63 (`sensitivity_golden6.py`).
+// * `s1_injection`: the same S1 with two `[[disturbances.injection]]` windows (inertial force,
+//   body torque; one on [0.15003, 0.35007) s, one open-ended from 0.55002 s; edges between RK
+//   stage times): 2.5e-13 (β̂_ψ1), the reference against itself 1.8e-11; TOL_NEW 57×, while no
+//   injection or the injection evaluated at the step start instead of the stage times moves
+//   the case by 2.0 (β̂_φ2), the torque read in the inertial frame by 0.64.
+// * The baselines with rotor limits (`*_s1_rotor`: S1's attitude-only mode, the clamp
+//   allocation; PID with the full recoil, SE(3) at severity 0.5, where the rotors saturate for
+//   21 ms and it recovers; at the full severity it tumbles on both sides) and with noise-free
+//   sensors (`*_quintic_sensors`: the quintic move, latency 2 samples, constant biases on
+//   every group): pmabc vs the reference ≤ 5.7e-13 (Ω_Φ), the reference against itself
+//   ≤ 3.4e-13; TOL_NEW. PID's rate integrators frozen while saturated (pid.rs step 5) are
+//   exercised (7755 RK stages of `pid_s1_rotor`); not freezing them moves it by 5.0e-2, ideal
+//   actuators by 1.1, latency 1 instead of 2 or no biases by the amounts in the README.
+
+#[test]
+fn fire_hold_matches_the_reference() {
+    check_tol("s1_fire_hold", TOL_NEW);
+}
+
+#[test]
+fn force_torque_injections_match_the_reference() {
+    check_tol("s1_injection", TOL_NEW);
+}
+
+#[test]
+fn pid_baseline_with_rotor_limits_matches_the_reference() {
+    check_tol("pid_s1_rotor", TOL_NEW);
+}
+
+#[test]
+fn se3_baseline_with_rotor_limits_matches_the_reference() {
+    check_tol("se3_s1_rotor", TOL_NEW);
+}
+
+#[test]
+fn pid_baseline_with_sensor_latency_and_bias_matches_the_reference() {
+    check_tol("pid_quintic_sensors", TOL_NEW);
+}
+
+#[test]
+fn se3_baseline_with_sensor_latency_and_bias_matches_the_reference() {
+    check_tol("se3_quintic_sensors", TOL_NEW);
+}
+
+// `pid_s1_thrust_priority` (PID, S1's attitude-only mode, rotor limits with the thrust-priority
+// allocation, recoil severity 0.5; the full recoil tumbles it on both sides) and
+// `se3_quintic_rate` (SE(3), the quintic move, sample-and-hold at 2 kHz with a latency of 1
+// sample): pmabc vs the reference 7.7e-14 and 3.4e-13 (Ω_Φ); TOL_NEW. The first comparison of
+// `pid_s1_thrust_priority` differed by 2e-3 from the first steps: the reference flagged its
+// allocation as saturated when 4k·(U₁/(4k)) ≠ U₁ by an ulp, freezing PID's rate integrators
+// at unsaturated stages (README golden6 pass, G1; the reference was wrong, pmabc right).
+
+#[test]
+fn pid_baseline_with_thrust_priority_allocation_matches_the_reference() {
+    check_tol("pid_s1_thrust_priority", TOL_NEW);
+}
+
+#[test]
+fn se3_baseline_under_sample_and_hold_matches_the_reference() {
+    check_tol("se3_quintic_rate", TOL_NEW);
+}
