@@ -33,21 +33,20 @@ cases="$cases s1_fire_hold s1_injection"
 step_cases="s4_start literal_start"
 [ -n "${ONLY_ENV:-}" ] && cases="" && step_cases=""
 [ -n "${ONLY_BASELINES:-}" ] && cases="" && step_cases=""
-for c in $cases; do
-    echo "reference: $c"
-    "$py" "$here/pmabc_ref.py" --case "$c" --golden --out "$gold/$c.csv"
-done
-for c in $step_cases; do
-    echo "reference: $c"
-    "$py" "$here/pmabc_ref.py" --case "$c" --golden --out "$gold/$c.csv"
-done
+# generate SCRIPT CASE…: write each case's golden CSV with the reference script SCRIPT
+generate() {
+    local script="$1" c
+    shift
+    for c in "$@"; do
+        echo "reference: $c"
+        "$py" "$here/$script" --case "$c" --golden --out "$gold/$c.csv"
+    done
+}
+generate pmabc_ref.py $cases $step_cases
 # The environment cases (actuators, wind, trajectories, sensors): tools/reference/pmabc_ref_env.py
 env_cases="s2_rotor_dynamics s2_rotor_dynamics_measured s2_rotor_dynamics_practical s2_efficiency s2_wind traj_quintic traj_circle traj_figure_eight traj_min_jerk s1_latency s1_rate s1_rate_latency s1_rate_practical s2_wind_quadratic s2_rotor_dynamics_bouabdallah traj_steps s1_bias_practical s1_bias_latency_practical s2_rotor_dynamics_rate traj_figure_eight_2s s2_rotor_dynamics_latency"
 [ -n "${ONLY_BASELINES:-}" ] && env_cases=""
-for c in $env_cases; do
-    echo "reference: $c"
-    "$py" "$here/pmabc_ref_env.py" --case "$c" --golden --out "$gold/$c.csv"
-done
+generate pmabc_ref_env.py $env_cases
 # The PID and SE(3) baselines: tools/reference/pmabc_ref_baselines.py (README "Baselines pass")
 baseline_cases="pid_quintic se3_quintic pid_circle se3_circle pid_s6_start se3_s6_start"
 baseline_cases="$baseline_cases pid_steps pid_s1_recoil se3_s1_recoil pid_steps_up"
@@ -55,37 +54,25 @@ baseline_cases="$baseline_cases pid_steps pid_s1_recoil se3_s1_recoil pid_steps_
 baseline_cases="$baseline_cases pid_s1_rotor se3_s1_rotor pid_quintic_sensors se3_quintic_sensors"
 baseline_cases="$baseline_cases pid_s1_thrust_priority se3_quintic_rate"
 [ -n "${ONLY_ENV:-}" ] && baseline_cases=""
-for c in $baseline_cases; do
-    echo "reference: $c"
-    "$py" "$here/pmabc_ref_baselines.py" --case "$c" --golden --out "$gold/$c.csv"
-done
+generate pmabc_ref_baselines.py $baseline_cases
 if [ "${1:-}" = "--compare" ]; then
     bin="${CARGO_TARGET_DIR:-$root/target}/release/pmabc"
     [ -x "$bin" ] || { echo "build it first: cargo build --release -p pmabc-cli" >&2; exit 1; }
     tmp="$(mktemp -d)"
-    for c in $cases; do
-        "$bin" run "$gold/$c.toml" --log-every 10 --out "$tmp/$c" > /dev/null
-        "$py" "$here/pmabc_ref.py" --case "$c" --log-every 10 --out "$tmp/$c/ref.csv"
-        echo "== $c (1 ms grid)"
-        "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
-    done
-    for c in $step_cases; do
-        "$bin" run "$gold/$c.toml" --log-every 1 --out "$tmp/$c" > /dev/null
-        "$py" "$here/pmabc_ref.py" --case "$c" --log-every 1 --out "$tmp/$c/ref.csv"
-        echo "== $c (every step)"
-        "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
-    done
-    for c in $env_cases; do
-        "$bin" run "$gold/$c.toml" --log-every 10 --out "$tmp/$c" > /dev/null
-        "$py" "$here/pmabc_ref_env.py" --case "$c" --log-every 10 --out "$tmp/$c/ref.csv"
-        echo "== $c (1 ms grid)"
-        "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
-    done
-    for c in $baseline_cases; do
-        "$bin" run "$gold/$c.toml" --log-every 10 --out "$tmp/$c" > /dev/null
-        "$py" "$here/pmabc_ref_baselines.py" --case "$c" --log-every 10 --out "$tmp/$c/ref.csv"
-        echo "== $c (1 ms grid)"
-        "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
-    done
+    # compare SCRIPT LOG_EVERY LABEL CASE…: pmabc and the reference logged every LOG_EVERY steps
+    compare() {
+        local script="$1" every="$2" label="$3" c
+        shift 3
+        for c in "$@"; do
+            "$bin" run "$gold/$c.toml" --log-every "$every" --out "$tmp/$c" > /dev/null
+            "$py" "$here/$script" --case "$c" --log-every "$every" --out "$tmp/$c/ref.csv"
+            echo "== $c ($label)"
+            "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
+        done
+    }
+    compare pmabc_ref.py 10 "1 ms grid" $cases
+    compare pmabc_ref.py 1 "every step" $step_cases
+    compare pmabc_ref_env.py 10 "1 ms grid" $env_cases
+    compare pmabc_ref_baselines.py 10 "1 ms grid" $baseline_cases
     rm -rf "$tmp"
 fi

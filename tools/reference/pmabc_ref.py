@@ -1349,6 +1349,30 @@ def write_golden(out, sc, run, cols, about):
     write_csv(out, rows, cols, comment, scale)
 
 
+def case_main(argv, doc, names, make, columns, about, count=None):
+    """The command line of pmabc_ref_env.py and pmabc_ref_baselines.py: `--case NAME --out F
+    [--golden] [--log-every N]` (and `--count` when `count` is given: called with the case's
+    name after a plain run). `make(name)` builds the closed loop, `columns(cl)` the golden
+    columns, `about(name)` the golden file's comment lines."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--case", choices=names, required=True)
+    ap.add_argument("--log-every", type=int, help="log interval [steps] (default: the case's)")
+    ap.add_argument("--golden", action="store_true", help="golden file (#max line, columns)")
+    ap.add_argument("--out", required=True)
+    if count is not None:
+        ap.add_argument("--count", action="store_true", help="print how often each limit acted")
+    a = ap.parse_args(argv)
+    cl = make(a.case)
+    if a.log_every:
+        cl.sc.log_every = a.log_every
+    if not a.golden:
+        write_csv(a.out, cl.run())
+        if count is not None and a.count:
+            count(a.case)
+        return
+    write_golden(a.out, cl.sc, cl.run, columns(cl), about(a.case))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", choices=sorted(CASES) + sorted(EXTRA), help="a named case")

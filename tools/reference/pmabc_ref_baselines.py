@@ -44,7 +44,6 @@ Both: Ω_Φ from (U₁, U₄) by the controller's mixer (spec §1.5 gap 4), as P
 
 from __future__ import annotations
 
-import argparse
 import collections
 import math
 from dataclasses import dataclass
@@ -133,13 +132,7 @@ def clamp(v, lo, hi):
     return min(max(v, lo), hi)
 
 
-def rot_zyx(phi, th, psi):
-    """R = R_z(ψ)R_y(θ)R_x(φ), body to inertial (rows)."""
-    cf, sf, ct, st, cp, sp = (math.cos(phi), math.sin(phi), math.cos(th), math.sin(th),
-                              math.cos(psi), math.sin(psi))
-    return [[cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
-            [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
-            [-st, ct * sf, ct * cf]]
+rot_zyx = E.rot_zyx  # R = R_z(ψ)R_y(θ)R_x(φ), body to inertial (rows)
 
 
 def mat_tmul(a, b):
@@ -550,27 +543,12 @@ def make(case):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--case", choices=sorted(CASES), required=True)
-    ap.add_argument("--log-every", type=int, help="log interval [steps] (default: the case's)")
-    ap.add_argument("--golden", action="store_true", help="golden file (#max line, columns)")
-    ap.add_argument("--out", required=True)
-    ap.add_argument("--count", action="store_true", help="print how often each limit acted")
-    a = ap.parse_args(argv)
-    cl = make(a.case)
-    if a.log_every:
-        cl.sc.log_every = a.log_every
-    if not a.golden:
-        R.write_csv(a.out, cl.run())
-        if a.count:
-            print(f"{a.case}: RK stages where a limit acted: {dict(ACTIVE) or 'none'}")
-        return
-    R.write_golden(a.out, cl.sc, cl.run, golden_columns(cl), [
-        f"golden data of case {a.case} (controller {CASES[a.case][1]}), written by "
+    R.case_main(argv, __doc__, sorted(CASES), make, golden_columns, lambda c: [
+        f"golden data of case {c} (controller {CASES[c][1]}), written by "
         "tools/reference/pmabc_ref_baselines.py",
         "(an independent implementation written from the docs; regenerate with "
         "tools/reference/make_golden.sh)",
-    ])
+    ], count=lambda c: print(f"{c}: RK stages where a limit acted: {dict(ACTIVE) or 'none'}"))
 
 
 if __name__ == "__main__":

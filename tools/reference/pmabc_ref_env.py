@@ -38,7 +38,6 @@ E2 are in README.md ("Environment pass").
 
 from __future__ import annotations
 
-import argparse
 import math
 from dataclasses import dataclass, field
 
@@ -618,20 +617,8 @@ def golden_columns(cl):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--case", choices=sorted(CASES) + sorted(EXTRA), required=True)
-    ap.add_argument("--log-every", type=int, help="log interval [steps] (default: the case's)")
-    ap.add_argument("--golden", action="store_true", help="golden file (#max line, columns)")
-    ap.add_argument("--out", required=True)
-    a = ap.parse_args(argv)
-    cl = make(a.case)
-    if a.log_every:
-        cl.sc.log_every = a.log_every
-    if not a.golden:
-        R.write_csv(a.out, cl.run())
-        return
-    R.write_golden(a.out, cl.sc, cl.run, golden_columns(cl), [
-        f"golden data of case {a.case} (preset {(CASES | EXTRA)[a.case][1]}), written by "
+    R.case_main(argv, __doc__, sorted(CASES) + sorted(EXTRA), make, golden_columns, lambda c: [
+        f"golden data of case {c} (preset {(CASES | EXTRA)[c][1]}), written by "
         "tools/reference/pmabc_ref_env.py",
         "(an independent implementation written from the spec and docs; regenerate with "
         "tools/reference/make_golden.sh)",

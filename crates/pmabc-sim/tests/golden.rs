@@ -812,7 +812,7 @@ fn pid_baseline_at_its_thrust_ceiling_matches_the_reference() {
 //   sensors (`*_quintic_sensors`: the quintic move, latency 2 samples, constant biases on
 //   every group): pmabc vs the reference ≤ 5.7e-13 (Ω_Φ), the reference against itself
 //   ≤ 3.4e-13; TOL_NEW. PID's rate integrators frozen while saturated (pid.rs step 5) are
-//   exercised (7755 RK stages of `pid_s1_rotor`); not freezing them moves it by 5.0e-2, ideal
+//   exercised (7569 of the 24 000 RK stages of `pid_s1_rotor`); not freezing them moves it by 5.0e-2, ideal
 //   actuators by 1.1, latency 1 instead of 2 or no biases by the amounts in the README.
 
 #[test]
