@@ -44,10 +44,10 @@ Both: Ω_Φ from (U₁, U₄) by the controller's mixer (spec §1.5 gap 4), as P
 
 from __future__ import annotations
 
-import argparse
 import collections
 import math
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import pmabc_ref as R
 import pmabc_ref_env as E
@@ -132,13 +132,7 @@ def clamp(v, lo, hi):
     return min(max(v, lo), hi)
 
 
-def rot_zyx(phi, th, psi):
-    """R = R_z(ψ)R_y(θ)R_x(φ), body to inertial (rows)."""
-    cf, sf, ct, st, cp, sp = (math.cos(phi), math.sin(phi), math.cos(th), math.sin(th),
-                              math.cos(psi), math.sin(psi))
-    return [[cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
-            [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
-            [-st, ct * sf, ct * cf]]
+rot_zyx = E.rot_zyx  # R = R_z(ψ)R_y(θ)R_x(φ), body to inertial (rows)
 
 
 def mat_tmul(a, b):
@@ -164,8 +158,9 @@ class BaselineClosedLoop(E.EnvClosedLoop):
 
     def __init__(self, sc: R.Scenario, env: E.Env, law: str, veh=None):
         super().__init__(sc, R.preset("abc"), env, veh)
-        if env.actuator != "ideal" or env.wind or env.latency or env.rate_steps or env.bias:
-            raise ValueError("the baseline reference covers ideal actuators without sensors")
+        if env.actuator == "rotor_dynamics":
+            # the rotor states would need slots after the law's own (not covered)
+            raise ValueError("the baseline reference covers ideal and rotor_limited actuators")
         self.law = law
         v = self.veh
         if law == "pid":
@@ -408,48 +403,33 @@ class BaselineClosedLoop(E.EnvClosedLoop):
         return [-J[i] * g.k_r * e_r[i] - J[i] * g.k_omega * e_w[i] + gyro[i]
                 - J[i] * (hat_w[i] - dw_d[i]) for i in range(3)]
 
-    # -- the joint right-hand side ---------------------------------------------------------
-    def rhs(self, t: float, x, m_p: float, out: dict | None = None):
-        v, sc = self.veh, self.sc
-        p = x[:NPLANT]
-        c = x[NPLANT:]
-        cdot = [0.0] * self.nc
+    # -- the hooks of pmabc_ref.ClosedLoop.rhs (its one right-hand side): the baseline law
+    #    in place of PMABC; the measurement, actuator and plant are pmabc_ref_env.py's ------
+    def control(self, t, xm, c, cdot, out=None):
+        """PID or SE(3) on the measured state (the law's own state derivatives into `cdot`);
+        Ω_Φ from (U₁, U₄) by the controller's mixer (spec §1.5 gap 4), as PMABC."""
         law = self.pid if self.law == "pid" else self.se3
-        u1, u2, u3, u4 = law(t, p, c, cdot, out)
-        om = R.omega_phi_from_u1u4(v, u1, u4)
-        # the plant (pmabc_ref_env.py step 8 with ideal actuators and no wind)
-        y1, y2, y3, y4, y5, y6, y7, y8, y9, y10, y11, y12 = p
-        pc, ps = math.cos(y7), math.sin(y7)
-        tc, ts = math.cos(y9), math.sin(y9)
-        qc, qs = math.cos(y11), math.sin(y11)
-        m = v.m_o + m_p
-        rho = sc.dist_amp * math.sin(sc.dist_omega * t)
-        d_phi, d_th = R.recoil(v, sc, t)
-        pd = [0.0] * NPLANT
-        pd[0] = y2
-        pd[1] = (u1 / m) * (ts * pc * qc + ps * qs)
-        pd[2] = y4
-        pd[3] = (u1 / m) * (ts * pc * qs - ps * qc)
-        pd[4] = y6
-        pd[5] = (u1 / m) * tc * pc - v.g
-        pd[6] = y8
-        pd[7] = v.a1 * y10 * y12 - v.a2 * om * y10 + u2 / v.ix + rho - d_phi
-        pd[8] = y10
-        pd[9] = v.a3 * y8 * y12 + v.a4 * om * y8 + u3 / v.iy + rho - d_th
-        pd[10] = y12
-        pd[11] = v.a5 * y8 * y10 + u4 / v.iz + rho
-        if out is not None:
-            out.update(u1=u1, u2=u2, u3=u3, u4=u4, omega_phi=om)
-        return pd + cdot
+        cmd = tuple(law(t, xm, c, cdot, out))
+        return SimpleNamespace(cmd=cmd, om=self.law_omega_phi(cmd[0], cmd[3], c), log={})
+
+    def adapt(self, law, xm, c, cdot, pd, m_p, saturated):
+        """No update laws beyond the law's own states (written by `control`), except PID's
+        rate integrators, frozen while the actuators saturate (pid.rs step 5: the allocation
+        changed U at this RK stage, as PMABC's freeze_on_saturation)."""
+        if saturated and self.law == "pid":
+            ACTIVE["rate integrators frozen (saturated)"] += 1
+            cdot[RATE_INT:RATE_INT + 3] = [0.0, 0.0, 0.0]
 
     def initial_state(self):
         x = [0.0] * (NPLANT + self.nc)
         for i, name in enumerate(E.PLANT_NAMES):
             x[i] = float(self.env.initial.get(name, 0.0))
         if self.law == "pid":
-            # the derivative low-pass starts at the measured rates (ω̇_f(0) = 0)
+            # the derivative low-pass starts at the measured rates (ω̇_f(0) = 0; with a rate
+            # bias the measured rate is the true one plus the bias, sensors.rs docs)
+            y0 = self.sample(x)
             for i, j in enumerate((7, 9, 11)):
-                x[NPLANT + RATE_FILT + i] = x[j]
+                x[NPLANT + RATE_FILT + i] = y0[j]
         return x
 
     def after_step(self, x):
@@ -464,6 +444,8 @@ class BaselineClosedLoop(E.EnvClosedLoop):
         if self.attitude_mode():
             # the attitude references are the scenario's (pmabc's phi_ref, theta_ref columns)
             row.update(phi_ref=out["phi_d"], theta_ref=out["theta_d"])
+        if self.env.actuator == "rotor_limited":
+            row.update({f"u{i}_applied": out[f"u{i}_applied"] for i in range(1, 5)})
         for i in range(self.nc):
             row[f"c{i}"] = x[NPLANT + i]
         return row
@@ -518,6 +500,26 @@ CASES = {
     "se3_s6_start": (S6_START, "se3", S6_TRAJ),
 }
 
+# golden6 pass (README "golden6 pass"): the baselines with rotor limits (S1 with its recoil,
+# the clamp allocation) and with noise-free sensors (latency 2 samples and constant
+# biases on every group, the quintic move)
+SENSORS = dict(latency=2, bias=dict(position=0.01, velocity=-0.02, attitude=0.002, rate=-0.005))
+CASES.update({
+    "pid_s1_rotor": (dict(R.SHORT), "pid", dict(actuator="rotor_limited")),
+    # SE(3) at recoil severity 0.5: the rotors saturate 0.405–0.426 s and the flight recovers
+    # (at the full severity both implementations agree to 3e-14 until the vehicle tumbles,
+    # |θ| > 1.5 rad at 0.54 s, which ends pmabc's run)
+    "se3_s1_rotor": (dict(R.SHORT, recoil_severity=0.5), "se3", dict(actuator="rotor_limited")),
+    "pid_quintic_sensors": (S2_LIKE, "pid", dict(QUINTIC, **SENSORS)),
+    "se3_quintic_sensors": (S2_LIKE, "se3", dict(QUINTIC, **SENSORS)),
+    # the thrust-priority allocation (docs/scenarios.md "Actuators", N15) under PID at recoil
+    # severity 0.5 (the full recoil tumbles it on both sides, |θ| > 1.5 rad at 0.51 s), and
+    # sample-and-hold at 2 kHz (every 5 steps) with a latency of 1 sample under SE(3)
+    "pid_s1_thrust_priority": (dict(R.SHORT, recoil_severity=0.5), "pid", dict(
+        actuator="rotor_limited", allocation="thrust_priority")),
+    "se3_quintic_rate": (S2_LIKE, "se3", dict(QUINTIC, rate_steps=5, latency=1)),
+})
+
 GOLDEN_COLUMNS = [
     "t", "x", "vx", "y", "vy", "z", "vz", "phi", "dphi", "theta", "dtheta", "psi", "dpsi",
     "z_ref", "psi_ref", "x_ref", "y_ref", "u1", "u2", "u3", "u4", "omega_phi", "m_p",
@@ -529,7 +531,10 @@ ATTITUDE_COLUMNS = [c for c in GOLDEN_COLUMNS if c not in ("x_ref", "y_ref")] + 
 
 
 def golden_columns(cl):
-    return ATTITUDE_COLUMNS if cl.attitude_mode() else GOLDEN_COLUMNS
+    cols = list(ATTITUDE_COLUMNS if cl.attitude_mode() else GOLDEN_COLUMNS)
+    if cl.env.actuator == "rotor_limited":
+        cols += [f"u{i}_applied" for i in range(1, 5)]  # the allocation's applied U
+    return cols
 
 
 def make(case):
@@ -538,27 +543,12 @@ def make(case):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--case", choices=sorted(CASES), required=True)
-    ap.add_argument("--log-every", type=int, help="log interval [steps] (default: the case's)")
-    ap.add_argument("--golden", action="store_true", help="golden file (#max line, columns)")
-    ap.add_argument("--out", required=True)
-    ap.add_argument("--count", action="store_true", help="print how often each limit acted")
-    a = ap.parse_args(argv)
-    cl = make(a.case)
-    if a.log_every:
-        cl.sc.log_every = a.log_every
-    if not a.golden:
-        R.write_csv(a.out, cl.run())
-        if a.count:
-            print(f"{a.case}: RK stages where a limit acted: {dict(ACTIVE) or 'none'}")
-        return
-    R.write_golden(a.out, cl.sc, cl.run, golden_columns(cl), [
-        f"golden data of case {a.case} (controller {CASES[a.case][1]}), written by "
+    R.case_main(argv, __doc__, sorted(CASES), make, golden_columns, lambda c: [
+        f"golden data of case {c} (controller {CASES[c][1]}), written by "
         "tools/reference/pmabc_ref_baselines.py",
         "(an independent implementation written from the docs; regenerate with "
         "tools/reference/make_golden.sh)",
-    ])
+    ], count=lambda c: print(f"{c}: RK stages where a limit acted: {dict(ACTIVE) or 'none'}"))
 
 
 if __name__ == "__main__":
