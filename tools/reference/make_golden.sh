@@ -84,3 +84,23 @@ if [ "${1:-}" = "--compare" ]; then
     done
     rm -rf "$tmp"
 fi
+# Differential pass (README "Differential pass (sampled sweep runs)"): paper-sweep runs frozen
+# as golden cases, tools/reference/differential.py (DIFF_CASES; their .toml files are written
+# by `differential.py --golden NAME OUT.csv OUT.toml` too, and committed)
+diff_cases="diff_abc_payload diff_practical_payload diff_practical diff_corrected diff_corrected_payload"
+[ -n "${ONLY_ENV:-}${ONLY_BASELINES:-}" ] && diff_cases=""
+for c in $diff_cases; do
+    echo "reference: $c"
+    "$py" "$here/differential.py" --golden "$c" "$gold/$c.csv"
+done
+if [ "${1:-}" = "--compare" ]; then
+    bin="${CARGO_TARGET_DIR:-$root/target}/release/pmabc"
+    tmp="$(mktemp -d)"
+    for c in $diff_cases; do
+        "$bin" run "$gold/$c.toml" --log-every 50 --out "$tmp/$c" > /dev/null
+        "$py" "$here/differential.py" --case "$c" "$tmp/$c/ref.csv" 50
+        echo "== $c (1 ms grid)"
+        "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
+    done
+    rm -rf "$tmp"
+fi

@@ -790,3 +790,54 @@ fn se3_baseline_attitude_mode_with_recoil_matches_the_reference() {
 fn pid_baseline_at_its_thrust_ceiling_matches_the_reference() {
     check_tol("pid_steps_up", TOL_NEW);
 }
+
+// Differential pass (tools/reference/README.md, "Differential pass (sampled sweep runs)"):
+// runs of the paper sweep (examples/sweeps/paper.toml, seed 2025) frozen as golden cases, S1
+// with the run's sampled values (payload mass, recoil severity and firing time off the step
+// grid, the (45) amplitudes per axis and frequency, the controller model's ix, iy, iz, m_o,
+// the initial φ, θ, the preset) at the sweep's dt = 2e-5 s; the payload events (sampled at
+// 1.6–5.5 s) moved inside the horizon to off-grid times where the name says `payload`. The
+// reference is tools/reference/differential.py's SampledClosedLoop (pmabc_ref.py with the
+// controller model apart from the plant, per-axis amplitudes and the initial attitude).
+//
+// Tolerance, from the reference's own round-off drift on each case (`differential.py
+// --roundoff`, max over columns of |Δ|/max|column|): `diff_abc_payload` 2.7e-13,
+// `diff_practical_payload` 2.4e-11, `diff_practical` 1.9e-11: TOL_NEW = 1e-9 is ≥ 40× that.
+// `corrected` flies the oracle sign of the β₂ of equal inertias (0 in the plant), whose
+// estimates chatter about 0 once the DI term dominates, and a stage value of the chattering
+// estimate that lands within round-off of 0 flips a sign (README "Differential pass"): the
+// reference against itself drifts 2.1e-10 (`diff_corrected`, 1.5 s) and 3.8e-10
+// (`diff_corrected_payload`, cut at 1.28 s, before its first such tie at 1.3 s), so these take
+// TOL = 1e-8 (≥ 26×). pmabc against the reference (`make_golden.sh --compare`): see the
+// README table; every case ≤ 7.5e-12. What the cases detect (the reference against itself,
+// another reading of the docs): the oracle mass sign against the whole mass error
+// (m_p + Δm_o)/Δ_z instead of the payload m_p/Δ_z moves `diff_corrected_payload` by
+// DIFF_SENS_MASS; the projection radii and nominal priors of the plant's inertias instead
+// of the model's move `diff_practical` by DIFF_SENS_SETS; a payload event at step
+// round(t/dt) instead of ⌈t/dt⌉ (errata N12) moves `diff_abc_payload` by DIFF_SENS_EVENT; y_f(0) =
+// the true m·g instead of the model's m_o·g (N4) moves `diff_practical` by DIFF_SENS_YF.
+
+#[test]
+fn sampled_abc_run_with_off_grid_payload_events_matches_the_reference() {
+    check_tol("diff_abc_payload", TOL_NEW);
+}
+
+#[test]
+fn sampled_practical_run_with_off_grid_payload_events_matches_the_reference() {
+    check_tol("diff_practical_payload", TOL_NEW);
+}
+
+#[test]
+fn sampled_practical_run_matches_the_reference() {
+    check_tol("diff_practical", TOL_NEW);
+}
+
+#[test]
+fn sampled_corrected_run_matches_the_reference() {
+    check_tol("diff_corrected", TOL);
+}
+
+#[test]
+fn sampled_corrected_run_with_off_grid_payload_events_matches_the_reference() {
+    check_tol("diff_corrected_payload", TOL);
+}
