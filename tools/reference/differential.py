@@ -566,13 +566,18 @@ def golden_case(name):
 
 
 def write_golden_case(name, out_csv, out_toml=None):
-    """The golden CSV of a frozen case (and, with out_toml, its pmabc scenario)."""
+    """The golden CSV of a frozen case (and, with out_toml, its pmabc scenario; out_csv "-":
+    the scenario only)."""
     p, payload = golden_case(name)
     horizon, inside = DIFF_CASES[name][1:3]
     if out_toml:
         with open(out_toml, "w") as fh:
-            fh.write(pmabc_toml(p["run"], p, horizon, GOLDEN_EVERY, payload)
+            fh.write(f"# Golden case {name} (crates/pmabc-sim/tests/golden.rs), written by\n"
+                     f"# `differential.py --golden`; {name}.csv is the reference's output.\n"
+                     + pmabc_toml(p["run"], p, horizon, GOLDEN_EVERY, payload)
                      .replace(f'name = "diff_run{p["run"]}"', f'name = "golden_{name}"'))
+    if out_csv == "-":
+        return
     sc, sw, model, init = ref_case(p, horizon, GOLDEN_EVERY, payload)
     loop = SampledClosedLoop(sc, sw, model, init)
     R.write_golden(out_csv, sc, loop.run, R.golden_columns(sc, sw), [
