@@ -46,10 +46,15 @@ I_m (for the projection radii, boxes and nominal priors), h_g, m_b, m_g (for Q)"
 Usage (from the repository root; the release pmabc in $CARGO_TARGET_DIR or target/):
 
     tools/reference/.venv/bin/python tools/reference/differential.py \\
-        --runs-csv DIR/runs.csv --out OUT [--horizon 1.5] [--payload-inside N] [--jobs 2]
+        --runs-csv DIR/runs.csv --out OUT [--horizon 1.5] [--payload-inside ID,ID,…]
+        [--only ID,…] [--jobs 2]
 
 writes OUT/run_<i>/{scenario.toml, timeseries.csv (pmabc), ref.csv, ref_reassoc.csv} and
-OUT/summary.csv (one line per run), and prints the table.
+OUT/summary.csv (one line per run), and prints the table. The frozen golden cases
+(`DIFF_CASES`): `--golden NAME OUT.csv [OUT.toml]` (make_golden.sh; OUT.csv "-": the scenario
+only), `--case NAME OUT.csv LOG_EVERY` (the full log), `--roundoff [NAME…]` (the case against
+itself, RK4 re-associated), `--sensitivity [NAME…]` (the other readings, `READINGS`);
+`--selftest` (with a nominal model SampledClosedLoop flies ClosedLoop bit for bit).
 """
 
 from __future__ import annotations
@@ -350,7 +355,7 @@ def rows_to_cols(rows):
     return {c: np.array([r[c] for r in rows]) for c in rows[0]}
 
 
-def compare(a, b, cols=COLS, windows=None):
+def compare(a, b, cols=COLS):
     """max|Δ|/max|column of a| per column (compare.py's measure; a column identically 0 in a
     is compared against the absolute scale 1); returns {column: (rel, abs, t_at)}."""
     n = min(len(a["t"]), len(b["t"]))
