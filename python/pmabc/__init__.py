@@ -151,7 +151,11 @@ def simulate(
     Returns:
         A dict with one 1-D float64 array per CSV column (:data:`COLUMNS`: ``"t"``, ``"x"``,
         …, ``"flags"``), holding exactly the values ``timeseries.csv`` would, and
-        ``"summary"``, the content of ``summary.json`` as a dict (status, metrics, …).
+        ``"summary"``, the content of ``summary.json`` as a dict (status, metrics, …). A
+        flight that stopped was flown again at a quarter of its step, and
+        ``summary["status"]["step_check"]["verdict"]`` says whether the step size
+        (``"step_size"``) or the closed loop (``"converged"``) stopped it (``None`` for a
+        completed flight; docs/scenarios.md, "Was it the step?").
 
     Raises:
         ScenarioError: the scenario was rejected (the message names the key path).
