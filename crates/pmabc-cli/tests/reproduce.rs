@@ -299,6 +299,17 @@ fn runs_that_stop_early_hold_no_claim_and_the_report_says_where_they_stopped() {
             let t = run.outcome.status.time().unwrap();
             assert!(t < 5.0, "{}: stopped at {t}", p.name());
             stopped.push(p.name());
+            // Both stops are the step's. `literal` at 1e-4 s flies past its 0.0006 s stop at
+            // dt/4 (docs/errata.md, "Literal divergence time"). At 5e-3 s the gated preset is
+            // outside RK4's stability region, as the doc comment above says, and still at
+            // dt/4 = 1.25e-3 s, so the check cannot confirm the stop: it stops otherwise.
+            let check = run.step_check.as_ref().expect("a stopped run is checked");
+            let expected = if dt > 1e-3 {
+                pmabc_sim::step_check::StepVerdict::Inconclusive
+            } else {
+                pmabc_sim::step_check::StepVerdict::StepSize
+            };
+            assert_eq!(check.verdict, expected, "{}: {check:?}", p.name());
             for c in study
                 .claims
                 .iter()

@@ -881,22 +881,30 @@ pub fn markdown(study: &Study, claims: &[Claim], meta: &Meta, figures: &[Saved])
     s.push_str(&s4_section(study, gated));
 
     let _ = writeln!(s, "## Runs\n");
-    let _ = writeln!(s, "| Run | Status | Steps | Wall (s) |\n|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "| Run | Status | At dt/4 | Steps | Wall (s) |\n|---|---|---|---|---|"
+    );
     for (k, r) in &study.runs {
         let _ = writeln!(
             s,
-            "| {k} | {} | {} | {:.2} |",
+            "| {k} | {} | {} | {} | {:.2} |",
             cell(&r.outcome.status.to_string()),
+            r.step_check.as_ref().map_or("", |c| c.verdict.name()),
             r.steps,
             r.wall_s
         );
     }
     let _ = writeln!(
         s,
-        "| S0/lyapunov (attitude, altitude) | see M10 | | |\n\n\
+        "| S0/lyapunov (attitude, altitude) | see M10 | | | |\n\n\
          A run that stops early shows its exit status (`thrust_nonpositive`: the commanded U₁ ≤ 0, \
          Remark 1). Under rotor limits (S3) spec §5 (M12) and §7 expect ABC to lose control at \
-         every severity, and both controllers at full recoil severity (s_r = 1)."
+         every severity, and both controllers at full recoil severity (s_r = 1). Each stopped \
+         run was flown again at a quarter of its step to a little past its stop (\"At dt/4\"; \
+         docs/scenarios.md, \"Was it the step?\"): `converged` means it stopped the same way \
+         at the same time, so the stop is the closed loop's; `step_size` means it flew past, \
+         so the step stopped it, not the controller."
     );
     s
 }
@@ -972,6 +980,7 @@ mod tests {
             StudyRun {
                 scenario: "S4".into(),
                 preset: String::new(),
+                step_check: None,
                 outcome: Outcome {
                     status: pmabc_sim::runner::ExitStatus::Ok,
                     metrics,

@@ -49,6 +49,9 @@ pub struct StudyRun {
     pub preset: String,
     /// Status and metrics.
     pub outcome: Outcome,
+    /// For a run that stopped: the same flight at a quarter of the step, and whether the stop
+    /// was the step's ([`crate::step_check`]).
+    pub step_check: Option<crate::step_check::StepCheck>,
     /// The logged trace (S1 and S2 runs only).
     pub trace: Option<Trace>,
     /// Wall time [s].
@@ -269,6 +272,7 @@ pub fn run_study(
                             StudyRun {
                                 scenario,
                                 preset,
+                                step_check: crate::step_check::check_step(&cfg, &res.status),
                                 outcome: Outcome {
                                     status: res.status,
                                     metrics: m.into_result(),
