@@ -83,6 +83,19 @@ impl SensorConfig {
         self.groups.iter().any(Channel::is_active)
     }
 
+    /// True when the measurement depends on the integration step itself, not only on time:
+    /// without `rate_hz` every step is a sample, so white noise and the bias walk are drawn
+    /// per step (another realisation, and a noise bandwidth of 1/(2·dt), at another dt) and
+    /// `latency` counts steps. Constant biases and a fixed controller rate do not.
+    pub fn depends_on_step(&self) -> bool {
+        self.rate_hz.is_none()
+            && (self.latency > 0
+                || self
+                    .groups
+                    .iter()
+                    .any(|g| g.noise != 0.0 || g.bias_walk != 0.0))
+    }
+
     /// Steps per controller sample M = round(1/(rate_hz·dt)) (1 without `rate_hz`).
     pub fn steps_per_sample(&self, dt: f64) -> u64 {
         match self.rate_hz {

@@ -32,13 +32,19 @@ pub const DIVISOR: f64 = 4.0;
 /// so a run that survives twenty of the run's steps past it at dt/4 has left it behind.
 pub const MARGIN_STEPS: f64 = 20.0;
 
-/// See [`MARGIN_STEPS`]: 1 % of the time of the stop, for stops late in a run.
-pub const MARGIN_FRACTION: f64 = 0.01;
+/// See [`MARGIN_STEPS`]: 5 % of the time of the stop, for stops late in a run, where a
+/// divergence of the solution itself may take longer to show; it adds 5 % to the check's
+/// cost.
+pub const MARGIN_FRACTION: f64 = 0.05;
 
-/// Two stops count as the same time when they differ by at most `max(2·dt, 1 % of t)`: the
-/// run detects a stop on its own step grid (to within one dt), and a stop of the continuous
-/// solution moves with the step by RK4's error, far less than a step.
+/// Two stops count as the same time when they differ by at most
+/// `max(SAME_TIME_STEPS·dt, SAME_TIME_FRACTION·t)`: the run detects a stop on its own step grid
+/// (to within one dt), and a stop of the continuous solution moves with the step by RK4's
+/// error, far less than a step.
 pub const SAME_TIME_STEPS: f64 = 2.0;
+
+/// See [`SAME_TIME_STEPS`]: 1 % of the time of the stop.
+pub const SAME_TIME_FRACTION: f64 = 0.01;
 
 /// What flying at dt/[`DIVISOR`] showed about a stopped run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -51,9 +57,16 @@ pub enum StepVerdict {
     /// closed loop's solution, and the stop is that solution's.
     Converged,
     /// At dt/4 the flight stops otherwise (another kind, or another time): the solution is
-    /// sensitive to the step (chattering sign terms, noise drawn per step) or the step is
-    /// still too large; neither is shown.
+    /// sensitive to the step (chattering sign terms) or the step is still too large; neither
+    /// is shown.
     Inconclusive,
+    /// Not flown: the sensors draw their noise or count their latency per integration step
+    /// (no `sensors.rate_hz`; [`crate::sensors::SensorConfig::depends_on_step`]), so at dt/4
+    /// the flight would be another system (another noise realisation, four times the noise
+    /// bandwidth, a quarter of the delay), and its outcome says nothing about this one's
+    /// step. With `sensors.rate_hz` set, samples fall at the same times at every step and
+    /// the check flies.
+    NotComparable,
 }
 
 impl StepVerdict {
@@ -63,14 +76,16 @@ impl StepVerdict {
             StepVerdict::StepSize => "step_size",
             StepVerdict::Converged => "converged",
             StepVerdict::Inconclusive => "inconclusive",
+            StepVerdict::NotComparable => "not_comparable",
         }
     }
 
     /// Every verdict, in the order summaries list them.
-    pub const ALL: [StepVerdict; 3] = [
+    pub const ALL: [StepVerdict; 4] = [
         StepVerdict::StepSize,
         StepVerdict::Converged,
         StepVerdict::Inconclusive,
+        StepVerdict::NotComparable,
     ];
 }
 
@@ -81,10 +96,11 @@ pub struct StepCheck {
     pub dt_run: f64,
     /// The check's step, dt/[`DIVISOR`] [s].
     pub dt: f64,
-    /// The time the check flew to [s].
+    /// The time the check flew to [s] (0 when it was not flown).
     pub horizon: f64,
-    /// How the check's flight ended.
-    pub status: ExitStatus,
+    /// How the check's flight ended (`None` when it was not flown:
+    /// [`StepVerdict::NotComparable`]).
+    pub status: Option<ExitStatus>,
     /// What that shows.
     pub verdict: StepVerdict,
 }
@@ -96,14 +112,18 @@ impl StepCheck {
             "verdict": self.verdict.name(),
             "dt": self.dt,
             "horizon": self.horizon,
-            "status": self.status.kind(),
-            "message": self.status.to_string(),
+            "status": self.status.as_ref().map(ExitStatus::kind),
+            "message": self.status.as_ref().map_or_else(|| self.note(), ExitStatus::to_string),
         })
     }
 
     /// One sentence for a person: what the check did and what it shows.
     pub fn note(&self) -> String {
         let (dt, h) = (self.dt, self.horizon);
+        let status = self
+            .status
+            .as_ref()
+            .map_or_else(String::new, ExitStatus::to_string);
         match self.verdict {
             StepVerdict::StepSize => format!(
                 "at dt/{DIVISOR} = {dt:e} s the same flight passes t = {h:.4} s without stopping: \
@@ -112,14 +132,17 @@ impl StepCheck {
                 self.dt_run
             ),
             StepVerdict::Converged => format!(
-                "at dt/{DIVISOR} = {dt:e} s the same flight stops the same way ({}): the stop is \
-                 the closed loop's, not the step's",
-                self.status
+                "at dt/{DIVISOR} = {dt:e} s the same flight stops the same way ({status}): the stop is \
+                 the closed loop's, not the step's"
             ),
             StepVerdict::Inconclusive => format!(
-                "at dt/{DIVISOR} = {dt:e} s the same flight ends otherwise ({}): the outcome \
-                 depends on the step; compare at a smaller dt",
-                self.status
+                "at dt/{DIVISOR} = {dt:e} s the same flight ends otherwise ({status}): the outcome \
+                 depends on the step; compare at a smaller dt"
+            ),
+            StepVerdict::NotComparable => format!(
+                "not checked at dt/{DIVISOR}: the sensors draw noise or count latency per \
+                 integration step (no sensors.rate_hz), so a flight at another step is another \
+                 system; set sensors.rate_hz to make the check possible"
             ),
         }
     }
@@ -141,13 +164,24 @@ pub fn check_step(cfg: &SimConfig, status: &ExitStatus) -> Option<StepCheck> {
     if !matches!(cfg.integrator, IntegratorConfig::Rk4) {
         return None;
     }
+    if let Some(s) = &cfg.sensors {
+        if s.depends_on_step() {
+            return Some(StepCheck {
+                dt_run: cfg.dt,
+                dt: cfg.dt / DIVISOR,
+                horizon: 0.0,
+                status: None,
+                verdict: StepVerdict::NotComparable,
+            });
+        }
+    }
     let margin = (MARGIN_STEPS * cfg.dt).max(MARGIN_FRACTION * t_stop);
     let horizon = (t_stop + margin).min(cfg.duration);
     let mut c = cfg.clone();
     c.dt = cfg.dt / DIVISOR;
     c.duration = horizon;
     let r = run(&c, &mut []).ok()?;
-    let same_time = (SAME_TIME_STEPS * cfg.dt).max(MARGIN_FRACTION * t_stop);
+    let same_time = (SAME_TIME_STEPS * cfg.dt).max(SAME_TIME_FRACTION * t_stop);
     let verdict = match r.status.time() {
         None => StepVerdict::StepSize,
         Some(t) if r.status.kind() == status.kind() && (t - t_stop).abs() <= same_time => {
@@ -159,7 +193,7 @@ pub fn check_step(cfg: &SimConfig, status: &ExitStatus) -> Option<StepCheck> {
         dt_run: cfg.dt,
         dt: c.dt,
         horizon,
-        status: r.status,
+        status: Some(r.status),
         verdict,
     })
 }

@@ -58,7 +58,7 @@ fn a_stop_the_step_caused_is_classified_step_size() {
     assert_eq!(c.verdict, StepVerdict::StepSize, "{c:?}");
     assert_eq!(c.dt, 1e-4 / DIVISOR);
     assert!(
-        c.status.is_ok() && c.horizon > status.time().unwrap(),
+        c.status.as_ref().is_some_and(ExitStatus::is_ok) && c.horizon > status.time().unwrap(),
         "{c:?}"
     );
     assert!(c.note().contains("step size"), "{}", c.note());
@@ -80,7 +80,7 @@ fn a_stop_of_the_solution_is_classified_converged() {
 
     let check = check_step(&c, &status).unwrap();
     assert_eq!(check.verdict, StepVerdict::Converged, "{check:?}");
-    let t_check = check.status.time().unwrap();
+    let t_check = check.status.as_ref().and_then(ExitStatus::time).unwrap();
     assert!((t_check - t).abs() <= 2.0 * c.dt, "{t_check} vs {t}");
     assert!(check.note().contains("closed loop's"), "{}", check.note());
 }
@@ -97,4 +97,54 @@ fn completed_and_adaptive_runs_are_not_checked() {
     };
     let stop = ExitStatus::IntegratorFailure { t: 0.001 };
     assert!(check_step(&d, &stop).is_none());
+}
+
+#[test]
+fn a_flight_whose_sensors_count_steps_is_not_compared_at_another_step() {
+    use pmabc_sim::sensors::{Channel, SensorConfig};
+    let noisy_rates = Channel {
+        noise: 5e-3,
+        ..Channel::default()
+    };
+    let mut groups = [Channel::default(); 4];
+    groups[3] = noisy_rates;
+    // Without a controller rate every step is a sample: at dt/4 the noise would be another
+    // realisation with four times the bandwidth, so nothing is flown.
+    let mut c = s1_rolled(1e-4, 0.05);
+    c.sensors = Some(SensorConfig {
+        groups,
+        rate_hz: None,
+        latency: 0,
+    });
+    let stop = ExitStatus::OverSpin {
+        var: "dphi",
+        value: 1e6,
+        limit: 100.0,
+        t: 0.001,
+    };
+    let check = check_step(&c, &stop).unwrap();
+    assert_eq!(check.verdict, StepVerdict::NotComparable);
+    assert!(check.status.is_none() && check.horizon == 0.0, "{check:?}");
+    // So does a latency counted in steps, without any noise.
+    let mut lag = c.clone();
+    lag.sensors = Some(SensorConfig {
+        groups: [Channel::default(); 4],
+        rate_hz: None,
+        latency: 2,
+    });
+    assert_eq!(
+        check_step(&lag, &stop).unwrap().verdict,
+        StepVerdict::NotComparable
+    );
+    // At a fixed controller rate the samples fall at the same times at every step (one
+    // sample per 4 steps at dt/4 instead of one per step), and the check flies.
+    let mut held = c.clone();
+    held.sensors = Some(SensorConfig {
+        groups,
+        rate_hz: Some(1e4),
+        latency: 0,
+    });
+    let flown = check_step(&held, &stop).unwrap();
+    assert_ne!(flown.verdict, StepVerdict::NotComparable, "{flown:?}");
+    assert!(flown.status.is_some() && flown.horizon > 0.0, "{flown:?}");
 }

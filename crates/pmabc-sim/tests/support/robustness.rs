@@ -190,8 +190,14 @@ fn check_run(mut cfg: SimConfig) -> ExitStatus {
         "{:?}",
         summary.step_check
     );
-    if summary.step_check.is_none() {
-        unreached.push("summary.status.step_check".to_string());
+    match &summary.step_check {
+        None => unreached.push("summary.status.step_check".to_string()),
+        // Not flown (sensors defined per step): the check has no exit status.
+        Some(c) if c.status.is_none() => {
+            assert_eq!(c.verdict, pmabc_sim::step_check::StepVerdict::NotComparable);
+            unreached.push("summary.status.step_check.status".to_string());
+        }
+        Some(_) => {}
     }
     no_null(&summary.to_json(), "summary", &unreached);
     result.status
