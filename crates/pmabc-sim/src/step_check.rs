@@ -79,14 +79,6 @@ impl StepVerdict {
             StepVerdict::NotComparable => "not_comparable",
         }
     }
-
-    /// Every verdict, in the order summaries list them.
-    pub const ALL: [StepVerdict; 4] = [
-        StepVerdict::StepSize,
-        StepVerdict::Converged,
-        StepVerdict::Inconclusive,
-        StepVerdict::NotComparable,
-    ];
 }
 
 /// The check of one stopped run.
