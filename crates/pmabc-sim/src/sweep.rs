@@ -30,8 +30,9 @@
 //! A run that stops is flown again at a quarter of its step, to a little past the stop
 //! ([`crate::step_check`]); the `step_check` column says what that showed (`step_size`: the
 //! stop was the step's, not the controller's; `converged`: the stop is the closed loop's;
-//! `inconclusive`; empty for a completed run), and summary.json counts the verdicts. A stop
-//! the step caused would otherwise count against the controller's success rate.
+//! `inconclusive`; `not_comparable` when the sensors are defined per step; empty for a
+//! completed run), and summary.json counts the verdicts. A stop the step caused would
+//! otherwise count against the controller's success rate.
 //!
 //! A new (not `--resume`d) sweep removes the directory's `runs.csv`, `summary.json` and
 //! `runs.parquet` before its first run, so no file of an earlier sweep outlives it.
