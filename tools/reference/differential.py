@@ -71,6 +71,7 @@ from multiprocessing import Pool
 
 import numpy as np
 
+import compare as compare_py
 import pmabc_ref as R
 from roundoff import reassociated
 
@@ -345,9 +346,8 @@ COLS = PLANT_COLS + U_COLS + EST_COLS + ["m_p"]
 
 
 def load_csv(path):
-    with open(path) as fh:
-        head = fh.readline().strip().split(",")
-    data = np.atleast_2d(np.genfromtxt(path, delimiter=",", skip_header=1))
+    """A CSV (header line, then numbers) as {column: array}, read by compare.py's `load`."""
+    head, data = compare_py.load(path)
     return {c: data[:, i] for i, c in enumerate(head)}
 
 

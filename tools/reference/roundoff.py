@@ -20,6 +20,25 @@ def reassociated(a, b1, b2, b3, b4, dt):
     return a + (dt / 6.0) * b1 + (dt / 3.0) * b2 + (dt / 3.0) * b3 + (dt / 6.0) * b4
 
 
+def column_drift(ra, rb, cols):
+    """|Δ| / max|column of ra| per column over the rows both runs have (ra, rb: lists of row
+    dicts): {column: array over rows}. The measure of every round-off and sensitivity script
+    here (compare.py's, per column's scale)."""
+    n = min(len(ra), len(rb))
+    out = {}
+    for c in cols:
+        va = np.array([r[c] for r in ra[:n]])
+        vb = np.array([r[c] for r in rb[:n]])
+        out[c] = np.abs(va - vb) / max(np.max(np.abs(va)), 1e-300)
+    return out
+
+
+def worst_drift(ra, rb, cols):
+    """The largest [`column_drift`] over rows and columns, with its column: (value, column);
+    (0.0, "") for no column."""
+    return max([(0.0, "")] + [(float(np.max(v)), c) for c, v in column_drift(ra, rb, cols).items()])
+
+
 def main(case, log_every=10):
     kw, pre = (R.CASES | R.EXTRA)[case]
     kw = dict(kw, log_every=int(log_every))
@@ -33,12 +52,7 @@ def main(case, log_every=10):
         "U, Omega_Phi": ["u1", "u2", "u3", "u4", "omega_phi"],
         "estimates": [c for c in a[0] if c.endswith("_hat")],
     }
-    rel = {}
-    for cols in groups.values():
-        for c in cols:
-            va = np.array([r[c] for r in a[:n]])
-            vb = np.array([r[c] for r in b[:n]])
-            rel[c] = np.abs(va - vb) / max(np.max(np.abs(va)), 1e-300)
+    rel = column_drift(a, b, [c for cols in groups.values() for c in cols])
     print(f"case {case}: re-associated RK4 vs as written, {n} rows")
     for g, cols in groups.items():
         m, c = max((np.max(rel[c]), c) for c in cols)

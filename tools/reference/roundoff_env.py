@@ -24,13 +24,7 @@ def main(case, edges="0,0.1,0.2,0.3,0.4,0.41,0.5,0.6,0.7,0.8,1.0"):
     rb = b.run(combine=roundoff.reassociated)
     n = min(len(ra), len(rb))
     t = np.array([r["t"] for r in ra[:n]])
-    rel = {}
-    for c in ra[0]:
-        if c == "t":
-            continue
-        va = np.array([r[c] for r in ra[:n]])
-        vb = np.array([r[c] for r in rb[:n]])
-        rel[c] = np.abs(va - vb) / max(np.max(np.abs(va)), 1e-300)
+    rel = roundoff.column_drift(ra, rb, [c for c in ra[0] if c != "t"])
     m, c = max((np.max(r), c) for c, r in rel.items())
     print(f"case {case}: re-associated RK4 vs as written, {n} rows: max rel {m:9.2e} ({c})")
     for lo, hi in zip(edges[:-1], edges[1:]):

@@ -13,6 +13,7 @@ import numpy as np
 
 import pmabc_ref as R
 import pmabc_ref_env as E
+import roundoff
 
 
 PLANT_U = ["x", "vx", "y", "vy", "z", "vz", "phi", "dphi", "theta", "dtheta", "psi", "dpsi",
@@ -21,14 +22,7 @@ PLANT_U = ["x", "vx", "y", "vy", "z", "vz", "phi", "dphi", "theta", "dtheta", "p
 
 def rel(a, b, cols=None):
     n = min(len(a), len(b))
-    worst = (0.0, "")
-    for c in cols or a[0]:
-        if c == "t":
-            continue
-        va = np.array([r[c] for r in a[:n]])
-        vb = np.array([r[c] for r in b[:n]])
-        s = max(np.max(np.abs(va)), 1e-300)
-        worst = max(worst, (float(np.max(np.abs(va - vb)) / s), c))
+    worst = roundoff.worst_drift(a, b, [c for c in cols or a[0] if c != "t"])
     return worst if n == len(a) else (math.inf, f"stopped at row {n}")
 
 

@@ -8,10 +8,9 @@ tolerance (1e-9 of each column's scale).
 """
 import sys
 
-import numpy as np
-
 import pmabc_ref as R
 import pmabc_ref_baselines as B
+import roundoff
 
 
 def pm(case, **kw):
@@ -166,14 +165,8 @@ def main(names):
         a = pm(case) if case in R.CASES else bl(case)
         ra = a.run()
         rb = mk().run()
-        n = min(len(ra), len(rb))
         cols = [c for c in golden_cols(case, a) if c != "t" and c in rb[0]]
-        worst = (0.0, "")
-        for c in cols:
-            va = np.array([r[c] for r in ra[:n]])
-            vb = np.array([r[c] for r in rb[:n]])
-            sc = max(np.max(np.abs(va)), 1e-300)
-            worst = max(worst, (float(np.max(np.abs(va - vb)) / sc), c))
+        worst = roundoff.worst_drift(ra, rb, cols)
         print(f"{name:28s} {case:14s} max rel {worst[0]:9.2e} ({worst[1]})")
 
 

@@ -86,8 +86,6 @@ impl StepVerdict {
 pub struct StepCheck {
     /// The run's step [s].
     pub dt_run: f64,
-    /// The check's step, dt/[`DIVISOR`] [s].
-    pub dt: f64,
     /// The time the check flew to [s] (0 when it was not flown).
     pub horizon: f64,
     /// How the check's flight ended (`None` when it was not flown:
@@ -98,11 +96,16 @@ pub struct StepCheck {
 }
 
 impl StepCheck {
+    /// The check's step, dt/[`DIVISOR`] [s].
+    pub fn dt(&self) -> f64 {
+        self.dt_run / DIVISOR
+    }
+
     /// The check as JSON (`summary.json`'s `status.step_check`).
     pub fn to_json(&self) -> serde_json::Value {
         json!({
             "verdict": self.verdict.name(),
-            "dt": self.dt,
+            "dt": self.dt(),
             "horizon": self.horizon,
             "status": self.status.as_ref().map(ExitStatus::kind),
             "message": self.status.as_ref().map_or_else(|| self.note(), ExitStatus::to_string),
@@ -111,7 +114,7 @@ impl StepCheck {
 
     /// One sentence for a person: what the check did and what it shows.
     pub fn note(&self) -> String {
-        let (dt, h) = (self.dt, self.horizon);
+        let (dt, h) = (self.dt(), self.horizon);
         let status = self
             .status
             .as_ref()
@@ -160,7 +163,6 @@ pub fn check_step(cfg: &SimConfig, status: &ExitStatus) -> Option<StepCheck> {
         if s.depends_on_step() {
             return Some(StepCheck {
                 dt_run: cfg.dt,
-                dt: cfg.dt / DIVISOR,
                 horizon: 0.0,
                 status: None,
                 verdict: StepVerdict::NotComparable,
@@ -183,7 +185,6 @@ pub fn check_step(cfg: &SimConfig, status: &ExitStatus) -> Option<StepCheck> {
     };
     Some(StepCheck {
         dt_run: cfg.dt,
-        dt: c.dt,
         horizon,
         status: Some(r.status),
         verdict,

@@ -56,7 +56,7 @@ fn a_stop_the_step_caused_is_classified_step_size() {
 
     let c = check_step(&coarse, &status).expect("a stopped RK4 run is checked");
     assert_eq!(c.verdict, StepVerdict::StepSize, "{c:?}");
-    assert_eq!(c.dt, 1e-4 / DIVISOR);
+    assert_eq!(c.dt(), 1e-4 / DIVISOR);
     assert!(
         c.status.as_ref().is_some_and(ExitStatus::is_ok) && c.horizon > status.time().unwrap(),
         "{c:?}"
