@@ -61,7 +61,7 @@ def test_ray_sweep_on_a_local_two_cpu_ray_equals_the_local_sweep(tmp_path: Path)
     assert ray_lines == _sorted_lines(tmp_path / "local" / "runs.csv")  # byte for byte, sorted by id
     assert len(ray_lines) == 21
     s_local, s_ray = local["summary"], dist["summary"]
-    for k in ("status", "success_rate", "percentiles", "runs"):
+    for k in ("status", "step_check", "refined", "success_rate", "percentiles", "runs"):
         assert s_ray[k] == s_local[k]
     assert s_ray["executed"] == 20
 
@@ -72,3 +72,29 @@ def test_sweep_errors_are_reported() -> None:
         pmabc.sweep(bad)
     with pytest.raises(pmabc.ScenarioError, match="runs = 0"):
         pmabc.sweep(dict(SWEEP, runs=0))
+
+
+def test_refine_flies_step_size_stops_again_at_a_quarter_step(tmp_path: Path) -> None:
+    # S1 0.09 rad off in roll outruns RK4 at its 1e-4 s and stops within a millisecond, while
+    # the same flight at 2.5e-5 s completes (crates/pmabc-sim/tests/step_check.rs): with
+    # refine = 1 those runs are flown again at dt/4 and complete; the others keep dt.
+    rolled = {
+        "base": "S1",
+        "runs": 6,
+        "seed": 3,
+        "refine": 1,
+        "fixed": [
+            {"key": "duration", "value": 0.05},
+            {"key": "events.payload[0].t", "value": 0.02},
+            {"key": "events.payload[1].t", "value": 0.04},
+            {"key": "disturbances.recoil[0].t0", "value": 0.03},
+        ],
+        "param": [{"key": "initial.phi", "dist": {"kind": "choice", "values": [-0.09, 0.0]}}],
+    }
+    res = pmabc.sweep(rolled, out=tmp_path)
+    assert list(res["status"]) == ["ok"] * 6
+    rolled_runs = res["initial.phi"] == -0.09
+    assert 0 < rolled_runs.sum() < 6
+    assert np.array_equal(res["refinements"], np.where(rolled_runs, 1.0, 0.0))
+    assert np.array_equal(res["dt_flown"], np.where(rolled_runs, 2.5e-5, 1e-4))
+    assert res["summary"]["refined"] == {"1": int(rolled_runs.sum())}

@@ -10,7 +10,7 @@ use anyhow::anyhow;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use pmabc_sim::step_check::StepVerdict;
-use pmabc_sim::sweep::{run_sweep, SweepError, SweepOptions, SweepSpec};
+use pmabc_sim::sweep::{run_sweep, SweepError, SweepFile, SweepOptions, SweepSpec};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -31,6 +31,13 @@ pub struct SweepArgs {
     /// Keep the finished runs in DIR/runs.csv and run only the missing ones.
     #[arg(long)]
     resume: bool,
+    /// Integration step [s] of every run (overrides the file's `[[fixed]] key = "dt"`).
+    #[arg(long, value_name = "SECONDS")]
+    dt: Option<f64>,
+    /// Fly a run again at a quarter of its step when its stop was the step's (step check
+    /// `step_size`), up to N times (overrides the file's `refine`; 0..=4).
+    #[arg(long, value_name = "N")]
+    refine: Option<u32>,
 }
 
 /// Run `pmabc sweep`.
@@ -47,8 +54,22 @@ pub fn run(a: SweepArgs) -> Result<ExitCode, Failure> {
     }
     let text = std::fs::read_to_string(&a.sweep)
         .map_err(|e| Failure::Input(format!("{}: {e}", a.sweep.display())))?;
-    let spec = SweepSpec::from_toml(&text, &a.sweep.to_string_lossy())
-        .map_err(|e| Failure::Input(e.to_string()))?;
+    let origin = a.sweep.to_string_lossy();
+    let mut file =
+        SweepFile::from_toml(&text, &origin).map_err(|e| Failure::Input(e.to_string()))?;
+    if let Some(dt) = a.dt {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(Failure::Input(format!(
+                "--dt {dt} is not allowed (must be a finite step > 0 s)"
+            )));
+        }
+        file.set_fixed("dt", toml::Value::Float(dt));
+    }
+    if let Some(k) = a.refine {
+        file.refine = k;
+    }
+    // The overrides are part of the sweep (its fingerprint): a --resume must repeat them.
+    let spec = SweepSpec::load(file, &origin).map_err(|e| Failure::Input(e.to_string()))?;
     let total = a.runs.unwrap_or(spec.runs());
     let bar = ProgressBar::new(total);
     bar.set_style(
@@ -75,11 +96,27 @@ pub fn run(a: SweepArgs) -> Result<ExitCode, Failure> {
         100.0 * s.success_rate,
         s.status
     );
+    let refined: u64 = s.refined.values().sum();
+    if refined > 0 {
+        say!(
+            "{refined} runs stopped because of the step and were flown again at a finer step \
+             (runs.csv columns refinements, dt_flown): {:?} by number of refinements",
+            s.refined
+        );
+    }
     if let Some(&n) = s.step_check.get(StepVerdict::StepSize.name()) {
+        let how = if spec.file.refine > 0 {
+            format!(
+                "after {} refinement(s); raise --refine (at most 4) or lower --dt",
+                spec.file.refine
+            )
+        } else {
+            "fly the sweep with --refine 1 (or a smaller --dt)".to_string()
+        };
         say!(
             "note: {n} of the stopped runs fly past their stop at a quarter of the step \
              (runs.csv column step_check = step_size): the step size stopped them, not the \
-             controller; fly the sweep with a smaller dt before reading them as failures"
+             controller, {how} before reading them as failures"
         );
     }
     say!(

@@ -99,3 +99,43 @@ fn bad_sweep_exits_2() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("lo < hi"));
     assert!(!tmp.path().join("o").exists());
 }
+
+#[test]
+fn dt_and_refine_on_the_command_line_are_the_file_settings() {
+    // `--dt` replaces the file's fixed dt and `--refine` its refine: the rows are those of a
+    // file that says the same, and a --resume without the flags is another sweep.
+    let tmp = tempfile::tempdir().unwrap();
+    let base = "base = \"S1\"\nruns = 3\nseed = 5\n[[fixed]]\nkey = \"duration\"\nvalue = 0.05\n[[fixed]]\nkey = \"events.payload[0].t\"\nvalue = 0.02\n[[fixed]]\nkey = \"events.payload[1].t\"\nvalue = 0.04\n[[fixed]]\nkey = \"disturbances.recoil[0].t0\"\nvalue = 0.03\n[[fixed]]\nkey = \"dt\"\nvalue = 1e-4\n[[param]]\nkey = \"initial.phi\"\ndist = { kind = \"choice\", values = [-0.09, 0.0] }\n";
+    let plain = tmp.path().join("plain.toml");
+    std::fs::write(&plain, base).unwrap();
+    let edited = tmp.path().join("edited.toml");
+    std::fs::write(
+        &edited,
+        format!(
+            "refine = 1\n{}",
+            base.replace("value = 1e-4", "value = 5e-5")
+        ),
+    )
+    .unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    let p = plain.to_str().unwrap();
+    let out = pmabc(&["sweep", p, "--dt", "5e-5", "--refine", "1"], &a);
+    assert!(out.status.success(), "{out:?}");
+    assert!(pmabc(&["sweep", edited.to_str().unwrap()], &b)
+        .status
+        .success());
+    assert_eq!(rows(&a), rows(&b));
+    let again = pmabc(&["sweep", p, "--resume"], &a);
+    assert_eq!(again.status.code(), Some(2), "{again:?}");
+    for bad in [["--dt", "0"], ["--refine", "9"]] {
+        let mut args = vec!["sweep", p];
+        args.extend(bad);
+        let out = pmabc(&args, &tmp.path().join("c"));
+        assert_eq!(out.status.code(), Some(2), "{bad:?}: {out:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains(bad[0].trim_start_matches('-')),
+            "{bad:?}: {err}"
+        );
+    }
+}

@@ -483,7 +483,7 @@ fn sweep_rows(
     base_toml: &str,
     ids: Vec<u64>,
 ) -> PyResult<Vec<(u64, String)>> {
-    let file: SweepFile = toml::from_str(text).map_err(|e| sweep_err(format!("{origin}: {e}")))?;
+    let file = SweepFile::from_toml(text, origin).map_err(sweep_err)?;
     let base = Scenario::from_toml(base_toml).map_err(|e| sweep_err(format!("base: {e}")))?;
     let spec = SweepSpec::new(file, base, origin).map_err(sweep_err)?;
     Ok(py.detach(|| spec.run_rows(&ids)))

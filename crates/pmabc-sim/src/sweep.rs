@@ -34,6 +34,17 @@
 //! completed run), and summary.json counts the verdicts. A stop the step caused would
 //! otherwise count against the controller's success rate.
 //!
+//! With `refine = K` (or `pmabc sweep --refine K`) a run whose check says `step_size` is flown
+//! again from the start at a quarter of its step, with its metrics, up to K times (dt/4ᴷ); the
+//! row then holds that flight (`refinements` = how many times, `dt_flown` = its step). So a
+//! campaign can fly at a coarse `dt` and pay the fine step only for the runs that need it:
+//! ```toml
+//! refine = 2       # re-fly step_size stops at dt/4, then at dt/16
+//! [[fixed]]
+//! key = "dt"
+//! value = 1e-4
+//! ```
+//!
 //! A new (not `--resume`d) sweep removes the directory's `runs.csv`, `summary.json` and
 //! `runs.parquet` before its first run, so no file of an earlier sweep outlives it.
 
@@ -43,7 +54,7 @@ use crate::config::SimConfig;
 use crate::metrics::{Metrics, RunMetrics};
 use crate::runner::{run, ExitStatus, Observer};
 use crate::scenario::{self, Scenario};
-use crate::step_check::check_step;
+use crate::step_check::{check_step, StepCheck, StepVerdict};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -134,6 +145,39 @@ pub struct SweepFile {
     /// Randomised fields.
     #[serde(default)]
     pub param: Vec<ParamSpec>,
+    /// Step refinements [1] (default 0, at most [`MAX_REFINE`]): a run whose stop the step
+    /// caused (step check `step_size`) is flown again at a quarter of its step, up to this
+    /// many times. Left out of the file's serialised form at 0, so sweeps without it keep
+    /// their fingerprint.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub refine: u32,
+}
+
+fn is_zero(n: &u32) -> bool {
+    *n == 0
+}
+
+/// Most refinements a sweep may ask for: dt/4⁴ = dt/256, a 256-fold cost for the runs that
+/// need all four. Beyond it a stop that keeps moving with the step is no longer a step-size
+/// artefact worth chasing but a solution that depends on the step (chattering sign terms),
+/// which the `inconclusive` verdict reports.
+pub const MAX_REFINE: u32 = 4;
+
+impl SweepFile {
+    /// Parse a sweep file's text (`origin` names it in messages).
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self, SweepError> {
+        toml::from_str(text).map_err(|e| invalid(origin, e.to_string()))
+    }
+
+    /// Set the fixed override `key` to `value`, replacing an earlier override of the same key
+    /// (a command line's `--dt` over the file's `[[fixed]] key = "dt"`).
+    pub fn set_fixed(&mut self, key: &str, value: Value) {
+        self.fixed.retain(|f| f.key != key);
+        self.fixed.push(FixedSpec {
+            key: key.to_string(),
+            value,
+        });
+    }
 }
 
 /// One fixed override of the base scenario.
@@ -302,7 +346,12 @@ impl SweepSpec {
     /// Load a sweep from its text; `origin` is the file path (used for messages and to resolve
     /// a relative base scenario path) or `"<string>"`.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, SweepError> {
-        let file: SweepFile = toml::from_str(text).map_err(|e| invalid(origin, e.to_string()))?;
+        Self::load(SweepFile::from_toml(text, origin)?, origin)
+    }
+
+    /// Build from a parsed sweep file (e.g. one whose fields a command line overrode),
+    /// resolving its base scenario as [`SweepSpec::from_toml`] does.
+    pub fn load(file: SweepFile, origin: &str) -> Result<Self, SweepError> {
         let base = match scenario::builtin(&file.base) {
             Some(b) => b.scenario(),
             None => {
@@ -329,6 +378,15 @@ impl SweepSpec {
     pub fn new(file: SweepFile, base: Scenario, origin: &str) -> Result<Self, SweepError> {
         if file.runs == 0 {
             return Err(invalid(origin, "runs = 0 is not allowed (must be >= 1)"));
+        }
+        if file.refine > MAX_REFINE {
+            return Err(invalid(
+                origin,
+                format!(
+                    "refine = {} is not allowed (must be 0..={MAX_REFINE}: dt/4^{MAX_REFINE} at most)",
+                    file.refine
+                ),
+            ));
         }
         let mut sparse =
             Value::try_from(&base).map_err(|e| invalid(origin, format!("base scenario: {e}")))?;
@@ -543,7 +601,17 @@ impl SweepSpec {
     pub fn csv_header(&self) -> String {
         let mut h = vec!["run".to_string(), "seed".to_string()];
         h.extend(self.params.iter().map(|p| p.spec.key.clone()));
-        h.extend(["status", "t_end", "bounded", "step_check"].map(String::from));
+        h.extend(
+            [
+                "status",
+                "t_end",
+                "bounded",
+                "step_check",
+                "refinements",
+                "dt_flown",
+            ]
+            .map(String::from),
+        );
         h.extend(
             [
                 "max_abs_phi",
@@ -601,13 +669,14 @@ impl SweepSpec {
                 }
             }
             Ok(cfg) => {
-                let o = run_metrics(&cfg);
+                let fl = fly(&cfg, self.file.refine);
+                let o = &fl.outcome;
                 f.push(o.status.kind().to_string());
                 f.push(fmt(o.metrics.t_end));
-                f.push((bounded(&o) as u8).to_string());
-                // A stopped run flown again at dt/4: was the stop the step's (step_check.rs)?
-                let check = check_step(&cfg, &o.status);
-                f.push(check.map_or("", |c| c.verdict.name()).to_string());
+                f.push((bounded(o) as u8).to_string());
+                f.push(fl.check.map_or("", |c| c.verdict.name()).to_string());
+                f.push(fl.refinements.to_string());
+                f.push(fmt(fl.dt));
                 f.extend(metric_fields(&o.metrics, self.n_mass, self.n_recoil));
             }
         }
@@ -617,6 +686,51 @@ impl SweepSpec {
     /// Rows for a set of run ids (for distributed execution, e.g. as Ray tasks).
     pub fn run_rows(&self, ids: &[u64]) -> Vec<(u64, String)> {
         ids.iter().map(|&i| (i, self.run_row(i))).collect()
+    }
+}
+
+/// One run as a sweep flies it: the flight whose metrics its row holds.
+#[derive(Clone, Debug)]
+pub struct Flight {
+    /// Exit status and metrics of that flight.
+    pub outcome: Outcome,
+    /// Its step check (`None` when it completed, or flew with the adaptive integrator).
+    pub check: Option<StepCheck>,
+    /// How many times the run was flown again at a quarter of its step.
+    pub refinements: u32,
+    /// The step of that flight [s].
+    pub dt: f64,
+}
+
+/// Fly `cfg` with its metrics; while the flight stops and its step check says
+/// [`StepVerdict::StepSize`], fly it again from the start at the check's step (dt/4), at most
+/// `refine` times. Every other verdict ends it: `converged` (the stop is the closed loop's,
+/// a finer step would only find it again), `inconclusive` and `not_comparable` (a finer step
+/// is not shown to help, or is another system).
+///
+/// The check's own flight (to a little past the stop, without observers) is not reused as the
+/// refined flight: that one must carry the metrics from t = 0, and for the stops this is for
+/// (within milliseconds of the start) the check costs a few steps.
+pub fn fly(cfg: &SimConfig, refine: u32) -> Flight {
+    let mut c = cfg.clone();
+    let mut refinements = 0;
+    loop {
+        let outcome = run_metrics(&c);
+        let check = check_step(&c, &outcome.status);
+        let again = refinements < refine
+            && check
+                .as_ref()
+                .is_some_and(|k| k.verdict == StepVerdict::StepSize);
+        if !again {
+            return Flight {
+                outcome,
+                check,
+                refinements,
+                dt: c.dt,
+            };
+        }
+        c.dt = check.expect("checked above").dt();
+        refinements += 1;
     }
 }
 
@@ -738,6 +852,8 @@ pub struct SweepSummary {
     /// ([`crate::step_check`]): `step_size` runs stopped because of the step, not the
     /// controller; fly the sweep at a smaller `dt` before reading them as failures.
     pub step_check: std::collections::BTreeMap<String, u64>,
+    /// Runs flown again at a finer step (`refine`), by number of refinements (1 = dt/4, …).
+    pub refined: std::collections::BTreeMap<u32, u64>,
     /// Fraction of the sweep's runs 0..runs (each counted once) that completed and stayed
     /// bounded (spec §5 M1); an `invalid` sample counts as a failure.
     pub success_rate: f64,
@@ -776,6 +892,26 @@ pub fn fingerprint(spec: &SweepSpec) -> String {
 /// Name of the file beside `runs.csv` that holds the sweep's [`fingerprint`].
 pub const FINGERPRINT_FILE: &str = "sweep.fingerprint";
 
+/// Why a `runs.csv` with header `old` cannot be resumed by a sweep writing `new`: an earlier
+/// version of pmabc (its columns are a subset of this version's, some missing) or another
+/// sweep (other sampled keys or event counts).
+fn header_mismatch(old: &str, new: &str) -> String {
+    let old: Vec<&str> = old.split(',').collect();
+    let new: Vec<&str> = new.split(',').collect();
+    let missing: Vec<&str> = new.iter().filter(|c| !old.contains(c)).copied().collect();
+    let extra = old.iter().any(|c| !new.contains(c));
+    if !extra && !missing.is_empty() {
+        format!(
+            "it was written by an earlier version of pmabc: its header lacks the column(s) {} \
+             that this version writes, so its rows cannot be completed consistently (run the \
+             sweep again without --resume, into another --out or after deleting it)",
+            missing.join(", ")
+        )
+    } else {
+        "its header differs from this sweep's: it belongs to another sweep (use another --out, or delete it)".into()
+    }
+}
+
 fn read_done(
     path: &Path,
     header: &str,
@@ -804,7 +940,7 @@ fn read_done(
             if line.trim_end() != header {
                 return Err(SweepError::Invalid {
                     origin: path.display().to_string(),
-                    message: "its header differs from this sweep's: it belongs to another sweep (use another --out, or delete it)".into(),
+                    message: header_mismatch(line.trim_end(), header),
                 });
             }
             first = false;
@@ -953,9 +1089,10 @@ fn summarize(
     let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
     let col = |name: &str| header.iter().position(|h| *h == name);
     let (st, bd) = (col("status").unwrap_or(0), col("bounded").unwrap_or(0));
-    let sc = col("step_check");
+    let (sc, rf) = (col("step_check"), col("refinements"));
     let mut status = std::collections::BTreeMap::new();
     let mut step_check = std::collections::BTreeMap::new();
+    let mut refined = std::collections::BTreeMap::new();
     let mut ok = 0u64;
     let keys = [
         "rms_phi",
@@ -987,6 +1124,13 @@ fn summarize(
         if let Some(v) = sc.and_then(|c| f.get(c)).filter(|v| !v.is_empty()) {
             *step_check.entry(v.to_string()).or_insert(0) += 1;
         }
+        if let Some(k) = rf
+            .and_then(|c| f.get(c))
+            .and_then(|v| v.parse::<u32>().ok())
+            .filter(|&k| k > 0)
+        {
+            *refined.entry(k).or_insert(0) += 1;
+        }
         if f.get(st) == Some(&"ok") {
             for (k, key) in keys.iter().enumerate() {
                 if let Some(v) = col(key)
@@ -1015,6 +1159,7 @@ fn summarize(
         executed,
         status,
         step_check,
+        refined,
         success_rate: if rows > 0 {
             ok as f64 / rows as f64
         } else {

@@ -396,3 +396,126 @@ fn stopped_runs_carry_their_step_check_and_the_summary_counts_the_verdicts() {
     assert_eq!(s.step_check.get("step_size"), Some(&(stopped as u64)));
     assert_eq!(s.step_check.len(), 1, "{:?}", s.step_check);
 }
+
+/// The rolled-S1 sweep of the test above, with `extra` lines added to the file.
+fn rolled(extra: &str) -> SweepSpec {
+    let text = format!(
+        r#"
+        base = "S1"
+        runs = 6
+        seed = 3
+        {extra}
+        [[fixed]]
+        key = "duration"
+        value = 0.05
+        [[fixed]]
+        key = "events.payload[0].t"
+        value = 0.02
+        [[fixed]]
+        key = "events.payload[1].t"
+        value = 0.04
+        [[fixed]]
+        key = "disturbances.recoil[0].t0"
+        value = 0.03
+        [[param]]
+        key = "initial.phi"
+        dist = {{ kind = "choice", values = [-0.09, 0.0] }}
+    "#
+    );
+    SweepSpec::from_toml(&text, "<test>").unwrap()
+}
+
+#[test]
+fn refine_flies_step_size_stops_again_at_a_quarter_step_and_leaves_the_others_alone() {
+    // The rolled runs stop at 1e-4 s because of the step (the test above), and the same
+    // flight completes at 2.5e-5 s (tests/step_check.rs). With `refine = 1` they are flown
+    // again at 2.5e-5 s, so every run completes; the runs that completed at 1e-4 s are not
+    // touched, cell for cell.
+    let tmp = tempfile::tempdir().unwrap();
+    let (plain, refined) = (tmp.path().join("plain"), tmp.path().join("refined"));
+    run_sweep(&rolled(""), &plain, &SweepOptions::default(), &|_, _| {}).unwrap();
+    let s = run_sweep(
+        &rolled("refine = 1"),
+        &refined,
+        &SweepOptions::default(),
+        &|_, _| {},
+    )
+    .unwrap();
+    let (header, before) = sorted_rows(&plain);
+    let (header2, after) = sorted_rows(&refined);
+    assert_eq!(header, header2);
+    let h: Vec<&str> = header.split(',').collect();
+    let col = |name: &str| h.iter().position(|c| *c == name).unwrap();
+    let (phi, status, check) = (col("initial.phi"), col("status"), col("step_check"));
+    let (k, dt) = (col("refinements"), col("dt_flown"));
+    let mut n_refined = 0;
+    for (b, a) in before.iter().zip(&after) {
+        let (fb, fa): (Vec<&str>, Vec<&str>) = (b.split(',').collect(), a.split(',').collect());
+        assert_eq!(fa[status], "ok", "{a}");
+        assert_eq!(fa[check], "", "a completed flight has no check: {a}");
+        if fb[phi] == "-0.09" {
+            n_refined += 1;
+            assert_eq!((fb[status], fb[k], fb[dt]), ("over_spin", "0", "0.0001"));
+            assert_eq!((fa[k], fa[dt].parse::<f64>().unwrap()), ("1", 1e-4 / 4.0));
+        } else {
+            assert_eq!(a, b, "a run that completed at dt is not flown again");
+        }
+    }
+    assert!(n_refined > 0 && n_refined < after.len(), "{after:?}");
+    assert_eq!(s.success_rate, 1.0);
+    assert_eq!(s.refined.get(&1), Some(&(n_refined as u64)));
+    assert!(s.step_check.is_empty(), "{:?}", s.step_check);
+}
+
+#[test]
+fn refine_beyond_its_limit_is_refused_naming_the_field() {
+    let text = "base = \"S1\"\nruns = 2\nrefine = 5\n";
+    let e = SweepSpec::from_toml(text, "<test>")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("refine = 5") && e.contains("0..=4"), "{e}");
+}
+
+#[test]
+fn a_refine_of_zero_keeps_the_fingerprint_of_a_file_without_it() {
+    // Directories written before `refine` existed must stay resumable.
+    let a = pmabc_sim::sweep::fingerprint(&small());
+    let b = pmabc_sim::sweep::fingerprint(
+        &SweepSpec::from_toml(&format!("refine = 0\n{}", small_text()), "<test>").unwrap(),
+    );
+    let c = pmabc_sim::sweep::fingerprint(
+        &SweepSpec::from_toml(&format!("refine = 1\n{}", small_text()), "<test>").unwrap(),
+    );
+    assert_eq!(a, b);
+    assert_ne!(
+        a, c,
+        "refinement changes the rows, so it is part of the sweep"
+    );
+}
+
+#[test]
+fn resuming_a_directory_of_an_earlier_version_says_so_and_keeps_it() {
+    // A runs.csv whose header lacks columns this version writes (here the step-check ones)
+    // cannot be completed consistently; the message says which, and the file is untouched.
+    let spec = small();
+    let tmp = tempfile::tempdir().unwrap();
+    let old_header: Vec<String> = spec
+        .csv_header()
+        .split(',')
+        .filter(|c| !matches!(*c, "step_check" | "refinements" | "dt_flown"))
+        .map(String::from)
+        .collect();
+    let csv = tmp.path().join("runs.csv");
+    let text = format!("{}\n0,1,2\n", old_header.join(","));
+    std::fs::write(&csv, &text).unwrap();
+    let opts = SweepOptions {
+        resume: true,
+        ..Default::default()
+    };
+    let e = run_sweep(&spec, tmp.path(), &opts, &|_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("earlier version of pmabc"), "{e}");
+    assert!(e.contains("step_check, refinements, dt_flown"), "{e}");
+    assert_eq!(std::fs::read_to_string(&csv).unwrap(), text);
+}
