@@ -261,7 +261,7 @@ fn check_writable(dir: &std::path::Path) -> Result<(), Failure> {
 /// metrics of [`pmabc_sim::compare`] (units in the header).
 fn comparison_csv_text(t: &ComparisonTable) -> String {
     let mut s = String::from(
-        "scenario,controller,seed,status,success,pos_rms_m,pos_max_m,att_rms_rad,payload_max_m,thrust_rms_n,torque_rms_nm\n",
+        "scenario,controller,seed,status,step_check,success,pos_rms_m,pos_max_m,att_rms_rad,payload_max_m,thrust_rms_n,torque_rms_nm\n",
     );
     for r in &t.rows {
         let payload = r
@@ -271,11 +271,12 @@ fn comparison_csv_text(t: &ComparisonTable) -> String {
             .reduce(f64::max)
             .map_or(String::new(), |e| format!("{e:e}"));
         s.push_str(&format!(
-            "{},{},{},{},{},{:e},{:e},{:e},{},{:e},{:e}\n",
+            "{},{},{},{},{},{},{:e},{:e},{:e},{},{:e},{:e}\n",
             r.scenario,
             r.contender.label(),
             r.seed,
             r.status.kind(),
+            r.step_check.as_ref().map_or("", |c| c.verdict.name()),
             r.success,
             r.pos_rms,
             r.pos_max,

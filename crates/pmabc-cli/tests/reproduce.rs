@@ -218,6 +218,21 @@ fn quick_reproduction_writes_every_file_and_the_claims_of_the_study() {
         }
     }
 
+    // A stopped run carries its step check, a completed one none. S5's sensors draw their
+    // noise per integration step (no sensors.rate_hz), so no flight at another step is the
+    // same flight: every S5 stop is `not_comparable`, whatever it was.
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (status, check) = (col("status"), col("step_check"));
+    for r in &rows {
+        let f: Vec<&str> = r.split(',').collect();
+        match (f[0], f[status]) {
+            (_, "ok") => assert_eq!(f[check], "", "{r}"),
+            ("S5", _) => assert_eq!(f[check], "not_comparable", "{r}"),
+            _ => assert!(!f[check].is_empty(), "{r}"),
+        }
+    }
+
     readme_is_what_was_measured(&out, &md);
 
     // One source of truth: the same study in-process gives the same claims, value for value.

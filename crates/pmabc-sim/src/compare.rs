@@ -27,6 +27,7 @@ use crate::config::SimConfig;
 use crate::runner::{run, ExitStatus, Observer, StepView};
 use crate::scenario::schema::ControllerKind;
 use crate::scenario::{Overrides, Scenario, ScenarioErrors};
+use crate::step_check::{check_step, StepCheck};
 use pmabc_core::control::settings::SettingsError;
 use pmabc_core::control::Preset;
 use rayon::prelude::*;
@@ -106,6 +107,9 @@ pub struct ComparisonRow {
     pub contender: Contender,
     /// Why the run ended.
     pub status: ExitStatus,
+    /// For a stopped RK4 run: what flying it at a quarter of the step showed
+    /// ([`crate::step_check`]), so that a stop the step caused is not read as the controller's.
+    pub step_check: Option<StepCheck>,
     /// Position RMS [m].
     pub pos_rms: f64,
     /// Largest position error over the run [m].
@@ -151,6 +155,16 @@ pub struct Summary {
     pub torque_rms: f64,
     /// Exit statuses other than `ok`, with their counts.
     pub failures: Vec<(&'static str, usize)>,
+    /// The step-check verdicts of the stopped runs ([`crate::step_check`]), with their counts.
+    pub step_checks: Vec<(&'static str, usize)>,
+}
+
+/// Add one to `name`'s count, keeping first-appearance order.
+fn count(counts: &mut Vec<(&'static str, usize)>, name: &'static str) {
+    match counts.iter_mut().find(|(k, _)| *k == name) {
+        Some(f) => f.1 += 1,
+        None => counts.push((name, 1)),
+    }
 }
 
 /// Whether a scenario draws random numbers (Dryden turbulence or sensor noise), i.e. whether
@@ -332,10 +346,12 @@ fn measure(cfg: &SimConfig, who: Contender) -> Result<ComparisonRow, CompareErro
     };
     let n = acc.n.max(1) as f64;
     let success = result.status.is_ok() && acc.pos_max < SUCCESS_ERROR;
+    let step_check = check_step(cfg, &result.status);
     Ok(ComparisonRow {
         scenario: cfg.name.clone(),
         contender: who,
         status: result.status,
+        step_check,
         pos_rms: (acc.pos2 / n).sqrt(),
         pos_max: acc.pos_max,
         att_rms: (acc.att2 / n).sqrt(),
@@ -389,11 +405,15 @@ impl ComparisonTable {
                     .collect::<Vec<_>>()
                     .join("; ")
             };
+            let status = match &r.step_check {
+                Some(c) => format!("{} (at dt/4: {})", r.status.kind(), c.verdict.name()),
+                None => r.status.kind().to_owned(),
+            };
             s.push_str(&format!(
                 "| {} | {} | {} | {} | {:.4} | {:.4} | {:.4} | {} | {:.3} | {:.4} |\n",
                 r.scenario,
                 r.contender.label(),
-                r.status.kind(),
+                status,
                 if r.success { "yes" } else { "no" },
                 r.pos_rms,
                 r.pos_max,
@@ -424,11 +444,11 @@ impl ComparisonTable {
                     .collect();
                 let n = rs.len() as f64;
                 let mean = |f: fn(&ComparisonRow) -> f64| rs.iter().map(|r| f(r)).sum::<f64>() / n;
-                let mut failures: Vec<(&'static str, usize)> = Vec::new();
+                let (mut failures, mut step_checks) = (Vec::new(), Vec::new());
                 for r in rs.iter().filter(|r| !r.status.is_ok()) {
-                    match failures.iter_mut().find(|(k, _)| *k == r.status.kind()) {
-                        Some(f) => f.1 += 1,
-                        None => failures.push((r.status.kind(), 1)),
+                    count(&mut failures, r.status.kind());
+                    if let Some(c) = &r.step_check {
+                        count(&mut step_checks, c.verdict.name());
                     }
                 }
                 Summary {
@@ -444,6 +464,7 @@ impl ComparisonTable {
                     thrust_rms: mean(|r| r.thrust_rms),
                     torque_rms: mean(|r| r.torque_rms),
                     failures,
+                    step_checks,
                     scenario,
                     contender,
                 }
@@ -458,14 +479,18 @@ impl ComparisonTable {
              |---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
         );
         for c in self.summary() {
-            let fails = if c.failures.is_empty() {
-                "–".to_owned()
-            } else {
-                c.failures
-                    .iter()
+            let list = |v: &[(&str, usize)]| {
+                v.iter()
                     .map(|(k, n)| format!("{k} ×{n}"))
                     .collect::<Vec<_>>()
                     .join(", ")
+            };
+            let fails = if c.failures.is_empty() {
+                "–".to_owned()
+            } else if c.step_checks.is_empty() {
+                list(&c.failures)
+            } else {
+                format!("{} (at dt/4: {})", list(&c.failures), list(&c.step_checks))
             };
             s.push_str(&format!(
                 "| {} | {} | {} | {:.0} % | {:.4} | {:.4} | {:.4} | {} | {:.3} | {:.4} | {} |\n",
@@ -498,6 +523,7 @@ impl ComparisonTable {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::step_check::StepVerdict;
 
     fn row(seed: u64, who: Contender, pos_rms: f64, ok: bool, payload: &[f64]) -> ComparisonRow {
         ComparisonRow {
@@ -513,6 +539,12 @@ mod tests {
                     t: 1.0,
                 }
             },
+            step_check: (!ok).then(|| StepCheck {
+                dt_run: 1e-4,
+                horizon: 1.05,
+                status: None,
+                verdict: StepVerdict::Converged,
+            }),
             pos_rms,
             pos_max: 2.0 * pos_rms,
             att_rms: 0.1 * pos_rms,
@@ -561,7 +593,17 @@ mod tests {
         );
         let md = t.summary_markdown();
         assert!(md.contains("| S9 | pid | 3 | 67 % |"), "{md}");
-        assert!(md.contains("attitude_limit ×1"), "{md}");
+        // The failed run's step check is beside its status, in the summary and per run.
+        assert!(
+            md.contains("attitude_limit ×1 (at dt/4: converged ×1)"),
+            "{md}"
+        );
+        assert_eq!(pid.step_checks, vec![("converged", 1)]);
+        let runs = t.to_markdown();
+        assert!(
+            runs.contains("| attitude_limit (at dt/4: converged) | no |"),
+            "{runs}"
+        );
     }
 
     #[test]
