@@ -539,7 +539,7 @@ mod tests {
                     t: 1.0,
                 }
             },
-            step_check: (!ok).then(|| StepCheck {
+            step_check: (!ok).then_some(StepCheck {
                 dt_run: 1e-4,
                 horizon: 1.05,
                 status: None,
