@@ -352,27 +352,7 @@ fn stopped_runs_carry_their_step_check_and_the_summary_counts_the_verdicts() {
     // S1 0.09 rad off in roll outruns RK4 at 1e-4 s and stops within 1 ms, while its
     // finer-step solution completes (tests/step_check.rs shows it); S1 from its own start
     // completes at 1e-4 s. So the stopped runs are `step_size`, the others have no check.
-    let text = r#"
-        base = "S1"
-        runs = 6
-        seed = 3
-        [[fixed]]
-        key = "duration"
-        value = 0.05
-        [[fixed]]
-        key = "events.payload[0].t"
-        value = 0.02
-        [[fixed]]
-        key = "events.payload[1].t"
-        value = 0.04
-        [[fixed]]
-        key = "disturbances.recoil[0].t0"
-        value = 0.03
-        [[param]]
-        key = "initial.phi"
-        dist = { kind = "choice", values = [-0.09, 0.0] }
-    "#;
-    let spec = SweepSpec::from_toml(text, "<test>").unwrap();
+    let spec = rolled("");
     let tmp = tempfile::tempdir().unwrap();
     let s = run_sweep(&spec, tmp.path(), &SweepOptions::default(), &|_, _| {}).unwrap();
     let (header, rows) = sorted_rows(tmp.path());
@@ -397,7 +377,8 @@ fn stopped_runs_carry_their_step_check_and_the_summary_counts_the_verdicts() {
     assert_eq!(s.step_check.len(), 1, "{:?}", s.step_check);
 }
 
-/// The rolled-S1 sweep of the test above, with `extra` lines added to the file.
+/// S1 0.09 rad off in roll (`initial.phi` drawn from −0.09 and 0) for 50 ms with its events
+/// inside, with `extra` lines added to the sweep file.
 fn rolled(extra: &str) -> SweepSpec {
     let text = format!(
         r#"
