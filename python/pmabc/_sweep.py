@@ -98,6 +98,11 @@ def sweep(
     only on the sweep file and ``i``, not on ``jobs`` (see :func:`pmabc.ray.sweep` for the
     same sweep on a Ray cluster). The GIL is released while the runs execute.
 
+    A stopped run's ``step_check`` column says whether flying it at a quarter of the step
+    passes the stop (``step_size``: the step, not the controller, stopped it); with
+    ``"refine": K`` in the sweep such runs are flown again at dt/4, up to K times, and
+    ``refinements`` / ``dt_flown`` say how often and at which step.
+
     Args:
         sweep: a sweep file path, sweep TOML text, or a dict.
         out: directory for ``runs.csv`` and ``summary.json``; a new temporary directory when
