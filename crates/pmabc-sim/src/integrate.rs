@@ -1,5 +1,100 @@
 //! Integrators over stack arrays: fixed-step classical RK4 (the simulator's scheme, spec §4.7)
 //! and an adaptive Dormand–Prince 5(4) used to verify RK4's accuracy. No heap in the step loop.
+//!
+//! # Dormand–Prince 5(4): the algorithm of [`Dopri5::integrate`]
+//!
+//! This section is the specification a second implementation follows (the independent
+//! reference `tools/reference/pmabc_ref_dopri5.py` was written from it). Sources: Dormand &
+//! Prince, "A family of embedded Runge–Kutta formulae", J. Comp. Appl. Math. 6 (1980);
+//! Hairer, Nørsett & Wanner, *Solving Ordinary Differential Equations I* (2nd ed., 1993),
+//! "HNW" below: §II.4 for the step control, §II.5 Table 5.2 for the tableau.
+//!
+//! **Tableau** (HNW Table 5.2; 7 stages, FSAL: the 7th stage is the derivative at the new
+//! point). Nodes c = (0, 1/5, 3/10, 4/5, 8/9, 1, 1);
+//! a₂₁ = 1/5; a₃ = (3/40, 9/40); a₄ = (44/45, −56/15, 32/9);
+//! a₅ = (19372/6561, −25360/2187, 64448/6561, −212/729);
+//! a₆ = (9017/3168, −355/33, 46732/5247, 49/176, −5103/18656). The propagated solution is the
+//! 5th-order one (local extrapolation), b = (35/384, 0, 500/1113, 125/192, −2187/6784, 11/84,
+//! 0); the embedded 4th-order weights are b̂ = (5179/57600, 0, 7571/16695, 393/640,
+//! −92097/339200, 187/2100, 1/40), used only through e = b − b̂ = (71/57600, 0, −71/16695,
+//! 71/1920, −17253/339200, 22/525, −1/40).
+//!
+//! **One trial step** from (t, x) with step h, k₁ = f(t, x) known:
+//! kᵢ = f(t + cᵢh, x + h·Σⱼ<ᵢ aᵢⱼkⱼ) for i = 2…6; x₅ = x + h·Σ bᵢkᵢ; t_new = t + h (but t₁
+//! itself on the last step, below); k₇ = f(t_new, x₅) (the next step's k₁ if accepted);
+//! the local error estimate ε = h·Σ eᵢkᵢ (i = 1…7).
+//!
+//! **Error norm** (HNW (4.10), (4.11)): with scᵢ = atol + rtol·max(|xᵢ|, |x₅ᵢ|), one scalar
+//! atol and rtol for every component, err = √((1/N)·Σᵢ (εᵢ/scᵢ)²) over **all N components**
+//! of the state. In the runner N = `N_CL` = 48: components that are identically 0 with
+//! derivative 0 (controller slots a law does not use, rotor slots without rotor dynamics)
+//! contribute 0 to the sum but count in N, so they lower err by √(used/48) compared with a
+//! norm over the used components only. A non-finite err (a NaN or ∞ in some stage) is
+//! replaced by 1e10: a certain rejection with the smallest step factor, so that a step that
+//! left the domain of f is retried shorter and the failure rule below ends a hopeless case.
+//!
+//! **Acceptance**: the step is accepted iff err ≤ 1 (the tolerance is met, HNW §II.4).
+//!
+//! **Step factor** (HNW (4.13)): fac = clamp(0.9·err^(−1/5), 0.2, 5), and fac = 5 when
+//! err = 0 exactly. Why these constants: the exponent 1/5 = 1/(q + 1) with q = 4, the order
+//! of the embedded error estimate, because the estimated local error scales as h^(q+1); the
+//! safety factor 0.9 is one of HNW's listed choices (0.8, 0.9, …) and aims the next step at
+//! 90 % of the step that would meet the tolerance exactly, so that the next err lands near
+//! 0.9⁵ ≈ 0.59 rather than on the threshold 1; facmin = 0.2 bounds the cut of one rejection
+//! (a stage that met a kink or a NaN is not allowed to shrink h by 10⁴ at once); facmax = 5
+//! is the top of HNW's recommended range 1.5…5 (Hairer's DOPRI5 code uses 10), limiting how
+//! fast h grows over smooth stretches. No PI (Lund-stabilised) term, no extra growth limit
+//! after a rejection (HNW advise facmax = 1 there; here a step accepted right after a
+//! rejection may grow by up to 5×, which costs at most another rejection).
+//!
+//! **Step-size guess** `Dopri5::h` persists between calls and between steps: the next trial
+//! step is h = min(`self.h`, t₁ − t). After an accepted step `self.h` = h·fac, except after
+//! the **last** step of a call, which leaves `self.h` unchanged (a step shortened to hit t₁
+//! says nothing about the step the problem allows). After a rejected step (last or not)
+//! `self.h` = h·fac < 0.9·h and the step is retried from the same (t, x, k₁). So accepted
+//! steps never shrink the guess below 0.9·h, and the guess may exceed t₁ − t (it is then cut
+//! to the remainder). There is no HNW-style automatic first-step estimate: the first guess is
+//! the constructor's `h0` (the runner passes dt).
+//!
+//! **Last-step shortening**: a trial step is the last one iff `self.h` ≥ t₁ − t; then
+//! h = t₁ − t and, if accepted, t becomes exactly t₁ (not t + h), so a call always ends on
+//! t₁ bit for bit and never steps past it. No stretching: a guess just below the remainder
+//! leaves a tiny final step (it costs 7 evaluations and is accepted with err ≈ 0).
+//!
+//! **Failure rule**: after a rejection, if the new guess `self.h` < `h_min`, the call returns
+//! [`DopriError`] with the time reached and that guess; the partial progress of the call is
+//! not returned (`self.h` keeps the failed guess; the counters count every trial). Only
+//! rejections are tested: accepted steps shrink h by at most 0.9 and a shortened last step
+//! may legitimately be shorter than `h_min`.
+//!
+//! **Per call**: k₁ = f(t₀, x₀) is evaluated afresh at the start of every call (FSAL reuse
+//! happens only between steps of one call), so a call costs 1 + 6·(trial steps)
+//! evaluations. `accepted` and `rejected` count trial steps over the integrator's life.
+//!
+//! # How the runner drives it (crate::runner)
+//!
+//! With `integrator = { kind = "dopri5", rtol, atol }` the runner makes **one** `Dopri5` for
+//! the run, with `h0 = dt` and `h_min` = `runner::DOPRI_MIN_STEP`·dt = 1e-4·dt, and calls
+//! `integrate` once per step interval [t_k, t_{k+1}], t_k = k·dt from the integer k (so the
+//! guess carries over from interval to interval). Everything the RK4 mode holds over a step is
+//! held over the whole interval and all its substeps alike: the payload mass of step k (events
+//! act from step ⌈t_e/dt⌉, i.e. only at interval boundaries), the fire-control hold decided at
+//! t_k, the wind sample and the sensors' offsets, held measurement and latched command of step
+//! k. Time-dependent inputs (references, the (45) sinusoid, recoil pulses, force/torque
+//! injections) are evaluated at each stage time, as in RK4, so their edges may fall inside a
+//! substep, where the error estimate sees them (and rejects as needed). The control law is
+//! part of the ODE and is evaluated at every stage. After each interval the law's post-step
+//! hook (discrete re-projection, spec §2.4) is applied to the interval's end state and the
+//! state checks run at t_{k+1}; logs and metrics see the state at t_k and the closed loop
+//! evaluated there, i.e. only the dt grid, never the substeps. A `DopriError` stops the run
+//! with `ExitStatus::IntegratorFailure { t: t_k }` (the interval's start), the last row logged
+//! being t_k's.
+//!
+//! Consequence of the guess rule: the guess starts at dt and an accepted last step does not
+//! change it, so as long as every interval's single step of h = dt passes (err ≤ 1) the run is
+//! a fixed-step 5th-order Dormand–Prince at dt; substeps appear only after a rejection, and
+//! the guess they grow (up to 5× per accepted step, possibly beyond dt) is then kept for the
+//! next intervals, whose steps are cut to dt.
 
 /// A system ẋ = f(t, x) of N states.
 pub trait System<const N: usize> {
@@ -84,20 +179,37 @@ pub fn rk4_step<S: System<N>, const N: usize>(
 }
 
 /// Adaptive Dormand–Prince 5(4) (Dormand & Prince 1980; Hairer, Nørsett & Wanner, *Solving
-/// ODEs I*, Table 5.2) with the standard error norm and step-size control.
+/// ODEs I*, Table 5.2) with the error norm HNW (4.11) and the step control HNW (4.13):
+/// fac = clamp(0.9·err^(−1/5), 0.2, 5), accept iff err ≤ 1 (the module docs give every rule).
+///
+/// ```
+/// use pmabc_sim::integrate::{Dopri5, System};
+/// struct Decay;
+/// impl System<1> for Decay {
+///     fn rhs(&mut self, _t: f64, x: &[f64; 1]) -> [f64; 1] {
+///         [-x[0]]
+///     }
+/// }
+/// let mut d = Dopri5::new(1e-10, 1e-12, 0.1);
+/// let x = d.integrate(&mut Decay, 0.0, &[1.0], 1.0).unwrap();
+/// assert!((x[0] - (-1.0f64).exp()).abs() < 1e-9);
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Dopri5 {
     /// Relative tolerance.
     pub rtol: f64,
     /// Absolute tolerance.
     pub atol: f64,
-    /// Current step-size guess [s] (kept between calls).
+    /// Current step-size guess [s]: the next trial step is min(h, t₁ − t); kept between
+    /// steps and between calls, updated to h·fac after every rejected step and every accepted
+    /// step except a call's last (module docs).
     pub h: f64,
-    /// Smallest step before giving up [s].
+    /// Smallest step guess after a rejection before giving up [s] (default 1e-14 s from
+    /// [`Dopri5::new`]; the runner sets 1e-4·dt).
     pub h_min: f64,
-    /// Accepted steps so far.
+    /// Accepted trial steps so far.
     pub accepted: u64,
-    /// Rejected steps so far.
+    /// Rejected trial steps so far.
     pub rejected: u64,
 }
 
@@ -111,7 +223,9 @@ pub struct DopriError {
 }
 
 impl Dopri5 {
-    /// New integrator with tolerances and an initial step guess.
+    /// New integrator with tolerances rtol [1] and atol [state units] and an initial step
+    /// guess h0 [s] (> 0; not validated here: the scenario checks rtol ∈ (0, 1), atol > 0
+    /// and the runner passes h0 = dt > 0); `h_min` = 1e-14 s, counters at 0.
     pub fn new(rtol: f64, atol: f64, h0: f64) -> Self {
         Self {
             rtol,
@@ -123,7 +237,12 @@ impl Dopri5 {
         }
     }
 
-    /// Integrate from (t0, x0) to t1 exactly (the last step is shortened to land on t1).
+    /// Integrate from (t0, x0) to t1 exactly (the last step is shortened to land on t1),
+    /// t1 > t0 (for t1 ≤ t0 it returns x0 after one evaluation). Trial steps of
+    /// min(`self.h`, t1 − t); accept iff err ≤ 1; the guess becomes h·fac after every
+    /// rejection and every accepted step but the last; a rejection whose new guess is below
+    /// `h_min` returns [`DopriError`]. The module docs give the tableau, the norm and the
+    /// constants.
     pub fn integrate<S: System<N>, const N: usize>(
         &mut self,
         sys: &mut S,
@@ -211,7 +330,8 @@ impl Dopri5 {
             if !err.is_finite() {
                 err = 1e10;
             }
-            // Standard controller: safety 0.9, growth clamped to [0.2, 5].
+            // HNW (4.13): safety 0.9, exponent 1/(q+1) = 1/5 for the 4th-order estimate,
+            // the factor clamped to [0.2, 5] (module docs: why these constants).
             let fac = if err == 0.0 {
                 5.0
             } else {
