@@ -96,3 +96,24 @@ if [ "${1:-}" = "--compare" ]; then
     done
     rm -rf "$tmp"
 fi
+# Dormand–Prince pass (README "Dormand–Prince (golden8)"): `integrator = "dopri5"` cases,
+# tools/reference/pmabc_ref_dopri5.py (written from the integrate.rs module docs)
+dopri5_cases="dopri5_s1_abc dopri5_s1_abc_offgrid dopri5_s1_abc_dt1ms"
+[ -n "${ONLY_ENV:-}${ONLY_BASELINES:-}" ] && dopri5_cases=""
+for c in $dopri5_cases; do
+    echo "reference: $c"
+    "$py" "$here/pmabc_ref_dopri5.py" --case "$c" --golden --out "$gold/$c.csv"
+done
+if [ "${1:-}" = "--compare" ]; then
+    bin="${CARGO_TARGET_DIR:-$root/target}/release/pmabc"
+    tmp="$(mktemp -d)"
+    for c in $dopri5_cases; do
+        every=10
+        [ "$c" = dopri5_s1_abc_dt1ms ] && every=1
+        "$bin" run "$gold/$c.toml" --log-every "$every" --out "$tmp/$c" > /dev/null
+        "$py" "$here/pmabc_ref_dopri5.py" --case "$c" --log-every "$every" --out "$tmp/$c/ref.csv"
+        echo "== $c (every $every steps)"
+        "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
+    done
+    rm -rf "$tmp"
+fi

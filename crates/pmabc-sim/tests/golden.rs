@@ -914,3 +914,73 @@ fn sampled_corrected_run_matches_the_reference() {
 fn sampled_corrected_run_with_off_grid_payload_events_matches_the_reference() {
     check_tol("diff_corrected_payload", TOL);
 }
+
+// Dormand–Prince pass (golden8; tools/reference/README.md, "Dormand–Prince (golden8)"):
+// `integrator = { kind = "dopri5", … }` against tools/reference/pmabc_ref_dopri5.py, which
+// was written from the module docs of src/integrate.rs (the step control: accept iff the RMS
+// norm over all 48 closed-loop slots is ≤ 1, fac = clamp(0.9·err^(−1/5), 0.2, 5), the guess
+// kept between the per-dt calls and unchanged by a call's last step, the last step cut to
+// land on t_{k+1}). Cases, S1 `abc` 0.6 s with the pickup, recoil and drop inside:
+// `dopri5_s1_abc` (default rtol 1e-8, atol 1e-10; 6210 accepted / 7 rejected trial steps),
+// `dopri5_s1_abc_offgrid` (rtol 1e-9, atol 1e-11, the recoil at 0.400037 s inside an interval
+// and the payload events off the grid; 6462 / 22) and `dopri5_s1_abc_dt1ms` (dt = 1 ms, the
+// default tolerances; 1346 / 14).
+//
+// Tolerance. pmabc vs the reference (`make_golden.sh --compare`, the block's loop): ≤ 1e-12 of
+// each column's scale (see the README for each case). The reference against itself with every
+// weighted sum of the tableau re-associated (`pmabc_ref_dopri5.py --roundoff CASE`): ≤ 3.9e-13,
+// with the same sequence of accept/reject and last-step decisions; a step-size sequence that
+// differs in the last digits only moves the solution by the change of the local error, far
+// below the tolerance. The decisions are robust: every trial step's err is ≥ 1.2e3 times its
+// own round-off change away from 1 (`--roundoff`: smallest |err − 1|/|Δerr|), and every
+// computed guess is ≥ 1e-3·(t₁ − t) away from the remainder it is compared with (`--margins`;
+// a guess still exactly dt is compared on the same bits by both sides). TOL_DOPRI = 2e-11 is
+// ≥ 20× the largest of these measured differences, while one constant of the step control
+// read otherwise moves the cases (`--sensitivity`): safety 0.8 by 8.2e-9 … 2.3e-8, exponent
+// 1/4 by 4.1e-9 … 5.5e-9, the norm over the reference's 26 used slots instead of 48 by
+// 7.5e-9 … 2.2e-8, the guess updated by a call's last step by 7.0e-10 … 2.1e-8, facmax 10 by
+// 8.3e-9 (offgrid; 0 in the others: no step wants to grow 5× there), facmin 0.1 by 1.2e-10
+// (dt1ms; 0 in the others): all ≥ 5× TOL_DOPRI in at least one case.
+
+/// Agreement required of the Dormand–Prince cases (the block comment above).
+const TOL_DOPRI: f64 = 2e-11;
+
+#[test]
+fn dopri5_s1_abc_matches_the_reference() {
+    check_tol("dopri5_s1_abc", TOL_DOPRI);
+}
+
+#[test]
+fn dopri5_with_an_off_grid_recoil_and_payload_matches_the_reference() {
+    check_tol("dopri5_s1_abc_offgrid", TOL_DOPRI);
+}
+
+#[test]
+fn dopri5_at_dt_1ms_matches_the_reference() {
+    check_tol("dopri5_s1_abc_dt1ms", TOL_DOPRI);
+}
+
+/// The reference, from the documented rules, stops `corrected` S1 at t = 0: the oracle DI
+/// sign of the zero β₂ estimates is discontinuous at β̂₂ = 0 = β₂, the error estimate of the
+/// first step shrinks only like h (err ≈ 1e8 at h = dt), and after six rejections (factor 0.2
+/// each) the guess is below 1e-4·dt. pmabc must stop the same way, at the first interval.
+#[test]
+fn dopri5_stops_corrected_s1_at_its_first_interval_as_the_reference_does() {
+    let path = golden_dir().join("s1_corrected.toml");
+    let text = std::fs::read_to_string(&path).expect("s1_corrected.toml");
+    let text = text.replacen(
+        "integrator = \"rk4\"",
+        "integrator = { kind = \"dopri5\" }",
+        1,
+    );
+    let cfg = Scenario::from_toml(&text)
+        .expect("valid")
+        .resolve()
+        .expect("valid");
+    let r = run(&cfg, &mut []).expect("valid settings");
+    assert_eq!(
+        r.status,
+        pmabc_sim::runner::ExitStatus::IntegratorFailure { t: 0.0 }
+    );
+    assert_eq!(r.steps, 0);
+}
