@@ -65,7 +65,9 @@
 //! [`DopriError`] with the time reached and that guess; the partial progress of the call is
 //! not returned (`self.h` keeps the failed guess; the counters count every trial). Only
 //! rejections are tested: accepted steps shrink h by at most 0.9 and a shortened last step
-//! may legitimately be shorter than `h_min`.
+//! may legitimately be shorter than `h_min`. A call entered with a guess that is not > 0
+//! (0, negative or NaN, which could never advance t) returns [`DopriError`] at t₀ at once,
+//! before any evaluation.
 //!
 //! **Per call**: k₁ = f(t₀, x₀) is evaluated afresh at the start of every call (FSAL reuse
 //! happens only between steps of one call), so a call costs 1 + 6·(trial steps)
@@ -224,8 +226,9 @@ pub struct DopriError {
 
 impl Dopri5 {
     /// New integrator with tolerances rtol [1] and atol [state units] and an initial step
-    /// guess h0 [s] (> 0; not validated here: the scenario checks rtol ∈ (0, 1), atol > 0
-    /// and the runner passes h0 = dt > 0); `h_min` = 1e-14 s, counters at 0.
+    /// guess h0 [s] (> 0, or `integrate` fails at once; rtol and atol are not validated
+    /// here: the scenario checks rtol ∈ (0, 1), atol > 0, and the runner passes h0 = dt > 0);
+    /// `h_min` = 1e-14 s, counters at 0.
     pub fn new(rtol: f64, atol: f64, h0: f64) -> Self {
         Self {
             rtol,
@@ -238,7 +241,8 @@ impl Dopri5 {
     }
 
     /// Integrate from (t0, x0) to t1 exactly (the last step is shortened to land on t1),
-    /// t1 > t0 (for t1 ≤ t0 it returns x0 after one evaluation). Trial steps of
+    /// t1 > t0 (for t1 ≤ t0 it returns x0 after one evaluation; a guess `self.h` that is
+    /// not > 0 is a [`DopriError`] at t0). Trial steps of
     /// min(`self.h`, t1 − t); accept iff err ≤ 1; the guess becomes h·fac after every
     /// rejection and every accepted step but the last; a rejection whose new guess is below
     /// `h_min` returns [`DopriError`]. The module docs give the tableau, the norm and the
@@ -282,6 +286,12 @@ impl Dopri5 {
         const E6: f64 = 22.0 / 525.0;
         const E7: f64 = -1.0 / 40.0;
 
+        // A guess that is not > 0 (0, negative, NaN) can never reach t1: with h = 0 every
+        // step is accepted with err = 0 without moving t. Fail at once, as a guess below
+        // h_min after a rejection does.
+        if !(self.h > 0.0) {
+            return Err(DopriError { t: t0, h: self.h });
+        }
         let mut t = t0;
         let mut x = *x0;
         let mut k1 = sys.rhs(t, &x);
@@ -396,5 +406,27 @@ mod tests {
         let x = d.integrate(&mut Osc, 0.0, &[1.0, 0.0], 2.0).unwrap();
         assert!((x[0] - libm::cos(2.0)).abs() < 1e-8);
         assert!(d.accepted > 0);
+    }
+
+    #[test]
+    fn dopri_with_a_guess_that_cannot_advance_fails_instead_of_hanging() {
+        // A guess h = 0 gives err = 0, an accepted step that does not move t and a new guess
+        // 0·5 = 0: before the fix `integrate` looped for ever; a negative guess stepped
+        // backwards. Like a guess below h_min after a rejection, it is a DopriError at t0.
+        // Run in a thread so that a regression fails here (timeout) instead of hanging.
+        for h0 in [0.0, -1e-3, f64::NAN] {
+            let (tx, rx) = std::sync::mpsc::channel();
+            std::thread::spawn(move || {
+                let mut d = Dopri5::new(1e-10, 1e-12, h0);
+                let _ = tx.send(d.integrate(&mut Osc, 0.0, &[1.0, 0.0], 1.0));
+            });
+            let r = rx
+                .recv_timeout(std::time::Duration::from_secs(5))
+                .unwrap_or_else(|_| panic!("h0 = {h0}: integrate did not return"));
+            match r {
+                Err(e) => assert_eq!(e.t, 0.0, "h0 = {h0}"),
+                Ok(x) => panic!("h0 = {h0}: returned {x:?}"),
+            }
+        }
     }
 }
