@@ -109,6 +109,8 @@ class Dopri5:
         self.trace = []
 
     def integrate(self, f, t0, x0, t1):
+        if not self.h > 0.0:  # a guess that could never advance (integrate.rs docs)
+            raise DopriFailure(t0, self.h)
         t, x = t0, list(x0)
         k1 = f(t, x)
         n = len(x)
