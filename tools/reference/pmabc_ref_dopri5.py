@@ -244,7 +244,7 @@ def margins(name):
     # came from h·fac can tie
     moved = [j for j in range(len(tr)) if tr[j][5] != cl.sc.dt]
     ties = sum(1 for r in tr if r[5] == cl.sc.dt and r[5] < r[6])
-    print(f"  guess exactly dt below t1 − t (an extra tiny step follows): {ties} trial steps")
+    print(f"  guess exactly dt below t1 − t (then not the last step): {ties} trial steps")
     if moved:
         i = min(moved, key=lambda j: last_m[j])
         print(f"  closest 'last step' decision of a computed guess: |guess − (t1 − t)|/(t1 − t)"
