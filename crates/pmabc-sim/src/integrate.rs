@@ -289,7 +289,7 @@ impl Dopri5 {
         // A guess that is not > 0 (0, negative, NaN) can never reach t1: with h = 0 every
         // step is accepted with err = 0 without moving t. Fail at once, as a guess below
         // h_min after a rejection does.
-        if !(self.h > 0.0) {
+        if self.h.is_nan() || self.h <= 0.0 {
             return Err(DopriError { t: t0, h: self.h });
         }
         let mut t = t0;
