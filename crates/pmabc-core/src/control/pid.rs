@@ -168,6 +168,14 @@ pub struct PidSettings {
     pub rate_d_yaw: f64,
     /// [rad/s²] limit of the rate integral's contribution K_ωi·∫e_ω (PX4 MC_RR_INT_LIM = 0.3
     /// of full torque: 0.3·l·k·Ω_max²/I_x, 97.10 for Table 1).
+    ///
+    /// It limits the integrator *state*, as PX4's `RateControl` constrains its integrator
+    /// `_rate_int` after every update (so the integral unwinds as soon as the error reverses):
+    /// ∫e_ω stops at ±L, L = `rate_int_lim`/K_ωi (its rate is 0 while it is at or beyond ±L
+    /// and the rate points outwards) and is clamped into [−L, L] after every integration
+    /// step. The contribution is K_ωi times the state as it is, so it is within ±`rate_int_lim`
+    /// at every step, and at an integrator's intermediate stages beyond it by at most a chord.
+    /// With K_ωi = 0 the integrator is held at 0.
     pub rate_int_lim: f64,
     /// [s] time constant τ_d of the derivative low-pass (PX4 IMU_DGYRO_CUTOFF 30 Hz:
     /// 1/(2π·30) = 0.0053052).
