@@ -26,8 +26,8 @@ PID (pid.rs module docs; PX4 PositionControl / AttitudeControl / RateControl):
   4. ω_sp = K_att (η_sp − η) + η̇_d (yaw error wrapped to (−π, π]), limited to ±rate_max;
      η̇_d = (0, 0, ψ̇_d) with position references (the set-points φ_sp, θ_sp have no rate);
   5. U_{2,3,4} = I (K_ω e_ω + K_ωi ∫e_ω − K_ωd ω̇_f), e_ω = ω_sp − ω, d/dt ∫e_ω =
-     max(0, 1 − (e_ω/400°/s)²)·e_ω (PX4's i-factor), the contribution limited to
-     ±rate_int_lim; ω̇_f = (ω − w)/τ_d, ẇ = ω̇_f, w(0) = ω(0).
+     max(0, 1 − (e_ω/400°/s)²)·e_ω (PX4's i-factor); the state ∫e_ω limited to
+     ±rate_int_lim/K_ωi (stopped there, clamped after every step; READINGS["rate_int"]); ω̇_f = (ω − w)/τ_d, ẇ = ω̇_f, w(0) = ω(0).
 SE(3) (se3.rs module docs, z-up): e_x = x − x_d, e_v = v − ẋ_d,
   A = −m_o k_x e_x − m_o k_v e_v + m_o g e₃ + m_o ẍ_d, b₃d = A/‖A‖ (e₃ if ‖A‖ < 0.01 m_o g),
   φ_c = asin d₂, θ_c = atan2(d₁, b₃d,z) with d₁, d₂ at the heading ψ_d; φ_c, θ_c through the
@@ -104,8 +104,18 @@ I_FACTOR_RATE = math.radians(400.0)  # [rad/s] PX4 RateControl i-factor scale
 # ("produced": the horizontal force after every limit, acc_xy_max, the tilt and the thrust
 # left, over m_o, PX4's `acc_sp_xy_produced`; "acc_limit": after acc_xy_max only, the first
 # reading, README "Baselines pass", disagreement B1)
+# PID's rate-integrator limit (golden9, README "Remaining gaps (golden9)"; the `rate_int_lim`
+# doc of pid.rs as amended in golden9, after PX4 RateControl, which constrains the integrator
+# state `_rate_int` itself after every update): "state": the state ∫e_ω stops at ±L,
+# L = rate_int_lim/K_ωi (its rate 0 where it is at or beyond ±L and the rate points outwards)
+# and is clamped into [−L, L] after every RK4 step; the contribution is K_ωi times the stage's
+# state as it is (between steps a stage may lie beyond L by a chord). "state_clamped": the
+# same, with the contribution of the clamped stage state (golden9's first reading, 2.9e-7 of
+# U₂'s scale from pmabc in gap9_pid_rate_int_lim). "contribution": only the contribution
+# clamped, the state winds on (the baselines pass's first reading, 4.0e-2 from pmabc).
 READINGS = dict(pid_heading="measured", se3_heading="desired", acc_limit="norm",
-                xy_antiwindup="tracking", xy_sat="produced", ifactor_floor=True)
+                xy_antiwindup="tracking", xy_sat="produced", ifactor_floor=True,
+                rate_int="state")
 
 # How often (RK stages) each limit of the laws acts: which branches a case exercises
 ACTIVE = collections.Counter()
@@ -158,9 +168,6 @@ class BaselineClosedLoop(E.EnvClosedLoop):
 
     def __init__(self, sc: R.Scenario, env: E.Env, law: str, veh=None):
         super().__init__(sc, R.preset("abc"), env, veh)
-        if env.actuator == "rotor_dynamics":
-            # the rotor states would need slots after the law's own (not covered)
-            raise ValueError("the baseline reference covers ideal and rotor_limited actuators")
         self.law = law
         v = self.veh
         if law == "pid":
@@ -178,6 +185,11 @@ class BaselineClosedLoop(E.EnvClosedLoop):
             self.nc = N_SE3
         else:
             raise ValueError(law)
+        if env.actuator == "rotor_dynamics":
+            # golden9: the rotor speeds Ω₁ … Ω₄ after the law's own slots (EnvClosedLoop's
+            # `rot` pointed after PMABC's, which the baseline does not have)
+            self.rot = self.nc
+            self.nc += 4
 
     # -- references ------------------------------------------------------------------------
     def references(self, t):
@@ -312,6 +324,8 @@ class BaselineClosedLoop(E.EnvClosedLoop):
             wdot = (rates[i] - c[RATE_FILT + i]) / g.tau_d
             cdot[RATE_FILT + i] = wdot
             icon = clamp(kwi[i] * c[RATE_INT + i], -g.rate_int_lim, g.rate_int_lim)
+            if READINGS["rate_int"] == "state":
+                icon = kwi[i] * c[RATE_INT + i]
             ACTIVE["rate_int_lim"] += abs(kwi[i] * c[RATE_INT + i]) > g.rate_int_lim
             u[i] = inert[i] * (kw[i] * ew + icon - kwd[i] * wdot)
             ifac = 1.0 - (ew / I_FACTOR_RATE) ** 2
@@ -320,6 +334,13 @@ class BaselineClosedLoop(E.EnvClosedLoop):
             ACTIVE["i-factor < 0.99"] += ifac < 0.99
             ACTIVE["i-factor 0"] += ifac == 0.0
             cdot[RATE_INT + i] = ifac * ew
+            if READINGS["rate_int"] != "contribution" and kwi[i] > 0.0:
+                # the state stops at its limit while the rate pushes further out (clamping)
+                s_i, lim = c[RATE_INT + i], g.rate_int_lim / kwi[i]
+                if (s_i >= lim and cdot[RATE_INT + i] > 0.0) or \
+                        (s_i <= -lim and cdot[RATE_INT + i] < 0.0):
+                    ACTIVE["rate integrator stopped at its limit"] += 1
+                    cdot[RATE_INT + i] = 0.0
         return u
 
     # -- SE(3) -------------------------------------------------------------------------------
@@ -430,9 +451,24 @@ class BaselineClosedLoop(E.EnvClosedLoop):
             y0 = self.sample(x)
             for i, j in enumerate((7, 9, 11)):
                 x[NPLANT + RATE_FILT + i] = y0[j]
+        if self.rot is not None:
+            # golden9: the rotors start at the hover speed of (m_o + payload_initial)·g, as
+            # under PMABC (pmabc_ref_env.EnvClosedLoop.initial_state)
+            wh = math.sqrt((self.veh.m_o + self.sc.payload_initial) * self.veh.g
+                           / (4 * self.veh.k))
+            for i in range(4):
+                x[NPLANT + self.rot + i] = wh
         return x
 
     def after_step(self, x):
+        if self.law == "pid" and READINGS["rate_int"] != "contribution":
+            # golden9: the rate integrators clamped into ±rate_int_lim/K_ωi after every step
+            g = self.pg
+            kwi = (g.rate_i, g.rate_i, g.rate_i_yaw)
+            for i in range(3):
+                if kwi[i] > 0.0:
+                    lim = g.rate_int_lim / kwi[i]
+                    x[NPLANT + RATE_INT + i] = clamp(x[NPLANT + RATE_INT + i], -lim, lim)
         return x
 
     def log_row(self, t, x, m_p, out):
@@ -444,8 +480,10 @@ class BaselineClosedLoop(E.EnvClosedLoop):
         if self.attitude_mode():
             # the attitude references are the scenario's (pmabc's phi_ref, theta_ref columns)
             row.update(phi_ref=out["phi_d"], theta_ref=out["theta_d"])
-        if self.env.actuator == "rotor_limited":
+        if self.env.actuator in ("rotor_limited", "rotor_dynamics"):
             row.update({f"u{i}_applied": out[f"u{i}_applied"] for i in range(1, 5)})
+        if self.rot is not None:
+            row.update({f"omega{i}": out[f"omega{i}"] for i in range(1, 5)})
         for i in range(self.nc):
             row[f"c{i}"] = x[NPLANT + i]
         return row
@@ -534,12 +572,20 @@ def golden_columns(cl):
     cols = list(ATTITUDE_COLUMNS if cl.attitude_mode() else GOLDEN_COLUMNS)
     if cl.env.actuator == "rotor_limited":
         cols += [f"u{i}_applied" for i in range(1, 5)]  # the allocation's applied U
+    elif cl.env.actuator == "rotor_dynamics":
+        cols += E.ENV_COLUMNS["rotor_dynamics"]  # golden9: the lagging rotors' U and speeds
     return cols
 
 
-def make(case):
-    kw, law, ekw = CASES[case]
-    return BaselineClosedLoop(R.Scenario(**kw), E.Env(**ekw), law)
+def make(case, cases=None):
+    """The closed loop of a case (kw, law, Env keywords[, vehicle keywords[, PID gains]])."""
+    kw, law, ekw, *rest = (cases or CASES)[case]
+    veh = R.Vehicle(**rest[0]) if rest and rest[0] else None
+    cl = BaselineClosedLoop(R.Scenario(**kw), E.Env(**ekw), law, veh)
+    if len(rest) > 1:
+        for k, val in rest[1].items():
+            setattr(cl.pg, k, val)
+    return cl
 
 
 def main(argv=None):
