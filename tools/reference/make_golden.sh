@@ -96,3 +96,24 @@ if [ "${1:-}" = "--compare" ]; then
     done
     rm -rf "$tmp"
 fi
+# golden9 pass (README "Remaining gaps (golden9)"): several shots with fire_hold (overlapping
+# and nested hold windows, a severity-0 shot), PID's rate-integrator limit, and the baselines
+# with rotor dynamics and with deterministic wind: tools/reference/pmabc_ref_gap9.py
+gap9_cases="gap9_hold_overlap gap9_hold_nested gap9_hold_severity0 gap9_pid_rate_int_lim"
+gap9_cases="$gap9_cases gap9_pid_rotor_dynamics gap9_se3_rotor_dynamics gap9_se3_wind"
+[ -n "${ONLY_ENV:-}${ONLY_BASELINES:-}" ] && gap9_cases=""
+for c in $gap9_cases; do
+    echo "reference: $c"
+    "$py" "$here/pmabc_ref_gap9.py" --case "$c" --golden --out "$gold/$c.csv"
+done
+if [ "${1:-}" = "--compare" ]; then
+    bin="${CARGO_TARGET_DIR:-$root/target}/release/pmabc"
+    tmp="$(mktemp -d)"
+    for c in $gap9_cases; do
+        "$bin" run "$gold/$c.toml" --log-every 10 --out "$tmp/$c" > /dev/null
+        "$py" "$here/pmabc_ref_gap9.py" --case "$c" --log-every 10 --out "$tmp/$c/ref.csv"
+        echo "== $c (1 ms grid)"
+        "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
+    done
+    rm -rf "$tmp"
+fi
