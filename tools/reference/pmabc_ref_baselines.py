@@ -112,7 +112,7 @@ I_FACTOR_RATE = math.radians(400.0)  # [rad/s] PX4 RateControl i-factor scale
 # state as it is (between steps a stage may lie beyond L by a chord). "state_clamped": the
 # same, with the contribution of the clamped stage state (golden9's first reading, 2.9e-7 of
 # U₂'s scale from pmabc in gap9_pid_rate_int_lim). "contribution": only the contribution
-# clamped, the state winds on (the baselines pass's first reading, 4.0e-2 from pmabc).
+# clamped, the state winds on (the baselines pass's first reading, 7.9e-2 from pmabc).
 READINGS = dict(pid_heading="measured", se3_heading="desired", acc_limit="norm",
                 xy_antiwindup="tracking", xy_sat="produced", ifactor_floor=True,
                 rate_int="state")

@@ -98,10 +98,11 @@ SHOT_CASES = {
     "gap9_hold_overlap": (S1_1S, "corrected", [Shot(0.4), Shot(0.43005, severity=0.5)]),
     # a window inside another ([0.40503, 0.45703] ⊂ [0.4, 0.46]) and a third after a gap
     # ([0.47003, 0.53003]): held [0.4, 0.46] ∪ [0.47003, 0.53003]; a merge that kept the later
-    # window's end would release at 0.45703
-    "gap9_hold_nested": (S1_1S, "corrected", [Shot(0.4), Shot(0.40503, width=0.002,
-                                                                severity=0.3),
-                                              Shot(0.47003, severity=0.5)]),
+    # window's end would release at 0.45703. The third shot is a single gun at azimuth 0.5 rad
+    # with the translational kick (spec §4.3, N13), so the shots differ in their axes too
+    "gap9_hold_nested": (S1_1S, "corrected", [
+        Shot(0.4), Shot(0.40503, width=0.002, severity=0.3),
+        Shot(0.47003, severity=0.5, axes=("single_gun", 0.5), translational=True)]),
     # a severity-0 shot (no pulse) at 0.25005 s still holds [0.25005, 0.31005]; a real shot at
     # 0.6 s holds [0.6, 0.66]
     "gap9_hold_severity0": (S1_1S, "corrected", [Shot(0.25005, severity=0.0), Shot(0.6)]),

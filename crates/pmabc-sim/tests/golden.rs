@@ -918,26 +918,31 @@ fn sampled_corrected_run_with_off_grid_payload_events_matches_the_reference() {
 // golden9 pass (tools/reference/README.md, "Remaining gaps (golden9)"): the reference's
 // remaining deterministic gaps, tools/reference/pmabc_ref_gap9.py. Several recoil shots with
 // the fire-control hold (`gap9_hold_*`: S1 `corrected`, 1 s, fire_hold = 0.05 s; two shots
-// whose hold windows overlap, a window inside another followed by one after a gap, and a
-// severity-0 shot, which still holds), PID's rate-integrator limit (`gap9_pid_rate_int_lim`:
-// S1's attitude-only mode, rate_int_lim = 1 rad/s² and body-torque injections that need up to
-// 9.4 rad/s², so the three rate integrators sit at their limits at 40 547 of the 120 000
-// channel-stages and must unwind when the torque reverses), and the baselines with first-order
+// whose hold windows overlap, a window inside another followed by one after a gap (a single
+// gun with its translational kick), and a severity-0 shot, which still holds), PID's
+// rate-integrator limit (`gap9_pid_rate_int_lim`: S1's attitude-only mode, rate_int_lim =
+// 1 rad/s² and body-torque injections that need up to 9.4 rad/s², so the rate integrators sit
+// at their limits at 40 547 of the 120 000 channel-stages and must unwind when the torque
+// reverses), and the baselines with first-order
 // rotor lag (`gap9_pid_rotor_dynamics`, `gap9_se3_rotor_dynamics`: pid_quintic's move, τ_m =
 // 20, 20, 30, 20 ms, the rotor speeds compared too) and with deterministic wind
 // (`gap9_se3_wind`: s2_wind's mean, sine, gust, linear drag and r_cp on se3_quintic's move).
 //
 // Tolerance TOL_NEW = 1e-9 of each column's scale, from the reference's own drift with its RK4
 // sum re-associated (`tools/reference/roundoff_gap9.py CASE`, max over columns of
-// |Δ|/max|column|, 1 ms grid): 3.2e-11 (`gap9_hold_overlap`, β̂_ψ1), 8.8e-12 (`_nested`),
+// |Δ|/max|column|, 1 ms grid): 3.2e-11 (`gap9_hold_overlap`, β̂_ψ1), 1.0e-11 (`_nested`),
 // 2.6e-11 (`_severity0`), 7.7e-14 (`gap9_pid_rate_int_lim`), 1.5e-11
 // (`gap9_pid_rotor_dynamics`, u4_applied), 8.2e-13 (`gap9_se3_rotor_dynamics`), 2.8e-13
 // (`gap9_se3_wind`): TOL_NEW is ≥ 31× each. pmabc against the reference (`make_golden.sh
-// --compare`, its last block): 1.9e-12, 5.2e-13, 2.1e-12, 7.7e-14, 1.2e-12, 2.8e-13, 1.4e-13 in
+// --compare`, its last block): 1.9e-12, 7.2e-13, 2.1e-12, 7.7e-14, 1.3e-12, 2.8e-13, 1.4e-13 in
 // that order. The limit's reading where pid.rs's doc was silent (the contribution of the
-// stage's state as it is, not of the clamped state) moves `gap9_pid_rate_int_lim` by 2.9e-7,
-// a limit on the contribution only (the state winding on) by 4.0e-2: both fail. Mutations of
-// pmabc that each case fails are listed in the README section.
+// clamped stage state instead of the stage's state as it is) moves `gap9_pid_rate_int_lim` by 2.9e-7,
+// a limit on the contribution only (the state winding on) by 7.9e-2: both fail. Other readings
+// (`tools/reference/sensitivity_gap9.py`, the reference against itself): the first shot's
+// window only 0.69 (`_overlap`), overlapping windows merged with the later window's end 2.0
+// (`_nested`), a severity-0 shot holding nothing 0.65 (`_severity0`), ideal actuators instead
+// of the rotor lag 1.5 / 1.1, equal τ_m 1.7 / 1.2, no wind 0.80, no r_cp 0.79. Mutations of
+// pmabc (reverted) and the cases they fail are listed in the README section.
 
 #[test]
 fn two_shots_with_overlapping_hold_windows_match_the_reference() {
