@@ -7,7 +7,6 @@ max|column| over the case's golden columns on the 1 ms grid): what each case can
 import sys
 
 import pmabc_ref_baselines as B
-import pmabc_ref_env as E
 import pmabc_ref_gap9 as G
 import roundoff
 
@@ -104,5 +103,4 @@ def main(names):
 
 
 if __name__ == "__main__":
-    assert E  # imported for the baselines' environment
     main(sys.argv[1:])
