@@ -17,6 +17,16 @@
 //!    limited horizontal force of step 3 produces (after `acc_xy_max`, the tilt limit and the
 //!    thrust left: PX4's `acc_sp_xy_produced`), and the contribution limited to the horizontal
 //!    acceleration limit.
+//!
+//!    Both limits bound the integrator *state* (as `rate_int_lim` does in step 5), as PX4's
+//!    `_velocityControl` constrains its vertical integrator state `_vel_int(2)` to ±g before
+//!    every use (PX4's state includes the gain K_i, so limiting it limits the contribution,
+//!    and the integral unwinds as soon as the error reverses): ∫e_v stops at ±L,
+//!    L = `acc_xy_max`/K_i,xy on x, y and g/K_i,z on z (its rate, after the anti-windup above,
+//!    is 0 while it is at or beyond ±L and points outwards), and is clamped into [−L, L] after
+//!    every integration step. The contribution is K_i times the state as it is, so it is
+//!    within ±`acc_xy_max` (±g) at every step, and at an integrator's intermediate stages
+//!    beyond it by at most a chord. With K_i = 0 the integrator is held at 0.
 //! 3. **Acceleration → thrust and attitude** (`_accelerationControl`, `thrustToAttitude`):
 //!    the horizontal acceleration is limited to `acc_xy_max`; the *vertical thrust first*:
 //!    F_z = m_o(g + a_z) is saturated to [`thrust_min`, `thrust_max`]; then the horizontal
@@ -72,6 +82,8 @@
 //!   PX4 it bounds the trajectory generator, and the controller saturates thrust and tilt).
 //! * **No velocity D term** (PX4's MPC_XY_VEL_D_ACC = 0.2 is left out: it needs a filtered
 //!   acceleration, which the plant state does not hold).
+//! * **Horizontal velocity integrators limited** to ±`acc_xy_max`/K_i,xy (PX4 limits only the
+//!   vertical one and relies on the tracking anti-windup horizontally).
 //! * The rate integrators freeze on any torque saturation rather than per direction, and the
 //!   yaw integral limit uses the roll/pitch torque scale; there are no velocity set-point limits.
 //!
@@ -133,10 +145,16 @@ pub struct PidSettings {
     /// [1/s] horizontal velocity P gain K_v,xy (PX4 MPC_XY_VEL_P_ACC: 1.8).
     pub vel_p_xy: f64,
     /// [1/s²] horizontal velocity I gain K_i,xy (PX4 MPC_XY_VEL_I_ACC: 0.4).
+    ///
+    /// The states ∫e_v,x, ∫e_v,y are limited to ±`acc_xy_max`/K_i,xy (stopped there, clamped
+    /// after every step; module docs, step 2), so the contribution is within ±`acc_xy_max`.
     pub vel_i_xy: f64,
     /// [1/s] vertical velocity P gain K_v,z (PX4 MPC_Z_VEL_P_ACC: 4).
     pub vel_p_z: f64,
     /// [1/s²] vertical velocity I gain K_i,z (PX4 MPC_Z_VEL_I_ACC: 2).
+    ///
+    /// The state ∫e_v,z is limited to ±g/K_i,z (stopped there, clamped after every step;
+    /// module docs, step 2), as PX4 constrains its state `_vel_int(2)` to ±g.
     pub vel_i_z: f64,
     /// [m/s²] horizontal acceleration limit (PX4 MPC_ACC_HOR_MAX: 5).
     pub acc_xy_max: f64,
@@ -348,8 +366,9 @@ impl Pid {
         &self.s
     }
 
-    /// Limits of the velocity integrators [m]: the integral contribution K_i∫e_v is limited
-    /// to the horizontal acceleration limit (x, y) and to g (z, as PX4).
+    /// Limits L of the velocity integrator *states* ∫e_v [m]: `acc_xy_max`/K_i,xy (x, y) and
+    /// g/K_i,z (z, as PX4), so the contribution K_i∫e_v is within ±`acc_xy_max` (±g) at every
+    /// step; 0 for a zero gain (the state held at 0).
     fn vel_int_lim(&self) -> [f64; 3] {
         let s = &self.s;
         let l = |a: f64, k: f64| if k > 0.0 { a / k } else { 0.0 };
