@@ -18,7 +18,9 @@ PID (pid.rs module docs; PX4 PositionControl / AttitudeControl / RateControl):
      (horizontally e_v − (a_xy − a_xy,sat)(2/K_v), PX4's tracking anti-windup with a_xy,sat
      the acceleration m_o⁻¹F_xy the limited force produces (PX4's acc_sp_xy_produced); vertically 0
      while F_z is saturated and e_v pushes further into the saturation), its contribution
-     K_i∫e_v limited to ±acc_xy_max (x, y) and ±g (z);
+     K_i∫e_v limited to ±acc_xy_max (x, y) and ±g (z) (golden10: the state ∫e_v limited to
+     ±acc_xy_max/K_i,xy and ±g/K_i,z, stopped there, clamped after every step;
+     READINGS["vel_int"]);
   3. a_xy limited to acc_xy_max (its norm); F_z = m_o(g + a_z) saturated to [thrust_min,
      thrust_max]; F_xy = m_o a_xy limited to F_z tan θ_max and to √(F_max² − F_z²);
      U₁ = |F|, d = F/|F|, d₁ = d_xC_ψ + d_yS_ψ, d₂ = d_xS_ψ − d_yC_ψ, d₃ = d_z (measured ψ),
@@ -40,6 +42,8 @@ Both: Ω_Φ from (U₁, U₄) by the controller's mixer (spec §1.5 gap 4), as P
 
     tools/reference/.venv/bin/python tools/reference/pmabc_ref_baselines.py --case NAME \
         --out F.csv [--golden] [--log-every N]
+    tools/reference/.venv/bin/python tools/reference/pmabc_ref_baselines.py --drift CASE \
+        [READING=VALUE …]    # golden10: the case's own round-off drift, or another reading
 """
 
 from __future__ import annotations
@@ -113,9 +117,19 @@ I_FACTOR_RATE = math.radians(400.0)  # [rad/s] PX4 RateControl i-factor scale
 # same, with the contribution of the clamped stage state (golden9's first reading, 2.9e-7 of
 # U₂'s scale from pmabc in gap9_pid_rate_int_lim). "contribution": only the contribution
 # clamped, the state winds on (the baselines pass's first reading, 7.9e-2 from pmabc).
+# PID's velocity-integrator limits (golden10, README "PID velocity-integrator limits
+# (golden10)"; the pid.rs docs as amended in golden10, after PX4 PositionControl, which
+# constrains its vertical integrator state `_vel_int(2)` to ±g before every use): "state":
+# like "rate_int" = "state", ∫e_v stops at ±L, L = acc_xy_max/K_i,xy (x, y) and g/K_i,z (z),
+# and is clamped into [−L, L] after every RK4 step, the contribution K_i times the stage's
+# state as it is. "state_clamped": the same with the contribution of the clamped stage state
+# (the first golden10 version in the attitude-only mode, by an oversight: 6.8e-10 of ż's
+# scale from pmabc in gap10_pid_vel_int_lim_z). "contribution": only the contribution
+# clamped, the state winds on (the baselines pass's reading, until golden10).
 READINGS = dict(pid_heading="measured", se3_heading="desired", acc_limit="norm",
                 xy_antiwindup="tracking", xy_sat="produced", ifactor_floor=True,
                 rate_int="state")
+READINGS["vel_int"] = "state"
 
 # How often (RK stages) each limit of the laws acts: which branches a case exercises
 ACTIVE = collections.Counter()
@@ -221,6 +235,11 @@ class BaselineClosedLoop(E.EnvClosedLoop):
             vsp = kp[i] * (refs[i][0] - pos[i]) + refs[i][1]
             ev[i] = vsp - vel[i]
             icon = clamp(ki[i] * c[VEL_INT + i], -ilim[i], ilim[i])
+            if READINGS["vel_int"] == "state":
+                icon = ki[i] * c[VEL_INT + i]  # golden10: the stage's state as it is
+            elif READINGS["vel_int"] == "state_clamped":
+                lim_i = self.vel_int_limits()[i]
+                icon = ki[i] * clamp(c[VEL_INT + i], -lim_i, lim_i)
             ACTIVE["vel_int_lim"] += abs(ki[i] * c[VEL_INT + i]) > ilim[i]
             a[i] = kv[i] * ev[i] + icon + refs[i][2]
         # 3. horizontal acceleration limit (norm), vertical thrust first
@@ -263,6 +282,7 @@ class BaselineClosedLoop(E.EnvClosedLoop):
         push_out = (fz_raw >= g.thrust_max and ev[2] > 0.0) or \
                    (fz_raw <= g.thrust_min and ev[2] < 0.0)
         cdot[VEL_INT + 2] = 0.0 if push_out else ev[2]
+        self.vel_int_stop(c, cdot, range(3))
         # 4. attitude P
         e_att = (phi_sp - xm[6], th_sp - xm[8], wrap_pi(psi_r[0] - xm[10]))
         ff = (0.0, 0.0, psi_r[1])
@@ -292,6 +312,11 @@ class BaselineClosedLoop(E.EnvClosedLoop):
         vsp = g.pos_p_z * (zr_[0] - xm[4]) + zr_[1]
         ev = vsp - xm[5]
         icon = clamp(g.vel_i_z * c[VEL_INT + 2], -v.g, v.g)
+        if READINGS["vel_int"] == "state":
+            icon = g.vel_i_z * c[VEL_INT + 2]  # golden10: the stage's state as it is
+        elif READINGS["vel_int"] == "state_clamped":
+            lim_z = self.vel_int_limits()[2]
+            icon = g.vel_i_z * clamp(c[VEL_INT + 2], -lim_z, lim_z)
         ACTIVE["vel_int_lim"] += abs(g.vel_i_z * c[VEL_INT + 2]) > v.g
         az = g.vel_p_z * ev + icon + zr_[2]
         fz_raw = v.m_o * (v.g + az)
@@ -299,6 +324,7 @@ class BaselineClosedLoop(E.EnvClosedLoop):
         ACTIVE["thrust range"] += fz != fz_raw
         push_out = (fz_raw >= g.thrust_max and ev > 0.0) or (fz_raw <= g.thrust_min and ev < 0.0)
         cdot[VEL_INT + 2] = 0.0 if push_out else ev
+        self.vel_int_stop(c, cdot, (2,))
         dz = math.cos(xm[8]) * math.cos(xm[6])
         u1 = min(fz / dz, g.thrust_max)
         ACTIVE["U1 > thrust_max"] += fz / dz > g.thrust_max
@@ -309,6 +335,27 @@ class BaselineClosedLoop(E.EnvClosedLoop):
             out.update(phi_d=phi_r[0], theta_d=th_r[0], z_d=zr_[0], psi_d=psi_r[0],
                        x_d=0.0, y_d=0.0)
         return u1, u[0], u[1], u[2]
+
+    def vel_int_limits(self):
+        """golden10: the velocity integrators' state limits L = acc_xy_max/K_i,xy (x, y) and
+        g/K_i,z (z) [m]; 0 for a zero gain (the integrator held at 0, pid.rs docs)."""
+        v, g = self.veh, self.pg
+        lim = lambda a, k: a / k if k > 0.0 else 0.0  # noqa: E731
+        xy = lim(g.acc_xy_max, g.vel_i_xy)
+        return (xy, xy, lim(v.g, g.vel_i_z))
+
+    def vel_int_stop(self, c, cdot, axes):
+        """golden10 (READINGS["vel_int"] "state", "state_clamped"): ∫e_v stops at ±L while its rate (after the
+        anti-windup) points further out (at or beyond the limit, as the rate integrators)."""
+        if READINGS["vel_int"] == "contribution":
+            return
+        lims = self.vel_int_limits()
+        for i in axes:
+            s_i, lim = c[VEL_INT + i], lims[i]
+            if (s_i >= lim and cdot[VEL_INT + i] > 0.0) or \
+                    (s_i <= -lim and cdot[VEL_INT + i] < 0.0):
+                ACTIVE["velocity integrator stopped at its limit"] += 1
+                cdot[VEL_INT + i] = 0.0
 
     def rate_pid(self, xm, c, cdot, wsp):
         """pid.rs step 5 (the rate integrators' states and the low-pass in `cdot`)."""
@@ -469,6 +516,10 @@ class BaselineClosedLoop(E.EnvClosedLoop):
                 if kwi[i] > 0.0:
                     lim = g.rate_int_lim / kwi[i]
                     x[NPLANT + RATE_INT + i] = clamp(x[NPLANT + RATE_INT + i], -lim, lim)
+        if self.law == "pid" and READINGS["vel_int"] != "contribution":
+            # golden10: the velocity integrators clamped into ±L after every step
+            for i, lim in enumerate(self.vel_int_limits()):
+                x[NPLANT + VEL_INT + i] = clamp(x[NPLANT + VEL_INT + i], -lim, lim)
         return x
 
     def log_row(self, t, x, m_p, out):
@@ -558,6 +609,58 @@ CASES.update({
     "se3_quintic_rate": (S2_LIKE, "se3", dict(QUINTIC, rate_steps=5, latency=1)),
 })
 
+# golden10 (README "PID velocity-integrator limits (golden10)"): the velocity integrators
+# driven into their limits (READINGS["vel_int"]) by sustained force injections (inertial, N).
+# Vertically: S1's attitude-only mode (pid_s1_recoil without the recoil), payload at
+# 0.2 / 0.5 s, 4 s, −20 N on z on [0.10003, 3.00007) s (the golden9 experiment of README "Not
+# covered (after golden9)", held 0.5 s longer): K_i,z∫e_v,z reaches g at 2.36 s, sits there
+# (the thrust never saturates) and must unwind when the force ends.
+INJ_Z = [(0.10003, 3.00007, (0.0, 0.0, -20.0), (0.0, 0.0, 0.0))]
+# Horizontally the limit needs an opposing feed-forward acceleration: at K_i∫e_v,x = acc_xy_max
+# with e_v,x > 0 and p̈_d = 0, a_x = K_v e_v,x + acc_xy_max exceeds |a_xy,sat| ≤ acc_xy_max, so
+# the tracking anti-windup acts and the rate e_v,x − (a_x − a_sat,x)(2/K_v) ≤ −e_v,x is < 0:
+# neither reading can leave the limit there. So: S2-like (S2's sinusoid, no recoil, no payload),
+# 5 s, K_i,xy = 4 1/s² (L = 1.25 m), −4.5 N on x from 0.00003 s (3 m/s² on m_o), another
+# −4.5 N on [2.70003, 3.70007) s, while the quintic (0,0,0) → (−6,0,0) m on [2.5, 5.5] s
+# accelerates towards −x: the force needs 6 m/s² of the integrator, the reference's p̈_d < 0
+# leaves room below acc_xy_max, and ∫e_v,x sits at its limit with e_v,x > 0.
+INJ_X = [(0.00003, None, (-4.5, 0.0, 0.0), (0.0, 0.0, 0.0)),
+         (2.70003, 3.70007, (-4.5, 0.0, 0.0), (0.0, 0.0, 0.0))]
+QUINTIC_X = dict(traj=E.Trajectory(E.Quintic3([0.0, 0.0, 0.0], [-6.0, 0.0, 0.0], 2.5, 3.0)))
+GAP10_CASES = {
+    "gap10_pid_vel_int_lim_z": (dict(R.SHORT, duration=4.0, recoil_severity=0.0,
+                                     injections=INJ_Z), "pid", {}),
+    "gap10_pid_vel_int_lim_x": (dict(duration=5.0, payload=[], log_every=50,
+                                     recoil_severity=0.0, injections=INJ_X), "pid", QUINTIC_X,
+                                None, dict(vel_i_xy=4.0)),
+}
+CASES.update(GAP10_CASES)
+
+
+def drift(case, *readings):
+    """golden10: roundoff_gap9.py for the cases of this file: the case as written against its
+    RK4 sum re-associated (the closed loop's own round-off amplification), or, with
+    READING=VALUE arguments, against another READINGS value (a sensitivity experiment); max
+    |Δ|/max|column| over the golden columns on the 1 ms grid.
+
+        pmabc_ref_baselines.py --drift CASE [READING=VALUE …]
+    """
+    import roundoff
+    saved = dict(READINGS)
+    a = make(case)
+    a.sc.log_every = 10
+    ra = a.run()
+    for kv in readings:
+        k, val = kv.split("=", 1)
+        READINGS[k] = {"True": True, "False": False}.get(val, val)
+    b = make(case)
+    b.sc.log_every = 10
+    rb = b.run() if readings else b.run(combine=roundoff.reassociated)
+    READINGS.update(saved)
+    m, c = roundoff.worst_drift(ra, rb, golden_columns(a)[1:])
+    what = ", ".join(readings) if readings else "re-associated RK4"
+    print(f"case {case}: {what} vs as written: max rel {m:9.2e} ({c})")
+
 GOLDEN_COLUMNS = [
     "t", "x", "vx", "y", "vy", "z", "vz", "phi", "dphi", "theta", "dtheta", "psi", "dpsi",
     "z_ref", "psi_ref", "x_ref", "y_ref", "u1", "u2", "u3", "u4", "omega_phi", "m_p",
@@ -589,6 +692,10 @@ def make(case, cases=None):
 
 
 def main(argv=None):
+    import sys
+    args = sys.argv[1:] if argv is None else argv
+    if args[:1] == ["--drift"]:  # golden10
+        return drift(*args[1:])
     R.case_main(argv, __doc__, sorted(CASES), make, golden_columns, lambda c: [
         f"golden data of case {c} (controller {CASES[c][1]}), written by "
         "tools/reference/pmabc_ref_baselines.py",
