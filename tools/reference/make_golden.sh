@@ -138,3 +138,24 @@ if [ "${1:-}" = "--compare" ]; then
     done
     rm -rf "$tmp"
 fi
+# golden10 pass (README "PID velocity-integrator limits (golden10)"): PID's velocity
+# integrators at their state limits (g/K_i,z under a sustained force on z; acc_xy_max/K_i,xy
+# under a force on x during a move that accelerates with it):
+# tools/reference/pmabc_ref_baselines.py (GAP10_CASES, READINGS["vel_int"])
+gap10_cases="gap10_pid_vel_int_lim_z gap10_pid_vel_int_lim_x"
+[ -n "${ONLY_ENV:-}" ] && gap10_cases=""
+for c in $gap10_cases; do
+    echo "reference: $c"
+    "$py" "$here/pmabc_ref_baselines.py" --case "$c" --golden --out "$gold/$c.csv"
+done
+if [ "${1:-}" = "--compare" ]; then
+    bin="${CARGO_TARGET_DIR:-$root/target}/release/pmabc"
+    tmp="$(mktemp -d)"
+    for c in $gap10_cases; do
+        "$bin" run "$gold/$c.toml" --log-every 10 --out "$tmp/$c" > /dev/null
+        "$py" "$here/pmabc_ref_baselines.py" --case "$c" --log-every 10 --out "$tmp/$c/ref.csv"
+        echo "== $c (1 ms grid)"
+        "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
+    done
+    rm -rf "$tmp"
+fi

@@ -1048,3 +1048,42 @@ fn se3_baseline_with_rotor_dynamics_matches_the_reference() {
 fn se3_baseline_in_deterministic_wind_matches_the_reference() {
     check_tol("gap9_se3_wind", TOL_NEW);
 }
+
+// golden10 pass (tools/reference/README.md, "PID velocity-integrator limits (golden10)"):
+// PID's velocity-integrator limits, which pid.rs documents (golden10) as limits of the *state*
+// ∫e_v (±g/K_i,z, ±acc_xy_max/K_i,xy; stopped there while the rate points outwards, clamped
+// after every step, the contribution K_i times the stage's state as it is), as PX4's
+// PositionControl constrains its vertical integrator state to ±g. The reference
+// (tools/reference/pmabc_ref_baselines.py, READINGS["vel_int"] = "state") follows that doc.
+// `gap10_pid_vel_int_lim_z`: S1's attitude-only mode, 4 s, −20 N on z on [0.10003, 3.00007) s,
+// default gains: K_i,z∫e_v,z reaches g at 2.383 s and sits there (27 887 RK stages stopped)
+// until the force ends, then unwinds. `gap10_pid_vel_int_lim_x`: an S2-like position case, 5 s,
+// vel_i_xy = 4, −4.5 N on x throughout plus −4.5 N on [2.70003, 3.70007) s while a quintic move
+// to x = −6 m accelerates towards −x (without such a feed-forward acceleration the tracking
+// anti-windup alone keeps the horizontal integrator inside its limit, README): the x integrator
+// is stopped at its limit at 9 265 RK stages, with the acceleration limit active at 89 751.
+//
+// Tolerance. The reference against itself with its RK4 sum re-associated
+// (`pmabc_ref_baselines.py --drift CASE`, max over the golden columns of |Δ|/max|column|, 1 ms
+// grid): 7.7e-14 (`_z`, Ω_Φ), 5.5e-13 (`_x`, Ω_Φ); pmabc against the reference
+// (`make_golden.sh --compare`, its last block): 7.7e-14 (`_z`, Ω_Φ), 5.5e-13 (`_x`, Ω_Φ).
+// The other readings (`--drift CASE vel_int=…`): the contribution limited and the state winding
+// on (the reference's reading until golden10) moves `_z` by 6.5e-2 (ż) and `_x` by 2.0e-2 (y);
+// the contribution of the clamped stage state (the analogue of golden9's first rate-integrator
+// reading) moves `_x` by 2.1e-7 (U₂) but `_z` by only 6.8e-10 (ż: in the one step that reaches
+// the limit two stages lie beyond L by a chord, K_i,z·(s − L) ≤ 9.3e-5 m/s², weighted 1/3 and
+// 1/6: Δż ≈ 1.8e-9 m/s), below TOL_NEW. So both use TOL_GAP10 = 1e-10: 1300× (`_z`) and 180×
+// (`_x`) their drift, 6.8× below the clamped-stage reading in `_z`, 2100× in `_x`.
+
+/// Agreement required of the golden10 cases (the block comment above).
+const TOL_GAP10: f64 = 1e-10;
+
+#[test]
+fn pid_vertical_velocity_integrator_at_its_limit_matches_the_reference() {
+    check_tol("gap10_pid_vel_int_lim_z", TOL_GAP10);
+}
+
+#[test]
+fn pid_horizontal_velocity_integrator_at_its_limit_matches_the_reference() {
+    check_tol("gap10_pid_vel_int_lim_x", TOL_GAP10);
+}
