@@ -345,8 +345,9 @@ class BaselineClosedLoop(E.EnvClosedLoop):
         return (xy, xy, lim(v.g, g.vel_i_z))
 
     def vel_int_stop(self, c, cdot, axes):
-        """golden10 (READINGS["vel_int"] "state", "state_clamped"): ∫e_v stops at ±L while its rate (after the
-        anti-windup) points further out (at or beyond the limit, as the rate integrators)."""
+        """golden10 (READINGS["vel_int"] "state", "state_clamped"): ∫e_v stops at ±L while its
+        rate (after the anti-windup) points further out (at or beyond the limit, as the rate
+        integrators)."""
         if READINGS["vel_int"] == "contribution":
             return
         lims = self.vel_int_limits()
@@ -613,13 +614,13 @@ CASES.update({
 # driven into their limits (READINGS["vel_int"]) by sustained force injections (inertial, N).
 # Vertically: S1's attitude-only mode (pid_s1_recoil without the recoil), payload at
 # 0.2 / 0.5 s, 4 s, −20 N on z on [0.10003, 3.00007) s (the golden9 experiment of README "Not
-# covered (after golden9)", held 0.5 s longer): K_i,z∫e_v,z reaches g at 2.36 s, sits there
+# covered (after golden9)", held 0.5 s longer): K_i,z∫e_v,z reaches g at 2.383 s, sits there
 # (the thrust never saturates) and must unwind when the force ends.
 INJ_Z = [(0.10003, 3.00007, (0.0, 0.0, -20.0), (0.0, 0.0, 0.0))]
 # Horizontally the limit needs an opposing feed-forward acceleration: at K_i∫e_v,x = acc_xy_max
 # with e_v,x > 0 and p̈_d = 0, a_x = K_v e_v,x + acc_xy_max exceeds |a_xy,sat| ≤ acc_xy_max, so
 # the tracking anti-windup acts and the rate e_v,x − (a_x − a_sat,x)(2/K_v) ≤ −e_v,x is < 0:
-# neither reading can leave the limit there. So: S2-like (S2's sinusoid, no recoil, no payload),
+# neither reading lets the state pass the limit there. So: S2-like (S2's sinusoid, no recoil, no payload),
 # 5 s, K_i,xy = 4 1/s² (L = 1.25 m), −4.5 N on x from 0.00003 s (3 m/s² on m_o), another
 # −4.5 N on [2.70003, 3.70007) s, while the quintic (0,0,0) → (−6,0,0) m on [2.5, 5.5] s
 # accelerates towards −x: the force needs 6 m/s² of the integrator, the reference's p̈_d < 0
@@ -660,6 +661,7 @@ def drift(case, *readings):
     m, c = roundoff.worst_drift(ra, rb, golden_columns(a)[1:])
     what = ", ".join(readings) if readings else "re-associated RK4"
     print(f"case {case}: {what} vs as written: max rel {m:9.2e} ({c})")
+
 
 GOLDEN_COLUMNS = [
     "t", "x", "vx", "y", "vy", "z", "vz", "phi", "dphi", "theta", "dtheta", "psi", "dpsi",
