@@ -620,9 +620,9 @@ INJ_Z = [(0.10003, 3.00007, (0.0, 0.0, -20.0), (0.0, 0.0, 0.0))]
 # Horizontally the limit needs an opposing feed-forward acceleration: at K_i∫e_v,x = acc_xy_max
 # with e_v,x > 0 and p̈_d = 0, a_x = K_v e_v,x + acc_xy_max exceeds |a_xy,sat| ≤ acc_xy_max, so
 # the tracking anti-windup acts and the rate e_v,x − (a_x − a_sat,x)(2/K_v) ≤ −e_v,x is < 0:
-# neither reading lets the state pass the limit there. So: S2-like (S2's sinusoid, no recoil, no payload),
-# 5 s, K_i,xy = 4 1/s² (L = 1.25 m), −4.5 N on x from 0.00003 s (3 m/s² on m_o), another
-# −4.5 N on [2.70003, 3.70007) s, while the quintic (0,0,0) → (−6,0,0) m on [2.5, 5.5] s
+# neither reading lets the state pass the limit there. So: S2-like (S2's sinusoid, no recoil,
+# no payload), 5 s, K_i,xy = 4 1/s² (L = 1.25 m), −4.5 N on x from 0.00003 s (3 m/s² on m_o),
+# another −4.5 N on [2.70003, 3.70007) s, while the quintic (0,0,0) → (−6,0,0) m on [2.5, 5.5] s
 # accelerates towards −x: the force needs 6 m/s² of the integrator, the reference's p̈_d < 0
 # leaves room below acc_xy_max, and ∫e_v,x sits at its limit with e_v,x > 0.
 INJ_X = [(0.00003, None, (-4.5, 0.0, 0.0), (0.0, 0.0, 0.0)),
