@@ -65,7 +65,9 @@ pub enum StepVerdict {
     /// the flight would be another system (another noise realisation, four times the noise
     /// bandwidth, a quarter of the delay), and its outcome says nothing about this one's
     /// step. With `sensors.rate_hz` set, samples fall at the same times at every step and
-    /// the check flies.
+    /// the check flies. The same holds for Dryden turbulence (`disturbances.wind.dryden`):
+    /// it is drawn once per integration step ([`crate::wind`], "Discretisation"), so at dt/4
+    /// the same seed gives another gust history.
     NotComparable,
 }
 
@@ -136,8 +138,10 @@ impl StepCheck {
             ),
             StepVerdict::NotComparable => format!(
                 "not checked at dt/{DIVISOR}: the sensors draw noise or count latency per \
-                 integration step (no sensors.rate_hz), so a flight at another step is another \
-                 system; set sensors.rate_hz to make the check possible"
+                 integration step (no sensors.rate_hz), or Dryden turbulence is drawn per step, \
+                 so a flight at another step is another system (another noise or gust \
+                 realisation); set sensors.rate_hz (and fly without Dryden turbulence) to make \
+                 the check possible"
             ),
         }
     }
@@ -159,15 +163,16 @@ pub fn check_step(cfg: &SimConfig, status: &ExitStatus) -> Option<StepCheck> {
     if !matches!(cfg.integrator, IntegratorConfig::Rk4) {
         return None;
     }
-    if let Some(s) = &cfg.sensors {
-        if s.depends_on_step() {
-            return Some(StepCheck {
-                dt_run: cfg.dt,
-                horizon: 0.0,
-                status: None,
-                verdict: StepVerdict::NotComparable,
-            });
-        }
+    // Dryden turbulence advances once per step, so another step is another gust history.
+    let per_step_wind = cfg.wind.as_ref().is_some_and(|w| w.dryden.is_some());
+    let per_step_sensors = cfg.sensors.as_ref().is_some_and(|s| s.depends_on_step());
+    if per_step_sensors || per_step_wind {
+        return Some(StepCheck {
+            dt_run: cfg.dt,
+            horizon: 0.0,
+            status: None,
+            verdict: StepVerdict::NotComparable,
+        });
     }
     let margin = (MARGIN_STEPS * cfg.dt).max(MARGIN_FRACTION * t_stop);
     let horizon = (t_stop + margin).min(cfg.duration);

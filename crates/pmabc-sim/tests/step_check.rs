@@ -148,3 +148,54 @@ fn a_flight_whose_sensors_count_steps_is_not_compared_at_another_step() {
     assert_ne!(flown.verdict, StepVerdict::NotComparable, "{flown:?}");
     assert!(flown.status.is_some() && flown.horizon > 0.0, "{flown:?}");
 }
+
+#[test]
+fn a_flight_in_dryden_turbulence_is_not_compared_at_another_step() {
+    use pmabc_sim::wind::{Dryden, Wind, WindState};
+    // The independent reason: the turbulence is drawn once per integration step (wind.rs,
+    // "Discretisation"), so the same seed at dt/4 draws four times as many innovations and
+    // gives another gust history. After 1 s (10⁴ steps at 1e-4 s, 4·10⁴ at 2.5e-5 s) the two
+    // velocities differ by a sizeable fraction of σ, not by a discretisation error.
+    let wind = Wind {
+        dryden: Some(Dryden::low_altitude(5.0, 2.0, 1.0)),
+        ..Wind::default()
+    };
+    let at_one_second = |dt: f64| {
+        let mut s = WindState::new(&wind, dt, 7);
+        let steps = (1.0 / dt).round() as u64;
+        let mut w = s.advance(0.0);
+        for k in 1..=steps {
+            w = s.advance(k as f64 * dt);
+        }
+        w
+    };
+    let (coarse, fine) = (at_one_second(1e-4), at_one_second(1e-4 / DIVISOR));
+    let sigma_w = 0.1 * 5.0;
+    let gap = (0..3)
+        .map(|i| (coarse[i] - fine[i]).abs())
+        .fold(0.0, f64::max);
+    assert!(gap > 0.05 * sigma_w, "{coarse:?} vs {fine:?}");
+
+    // So a stopped run in that turbulence is another flight at dt/4: nothing is flown.
+    let mut c = s1_rolled(1e-4, 0.05);
+    c.wind = Some(wind.clone());
+    let stop = ExitStatus::OverSpin {
+        var: "dphi",
+        value: 1e6,
+        limit: 100.0,
+        t: 0.001,
+    };
+    let check = check_step(&c, &stop).unwrap();
+    assert_eq!(check.verdict, StepVerdict::NotComparable, "{check:?}");
+    assert!(check.status.is_none() && check.horizon == 0.0, "{check:?}");
+    // Without the turbulence (the mean, gusts and sinusoid are functions of time) it flies.
+    let mut calm = c.clone();
+    calm.wind = Some(Wind {
+        mean: [1.0, 0.0, 0.0],
+        ..Wind::default()
+    });
+    assert_ne!(
+        check_step(&calm, &stop).unwrap().verdict,
+        StepVerdict::NotComparable
+    );
+}
