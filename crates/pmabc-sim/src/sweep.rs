@@ -893,14 +893,27 @@ pub fn fingerprint(spec: &SweepSpec) -> String {
 pub const FINGERPRINT_FILE: &str = "sweep.fingerprint";
 
 /// Why a `runs.csv` with header `old` cannot be resumed by a sweep writing `new`: an earlier
-/// version of pmabc (its columns are a subset of this version's, some missing) or another
-/// sweep (other sampled keys or event counts).
+/// version of pmabc (its columns are a subset of this version's, and only columns every sweep
+/// writes are missing) or another sweep (other sampled keys or event counts).
 fn header_mismatch(old: &str, new: &str) -> String {
     let old: Vec<&str> = old.split(',').collect();
     let new: Vec<&str> = new.split(',').collect();
+    // The columns a sweep chooses ([`SweepSpec::csv_header`]): its sampled keys (between
+    // `seed` and `status`) and its per-event metrics (between `param_error` and `max_f_phi`).
+    // A header lacking one of those is another sweep's (e.g. one sampling a key fewer), not
+    // an earlier version's.
+    let at = |name: &str| new.iter().position(|c| *c == name);
+    let per_sweep = |i: usize| match (at("status"), at("param_error"), at("max_f_phi")) {
+        (Some(st), Some(pe), Some(mf)) => (2..st).contains(&i) || (pe + 1..mf).contains(&i),
+        _ => true,
+    };
     let missing: Vec<&str> = new.iter().filter(|c| !old.contains(c)).copied().collect();
     let extra = old.iter().any(|c| !new.contains(c));
-    if !extra && !missing.is_empty() {
+    let sweeps_own = new
+        .iter()
+        .enumerate()
+        .any(|(i, c)| per_sweep(i) && !old.contains(c));
+    if !extra && !sweeps_own && !missing.is_empty() {
         format!(
             "it was written by an earlier version of pmabc: its header lacks the column(s) {} \
              that this version writes, so its rows cannot be completed consistently (run the \

@@ -500,3 +500,31 @@ fn resuming_a_directory_of_an_earlier_version_says_so_and_keeps_it() {
     assert!(e.contains("step_check, refinements, dt_flown"), "{e}");
     assert_eq!(std::fs::read_to_string(&csv).unwrap(), text);
 }
+
+#[test]
+fn resuming_the_directory_of_a_sweep_with_fewer_parameters_names_another_sweep() {
+    // A sweep sampling one key fewer writes a header that is a subset of this one's too, but
+    // it is another sweep, not an earlier version of pmabc: the message must not send the
+    // user looking for a version mismatch.
+    let tmp = tempfile::tempdir().unwrap();
+    let fewer = small_text().replace(
+        "[[param]]\n        key = \"controller.model.ix\"\n        mode = \"scale\"\n        dist = { kind = \"normal\", mean = 1.0, std = 0.05 }",
+        "",
+    );
+    assert_ne!(fewer, small_text());
+    let spec = SweepSpec::from_toml(&fewer, "<test>").unwrap();
+    let opts = SweepOptions {
+        runs: Some(1),
+        ..Default::default()
+    };
+    run_sweep(&spec, tmp.path(), &opts, &|_, _| {}).unwrap();
+    let resume = SweepOptions {
+        resume: true,
+        ..Default::default()
+    };
+    let e = run_sweep(&small(), tmp.path(), &resume, &|_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(!e.contains("earlier version"), "{e}");
+    assert!(e.contains("another sweep"), "{e}");
+}
