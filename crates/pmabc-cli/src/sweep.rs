@@ -31,7 +31,8 @@ pub struct SweepArgs {
     /// Keep the finished runs in DIR/runs.csv and run only the missing ones.
     #[arg(long)]
     resume: bool,
-    /// Integration step [s] of every run (overrides the file's `[[fixed]] key = "dt"`).
+    /// Integration step [s] of every run (overrides the file's `[[fixed]] key = "dt"`;
+    /// refused when the file samples dt).
     #[arg(long, value_name = "SECONDS")]
     dt: Option<f64>,
     /// Fly a run again at a quarter of its step when its stop was the step's (step check
@@ -61,6 +62,14 @@ pub fn run(a: SweepArgs) -> Result<ExitCode, Failure> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(Failure::Input(format!(
                 "--dt {dt} is not allowed (must be a finite step > 0 s)"
+            )));
+        }
+        // The sampled values are applied after the fixed ones: a fixed dt under a sampled
+        // one would be silently ignored.
+        if file.param.iter().any(|p| p.key == "dt") {
+            return Err(Failure::Input(format!(
+                "--dt {dt} is not allowed: the sweep file samples dt ([[param]] key = \"dt\"), \
+                 which would override it in every run (drop the flag, or the [[param]])"
             )));
         }
         file.set_fixed("dt", toml::Value::Float(dt));

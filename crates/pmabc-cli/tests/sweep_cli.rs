@@ -139,3 +139,26 @@ fn dt_and_refine_on_the_command_line_are_the_file_settings() {
         );
     }
 }
+
+#[test]
+fn dt_on_the_command_line_is_refused_when_the_file_samples_dt() {
+    // `--dt` replaces a fixed dt; the sampled values are applied after the fixed ones, so
+    // with `[[param]] key = "dt"` the flag would be silently ignored (every row at the
+    // sampled step). It must be refused, naming both.
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("s.toml");
+    std::fs::write(
+        &file,
+        "base = \"S1\"\nruns = 2\n[[fixed]]\nkey = \"duration\"\nvalue = 0.01\n[[fixed]]\nkey = \"events.payload[0].t\"\nvalue = 0.004\n[[fixed]]\nkey = \"events.payload[1].t\"\nvalue = 0.008\n[[fixed]]\nkey = \"disturbances.recoil[0].t0\"\nvalue = 0.006\n[[param]]\nkey = \"dt\"\ndist = { kind = \"choice\", values = [1e-4, 5e-5] }\n",
+    )
+    .unwrap();
+    let f = file.to_str().unwrap();
+    let out = tmp.path().join("o");
+    let r = pmabc(&["sweep", f, "--dt", "2.5e-5"], &out);
+    assert_eq!(r.status.code(), Some(2), "{r:?}");
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(err.contains("--dt") && err.contains("[[param]]"), "{err}");
+    assert!(!out.join("runs.csv").exists());
+    // Without the flag the file's sampled dt flies.
+    assert!(pmabc(&["sweep", f], &out).status.success());
+}
