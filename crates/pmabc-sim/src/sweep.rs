@@ -520,6 +520,26 @@ impl SweepSpec {
                     format!("the first {probe} runs are all invalid; run 0: {m}"),
                 )
             })?;
+        // Only a stopped RK4 run has a step check, so with a fixed adaptive integrator
+        // `refine` could never fly a run again (unless the integrator itself is sampled).
+        let integrator_sampled = spec
+            .params
+            .iter()
+            .any(|p| p.spec.key.starts_with("integrator"));
+        if spec.file.refine > 0
+            && !integrator_sampled
+            && !matches!(cfg0.integrator, crate::config::IntegratorConfig::Rk4)
+        {
+            return Err(invalid(
+                origin,
+                format!(
+                    "refine = {} is not allowed with integrator = dopri5: its step is \
+                     error-controlled, its runs have no step check, and none would be flown \
+                     again (drop refine, or fly rk4)",
+                    spec.file.refine
+                ),
+            ));
+        }
         spec.n_mass = cfg0.disturbances.payload.len();
         spec.n_recoil = cfg0.disturbances.recoil.len();
         Ok(spec)

@@ -528,3 +528,17 @@ fn resuming_the_directory_of_a_sweep_with_fewer_parameters_names_another_sweep()
     assert!(!e.contains("earlier version"), "{e}");
     assert!(e.contains("another sweep"), "{e}");
 }
+
+#[test]
+fn refine_with_the_adaptive_integrator_is_refused_naming_both() {
+    // Dormand–Prince runs have no step check (their step is error-controlled), so `refine`
+    // could never fly anything again: a file asking for it is a mistake, said at load.
+    let dopri = "[[fixed]]\nkey = \"integrator\"\nvalue = { kind = \"dopri5\", rtol = 1e-8, atol = 1e-10 }\n";
+    let e = SweepSpec::from_toml(&format!("refine = 1\n{}{dopri}", small_text()), "<test>")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("refine = 1") && e.contains("dopri5"), "{e}");
+    // Without refine the same file loads, and so does refine with RK4.
+    SweepSpec::from_toml(&format!("{}{dopri}", small_text()), "<test>").unwrap();
+    SweepSpec::from_toml(&format!("refine = 1\n{}", small_text()), "<test>").unwrap();
+}
