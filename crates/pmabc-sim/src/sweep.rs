@@ -170,13 +170,25 @@ impl SweepFile {
     }
 
     /// Set the fixed override `key` to `value`, replacing an earlier override of the same key
-    /// (a command line's `--dt` over the file's `[[fixed]] key = "dt"`).
+    /// (a command line's `--dt` over the file's `[[fixed]] key = "dt"`) in its place, so that
+    /// setting a key to the value the file already gives leaves the file (and its
+    /// [`fingerprint`]) as it was; a new key goes last.
     pub fn set_fixed(&mut self, key: &str, value: Value) {
-        self.fixed.retain(|f| f.key != key);
-        self.fixed.push(FixedSpec {
-            key: key.to_string(),
-            value,
-        });
+        match self.fixed.iter().position(|f| f.key == key) {
+            Some(first) => {
+                self.fixed[first].value = value;
+                // Later duplicates would override the value just set.
+                let mut n = 0;
+                self.fixed.retain(|f| {
+                    n += 1;
+                    n - 1 == first || f.key != key
+                });
+            }
+            None => self.fixed.push(FixedSpec {
+                key: key.to_string(),
+                value,
+            }),
+        }
     }
 }
 

@@ -542,3 +542,29 @@ fn refine_with_the_adaptive_integrator_is_refused_naming_both() {
     SweepSpec::from_toml(&format!("{}{dopri}", small_text()), "<test>").unwrap();
     SweepSpec::from_toml(&format!("refine = 1\n{}", small_text()), "<test>").unwrap();
 }
+
+#[test]
+fn setting_a_fixed_key_to_its_own_value_keeps_the_sweep_and_its_fingerprint() {
+    // `pmabc sweep f.toml --dt 1e-4` on a file whose fixed dt is 1e-4 is the file's own
+    // sweep: a --resume with or without the flag must be accepted, so the override may not
+    // reorder the fixed list (the fingerprint hashes it in order).
+    let text = "base = \"S1\"\nruns = 2\n[[fixed]]\nkey = \"dt\"\nvalue = 1e-4\n[[fixed]]\nkey = \"limits.rate\"\nvalue = 90.0\n";
+    let plain = SweepSpec::from_toml(text, "<test>").unwrap();
+    let mut file = pmabc_sim::sweep::SweepFile::from_toml(text, "<test>").unwrap();
+    assert_eq!(file.fixed.first().map(|f| f.key.as_str()), Some("dt"));
+    file.set_fixed("dt", toml::Value::Float(1e-4));
+    let same = SweepSpec::load(file.clone(), "<test>").unwrap();
+    assert_eq!(
+        pmabc_sim::sweep::fingerprint(&same),
+        pmabc_sim::sweep::fingerprint(&plain)
+    );
+    // Another value is another sweep, set once: no second dt left to override it.
+    file.set_fixed("dt", toml::Value::Float(5e-5));
+    assert_eq!(file.fixed.iter().filter(|f| f.key == "dt").count(), 1);
+    let other = SweepSpec::load(file, "<test>").unwrap();
+    assert_eq!(other.config(0).unwrap().dt, 5e-5);
+    assert_ne!(
+        pmabc_sim::sweep::fingerprint(&other),
+        pmabc_sim::sweep::fingerprint(&plain)
+    );
+}
