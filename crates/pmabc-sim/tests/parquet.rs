@@ -90,12 +90,13 @@ fn parquet_holds_the_csv_columns_and_values() {
     let dir = tempfile::tempdir().unwrap();
     run_sweep(&spec(), dir.path(), &SweepOptions::default(), &|_, _| {}).unwrap();
     check_against_csv(dir.path(), 12);
-    // The seeds are full 64-bit values (splitmix64): some exceed i64::MAX, so the column
-    // must be unsigned, not a rounded double.
+    // The seeds keep 63 bits (`run_seed`: a run's scenario seed is a TOML integer, i64), so
+    // the column is an exact INT64, never a rounded double. (An unsigned column, for seeds
+    // beyond i64 from another writer, is covered by parquet_out's unit test.)
     let pq = parquet_rows(&dir.path().join("runs.parquet"));
     assert!(pq
         .iter()
-        .any(|r| matches!(r[1].1, Field::ULong(v) if v > i64::MAX as u64)));
+        .all(|r| matches!(r[1].1, Field::Long(v) if v >= 0)));
 }
 
 #[test]
