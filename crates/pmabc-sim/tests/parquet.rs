@@ -115,3 +115,43 @@ fn resume_rewrites_parquet_from_the_completed_csv() {
     run_sweep(&spec(), dir.path(), &resume, &|_, _| {}).unwrap();
     check_against_csv(dir.path(), 12);
 }
+
+#[test]
+fn refinement_columns_are_integer_and_double_with_nulls_for_invalid_runs() {
+    // S1 0.09 rad off in roll stops at 1e-4 s because of the step and is refined once to
+    // 2.5e-5 s (tests/sweep.rs); a drop drawn after the 50 ms run is an `invalid` sample,
+    // whose cells are empty. So `refinements` holds 0 and 1 and nulls (INT64), `dt_flown`
+    // 1e-4 and 2.5e-5 and nulls (DOUBLE): the types a reader filters on.
+    let spec = SweepSpec::from_toml(
+        "base = \"S1\"\nruns = 12\nseed = 3\nrefine = 1\n\
+         [[fixed]]\nkey = \"duration\"\nvalue = 0.05\n\
+         [[fixed]]\nkey = \"events.payload[0].t\"\nvalue = 0.02\n\
+         [[fixed]]\nkey = \"disturbances.recoil[0].t0\"\nvalue = 0.03\n\
+         [[param]]\nkey = \"events.payload[1].t\"\n\
+         dist = { kind = \"choice\", values = [0.04, 0.5] }\n\
+         [[param]]\nkey = \"initial.phi\"\n\
+         dist = { kind = \"choice\", values = [-0.09, 0.0] }\n",
+        "<test>",
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    run_sweep(&spec, dir.path(), &SweepOptions::default(), &|_, _| {}).unwrap();
+    check_against_csv(dir.path(), 12);
+    let pq = parquet_rows(&dir.path().join("runs.parquet"));
+    let field =
+        |r: &Vec<(String, Field)>, name: &str| r.iter().find(|(n, _)| n == name).unwrap().1.clone();
+    let (mut ks, mut dts, mut nulls) = (Vec::new(), Vec::new(), 0);
+    for r in &pq {
+        match (field(r, "refinements"), field(r, "dt_flown")) {
+            (Field::Long(k), Field::Double(dt)) => {
+                ks.push(k);
+                dts.push(dt);
+            }
+            (Field::Null, Field::Null) => nulls += 1,
+            other => panic!("{other:?}"),
+        }
+    }
+    assert!(nulls > 0, "an invalid sample drawn");
+    assert!(ks.contains(&0) && ks.contains(&1), "{ks:?}");
+    assert!(dts.contains(&1e-4) && dts.contains(&2.5e-5), "{dts:?}");
+}
