@@ -568,3 +568,42 @@ fn setting_a_fixed_key_to_its_own_value_keeps_the_sweep_and_its_fingerprint() {
         pmabc_sim::sweep::fingerprint(&plain)
     );
 }
+
+#[test]
+fn refined_sweeps_do_not_depend_on_the_thread_count_and_resume_without_repeats() {
+    // A refined run's row depends only on (seed, i) as every row does: one thread or two, and
+    // a sweep stopped after 2 runs then resumed, give the same rows, each once.
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = rolled("refine = 1");
+    let dirs: Vec<_> = ["one", "two", "resumed"]
+        .iter()
+        .map(|d| tmp.path().join(d))
+        .collect();
+    for (dir, jobs) in dirs.iter().zip([1, 2]) {
+        let opts = SweepOptions {
+            jobs: Some(jobs),
+            ..Default::default()
+        };
+        run_sweep(&spec, dir, &opts, &|_, _| {}).unwrap();
+    }
+    let first = SweepOptions {
+        runs: Some(2),
+        ..Default::default()
+    };
+    run_sweep(&spec, &dirs[2], &first, &|_, _| {}).unwrap();
+    let rest = SweepOptions {
+        resume: true,
+        jobs: Some(2),
+        ..Default::default()
+    };
+    let s = run_sweep(&spec, &dirs[2], &rest, &|_, _| {}).unwrap();
+    assert_eq!(s.resumed, 2);
+    let one = sorted_rows(&dirs[0]);
+    assert_eq!(one, sorted_rows(&dirs[1]));
+    assert_eq!(one, sorted_rows(&dirs[2]));
+    assert!(
+        one.1.iter().any(|r| r.contains(",1,0.000025,")),
+        "{:?}",
+        one.1
+    );
+}
