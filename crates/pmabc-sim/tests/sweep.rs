@@ -607,3 +607,53 @@ fn refined_sweeps_do_not_depend_on_the_thread_count_and_resume_without_repeats()
         one.1
     );
 }
+
+#[test]
+fn a_sampled_dt_is_refined_from_its_own_value_and_its_column_keeps_the_sample() {
+    // S1 0.09 rad off in roll stops at 1e-4 s because of the step, and flies at 5e-5 s
+    // (step_check.rs module docs: 5.37 rad/s at most). With dt drawn from both, the 1e-4 runs
+    // are refined once, to 2.5e-5 s, the 5e-5 runs not at all; the `dt` column keeps the
+    // drawn value (it is the sample, which identifies the run), `dt_flown` the step flown.
+    let spec = rolled("refine = 1\n[[param]]\nkey = \"dt\"\ndist = { kind = \"choice\", values = [1e-4, 5e-5] }\n");
+    let text = spec.csv_header();
+    assert!(text.contains(",dt,"), "{text}");
+    let tmp = tempfile::tempdir().unwrap();
+    let opts = SweepOptions {
+        runs: Some(16),
+        ..Default::default()
+    };
+    run_sweep(&spec, tmp.path(), &opts, &|_, _| {}).unwrap();
+    let (header, rows) = sorted_rows(tmp.path());
+    let h: Vec<&str> = header.split(',').collect();
+    let col = |name: &str| h.iter().position(|c| *c == name).unwrap();
+    let (phi, dt, k, flown, status) = (
+        col("initial.phi"),
+        col("dt"),
+        col("refinements"),
+        col("dt_flown"),
+        col("status"),
+    );
+    let mut kinds = std::collections::BTreeSet::new();
+    for r in &rows {
+        let f: Vec<&str> = r.split(',').collect();
+        let (drawn, flown) = (
+            f[dt].parse::<f64>().unwrap(),
+            f[flown].parse::<f64>().unwrap(),
+        );
+        assert_eq!(f[status], "ok", "{r}");
+        let expect = match (f[phi], drawn == 1e-4) {
+            ("-0.09", true) => (1, 2.5e-5),
+            _ => (0, drawn),
+        };
+        assert_eq!((f[k].parse::<u32>().unwrap(), flown), expect, "{r}");
+        kinds.insert((f[phi].to_string(), f[dt].to_string()));
+    }
+    assert!(
+        kinds.contains(&("-0.09".to_string(), "0.0001".to_string())),
+        "{kinds:?}"
+    );
+    assert!(
+        kinds.contains(&("-0.09".to_string(), "0.00005".to_string())),
+        "{kinds:?}"
+    );
+}
