@@ -74,23 +74,26 @@ def test_sweep_errors_are_reported() -> None:
         pmabc.sweep(dict(SWEEP, runs=0))
 
 
+#: S1 0.09 rad off in roll outruns RK4 at its 1e-4 s and stops within a millisecond, while
+#: the same flight at 2.5e-5 s completes (crates/pmabc-sim/tests/step_check.rs).
+ROLLED: Dict[str, Any] = {
+    "base": "S1",
+    "runs": 6,
+    "seed": 3,
+    "refine": 1,
+    "fixed": [
+        {"key": "duration", "value": 0.05},
+        {"key": "events.payload[0].t", "value": 0.02},
+        {"key": "events.payload[1].t", "value": 0.04},
+        {"key": "disturbances.recoil[0].t0", "value": 0.03},
+    ],
+    "param": [{"key": "initial.phi", "dist": {"kind": "choice", "values": [-0.09, 0.0]}}],
+}
+
+
 def test_refine_flies_step_size_stops_again_at_a_quarter_step(tmp_path: Path) -> None:
-    # S1 0.09 rad off in roll outruns RK4 at its 1e-4 s and stops within a millisecond, while
-    # the same flight at 2.5e-5 s completes (crates/pmabc-sim/tests/step_check.rs): with
-    # refine = 1 those runs are flown again at dt/4 and complete; the others keep dt.
-    rolled = {
-        "base": "S1",
-        "runs": 6,
-        "seed": 3,
-        "refine": 1,
-        "fixed": [
-            {"key": "duration", "value": 0.05},
-            {"key": "events.payload[0].t", "value": 0.02},
-            {"key": "events.payload[1].t", "value": 0.04},
-            {"key": "disturbances.recoil[0].t0", "value": 0.03},
-        ],
-        "param": [{"key": "initial.phi", "dist": {"kind": "choice", "values": [-0.09, 0.0]}}],
-    }
+    # With refine = 1 the rolled runs are flown again at dt/4 and complete; the others keep dt.
+    rolled = ROLLED
     res = pmabc.sweep(rolled, out=tmp_path)
     assert list(res["status"]) == ["ok"] * 6
     rolled_runs = res["initial.phi"] == -0.09
@@ -98,3 +101,17 @@ def test_refine_flies_step_size_stops_again_at_a_quarter_step(tmp_path: Path) ->
     assert np.array_equal(res["refinements"], np.where(rolled_runs, 1.0, 0.0))
     assert np.array_equal(res["dt_flown"], np.where(rolled_runs, 2.5e-5, 1e-4))
     assert res["summary"]["refined"] == {"1": int(rolled_runs.sum())}
+
+
+def test_ray_sweep_refines_as_the_local_sweep_does(tmp_path: Path) -> None:
+    # The Ray workers fly each row through SweepSpec::run_rows, which must refine as the
+    # local sweep does: the same rows byte for byte, refined ones included.
+    pytest.importorskip("ray")
+    import pmabc.ray
+
+    local = pmabc.sweep(ROLLED, out=tmp_path / "local", jobs=2)
+    dist = pmabc.ray.sweep(ROLLED, chunk=4, out=tmp_path / "ray", num_cpus=2)
+    ray_lines = (tmp_path / "ray" / "runs.csv").read_text().splitlines()
+    assert ray_lines == _sorted_lines(tmp_path / "local" / "runs.csv")
+    assert 0 < int(local["refinements"].sum()) < 6
+    assert dist["summary"]["refined"] == local["summary"]["refined"] != {}
