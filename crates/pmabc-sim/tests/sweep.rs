@@ -657,3 +657,25 @@ fn a_sampled_dt_is_refined_from_its_own_value_and_its_column_keeps_the_sample() 
         "{kinds:?}"
     );
 }
+
+#[test]
+fn resuming_with_another_refine_is_refused_and_the_message_says_refine_may_differ() {
+    // The header is the same (refinement adds no column), so only the fingerprint tells the
+    // two sweeps apart; its message must list refine among what may differ, since a user who
+    // changed only --refine (or --dt) changed neither the seed nor a distribution.
+    let tmp = tempfile::tempdir().unwrap();
+    let first = SweepOptions {
+        runs: Some(1),
+        ..Default::default()
+    };
+    run_sweep(&rolled(""), tmp.path(), &first, &|_, _| {}).unwrap();
+    let resume = SweepOptions {
+        resume: true,
+        ..Default::default()
+    };
+    let e = run_sweep(&rolled("refine = 1"), tmp.path(), &resume, &|_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("another sweep"), "{e}");
+    assert!(e.contains("refine") && e.contains("fixed"), "{e}");
+}
