@@ -1026,7 +1026,7 @@ pub fn run_sweep(
                 return Err(SweepError::Invalid {
                     origin: csv.display().to_string(),
                     message: format!(
-                        "it belongs to another sweep: {} holds {}, this sweep (its seed, distributions, fixed values such as --dt, refine or base scenario differ) is {id} (use another --out, or delete it)",
+                        "it belongs to another sweep: {} holds {}, this sweep is {id}: its seed, distributions, fixed values (--dt), refine or base scenario differ (use another --out, or delete it)",
                         id_path.display(),
                         old.trim()
                     ),
