@@ -30,9 +30,9 @@
 //! A run that stops is flown again at a quarter of its step, to a little past the stop
 //! ([`crate::step_check`]); the `step_check` column says what that showed (`step_size`: the
 //! stop was the step's, not the controller's; `converged`: the stop is the closed loop's;
-//! `inconclusive`; `not_comparable` when the sensors are defined per step; empty for a
-//! completed run), and summary.json counts the verdicts. A stop the step caused would
-//! otherwise count against the controller's success rate.
+//! `inconclusive`; `not_comparable` when the sensors or the Dryden turbulence are drawn per
+//! step; empty for a completed run), and summary.json counts the verdicts. A stop the step
+//! caused would otherwise count against the controller's success rate.
 //!
 //! With `refine = K` (or `pmabc sweep --refine K`) a run whose check says `step_size` is flown
 //! again from the start at a quarter of its step, with its metrics, up to K times (dt/4ᴷ); the
@@ -170,13 +170,25 @@ impl SweepFile {
     }
 
     /// Set the fixed override `key` to `value`, replacing an earlier override of the same key
-    /// (a command line's `--dt` over the file's `[[fixed]] key = "dt"`).
+    /// (a command line's `--dt` over the file's `[[fixed]] key = "dt"`) in its place, so that
+    /// setting a key to the value the file already gives leaves the file (and its
+    /// [`fingerprint`]) as it was; a new key goes last.
     pub fn set_fixed(&mut self, key: &str, value: Value) {
-        self.fixed.retain(|f| f.key != key);
-        self.fixed.push(FixedSpec {
-            key: key.to_string(),
-            value,
-        });
+        match self.fixed.iter().position(|f| f.key == key) {
+            Some(first) => {
+                self.fixed[first].value = value;
+                // Later duplicates would override the value just set.
+                let mut n = 0;
+                self.fixed.retain(|f| {
+                    n += 1;
+                    n - 1 == first || f.key != key
+                });
+            }
+            None => self.fixed.push(FixedSpec {
+                key: key.to_string(),
+                value,
+            }),
+        }
     }
 }
 
@@ -520,6 +532,26 @@ impl SweepSpec {
                     format!("the first {probe} runs are all invalid; run 0: {m}"),
                 )
             })?;
+        // Only a stopped RK4 run has a step check, so with a fixed adaptive integrator
+        // `refine` could never fly a run again (unless the integrator itself is sampled).
+        let integrator_sampled = spec
+            .params
+            .iter()
+            .any(|p| p.spec.key.starts_with("integrator"));
+        if spec.file.refine > 0
+            && !integrator_sampled
+            && !matches!(cfg0.integrator, crate::config::IntegratorConfig::Rk4)
+        {
+            return Err(invalid(
+                origin,
+                format!(
+                    "refine = {} is not allowed with integrator = dopri5: its step is \
+                     error-controlled, its runs have no step check, and none would be flown \
+                     again (drop refine, or fly rk4)",
+                    spec.file.refine
+                ),
+            ));
+        }
         spec.n_mass = cfg0.disturbances.payload.len();
         spec.n_recoil = cfg0.disturbances.recoil.len();
         Ok(spec)
@@ -893,14 +925,27 @@ pub fn fingerprint(spec: &SweepSpec) -> String {
 pub const FINGERPRINT_FILE: &str = "sweep.fingerprint";
 
 /// Why a `runs.csv` with header `old` cannot be resumed by a sweep writing `new`: an earlier
-/// version of pmabc (its columns are a subset of this version's, some missing) or another
-/// sweep (other sampled keys or event counts).
+/// version of pmabc (its columns are a subset of this version's, and only columns every sweep
+/// writes are missing) or another sweep (other sampled keys or event counts).
 fn header_mismatch(old: &str, new: &str) -> String {
     let old: Vec<&str> = old.split(',').collect();
     let new: Vec<&str> = new.split(',').collect();
+    // The columns a sweep chooses ([`SweepSpec::csv_header`]): its sampled keys (between
+    // `seed` and `status`) and its per-event metrics (between `param_error` and `max_f_phi`).
+    // A header lacking one of those is another sweep's (e.g. one sampling a key fewer), not
+    // an earlier version's.
+    let at = |name: &str| new.iter().position(|c| *c == name);
+    let per_sweep = |i: usize| match (at("status"), at("param_error"), at("max_f_phi")) {
+        (Some(st), Some(pe), Some(mf)) => (2..st).contains(&i) || (pe + 1..mf).contains(&i),
+        _ => true,
+    };
     let missing: Vec<&str> = new.iter().filter(|c| !old.contains(c)).copied().collect();
     let extra = old.iter().any(|c| !new.contains(c));
-    if !extra && !missing.is_empty() {
+    let sweeps_own = new
+        .iter()
+        .enumerate()
+        .any(|(i, c)| per_sweep(i) && !old.contains(c));
+    if !extra && !sweeps_own && !missing.is_empty() {
         format!(
             "it was written by an earlier version of pmabc: its header lacks the column(s) {} \
              that this version writes, so its rows cannot be completed consistently (run the \
@@ -981,7 +1026,7 @@ pub fn run_sweep(
                 return Err(SweepError::Invalid {
                     origin: csv.display().to_string(),
                     message: format!(
-                        "it belongs to another sweep: {} holds {}, this sweep (seed, distributions or base scenario) is {id} (use another --out, or delete it)",
+                        "it belongs to another sweep: {} holds {}, this sweep is {id}: its seed, distributions, fixed values (--dt), refine or base scenario differ (use another --out, or delete it)",
                         id_path.display(),
                         old.trim()
                     ),

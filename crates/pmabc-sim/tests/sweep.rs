@@ -500,3 +500,182 @@ fn resuming_a_directory_of_an_earlier_version_says_so_and_keeps_it() {
     assert!(e.contains("step_check, refinements, dt_flown"), "{e}");
     assert_eq!(std::fs::read_to_string(&csv).unwrap(), text);
 }
+
+#[test]
+fn resuming_the_directory_of_a_sweep_with_fewer_parameters_names_another_sweep() {
+    // A sweep sampling one key fewer writes a header that is a subset of this one's too, but
+    // it is another sweep, not an earlier version of pmabc: the message must not send the
+    // user looking for a version mismatch.
+    let tmp = tempfile::tempdir().unwrap();
+    let fewer = small_text().replace(
+        "[[param]]\n        key = \"controller.model.ix\"\n        mode = \"scale\"\n        dist = { kind = \"normal\", mean = 1.0, std = 0.05 }",
+        "",
+    );
+    assert_ne!(fewer, small_text());
+    let spec = SweepSpec::from_toml(&fewer, "<test>").unwrap();
+    let opts = SweepOptions {
+        runs: Some(1),
+        ..Default::default()
+    };
+    run_sweep(&spec, tmp.path(), &opts, &|_, _| {}).unwrap();
+    let resume = SweepOptions {
+        resume: true,
+        ..Default::default()
+    };
+    let e = run_sweep(&small(), tmp.path(), &resume, &|_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(!e.contains("earlier version"), "{e}");
+    assert!(e.contains("another sweep"), "{e}");
+}
+
+#[test]
+fn refine_with_the_adaptive_integrator_is_refused_naming_both() {
+    // Dormand–Prince runs have no step check (their step is error-controlled), so `refine`
+    // could never fly anything again: a file asking for it is a mistake, said at load.
+    let dopri = "[[fixed]]\nkey = \"integrator\"\nvalue = { kind = \"dopri5\", rtol = 1e-8, atol = 1e-10 }\n";
+    let e = SweepSpec::from_toml(&format!("refine = 1\n{}{dopri}", small_text()), "<test>")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("refine = 1") && e.contains("dopri5"), "{e}");
+    // Without refine the same file loads, and so does refine with RK4.
+    SweepSpec::from_toml(&format!("{}{dopri}", small_text()), "<test>").unwrap();
+    SweepSpec::from_toml(&format!("refine = 1\n{}", small_text()), "<test>").unwrap();
+}
+
+#[test]
+fn setting_a_fixed_key_to_its_own_value_keeps_the_sweep_and_its_fingerprint() {
+    // `pmabc sweep f.toml --dt 1e-4` on a file whose fixed dt is 1e-4 is the file's own
+    // sweep: a --resume with or without the flag must be accepted, so the override may not
+    // reorder the fixed list (the fingerprint hashes it in order).
+    let text = "base = \"S1\"\nruns = 2\n[[fixed]]\nkey = \"dt\"\nvalue = 1e-4\n[[fixed]]\nkey = \"limits.rate\"\nvalue = 90.0\n";
+    let plain = SweepSpec::from_toml(text, "<test>").unwrap();
+    let mut file = pmabc_sim::sweep::SweepFile::from_toml(text, "<test>").unwrap();
+    assert_eq!(file.fixed.first().map(|f| f.key.as_str()), Some("dt"));
+    file.set_fixed("dt", toml::Value::Float(1e-4));
+    let same = SweepSpec::load(file.clone(), "<test>").unwrap();
+    assert_eq!(
+        pmabc_sim::sweep::fingerprint(&same),
+        pmabc_sim::sweep::fingerprint(&plain)
+    );
+    // Another value is another sweep, set once: no second dt left to override it.
+    file.set_fixed("dt", toml::Value::Float(5e-5));
+    assert_eq!(file.fixed.iter().filter(|f| f.key == "dt").count(), 1);
+    let other = SweepSpec::load(file, "<test>").unwrap();
+    assert_eq!(other.config(0).unwrap().dt, 5e-5);
+    assert_ne!(
+        pmabc_sim::sweep::fingerprint(&other),
+        pmabc_sim::sweep::fingerprint(&plain)
+    );
+}
+
+#[test]
+fn refined_sweeps_do_not_depend_on_the_thread_count_and_resume_without_repeats() {
+    // A refined run's row depends only on (seed, i) as every row does: one thread or two, and
+    // a sweep stopped after 2 runs then resumed, give the same rows, each once.
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = rolled("refine = 1");
+    let dirs: Vec<_> = ["one", "two", "resumed"]
+        .iter()
+        .map(|d| tmp.path().join(d))
+        .collect();
+    for (dir, jobs) in dirs.iter().zip([1, 2]) {
+        let opts = SweepOptions {
+            jobs: Some(jobs),
+            ..Default::default()
+        };
+        run_sweep(&spec, dir, &opts, &|_, _| {}).unwrap();
+    }
+    let first = SweepOptions {
+        runs: Some(2),
+        ..Default::default()
+    };
+    run_sweep(&spec, &dirs[2], &first, &|_, _| {}).unwrap();
+    let rest = SweepOptions {
+        resume: true,
+        jobs: Some(2),
+        ..Default::default()
+    };
+    let s = run_sweep(&spec, &dirs[2], &rest, &|_, _| {}).unwrap();
+    assert_eq!(s.resumed, 2);
+    let one = sorted_rows(&dirs[0]);
+    assert_eq!(one, sorted_rows(&dirs[1]));
+    assert_eq!(one, sorted_rows(&dirs[2]));
+    assert!(
+        one.1.iter().any(|r| r.contains(",1,0.000025,")),
+        "{:?}",
+        one.1
+    );
+}
+
+#[test]
+fn a_sampled_dt_is_refined_from_its_own_value_and_its_column_keeps_the_sample() {
+    // S1 0.09 rad off in roll stops at 1e-4 s because of the step, and flies at 5e-5 s
+    // (step_check.rs module docs: 5.37 rad/s at most). With dt drawn from both, the 1e-4 runs
+    // are refined once, to 2.5e-5 s, the 5e-5 runs not at all; the `dt` column keeps the
+    // drawn value (it is the sample, which identifies the run), `dt_flown` the step flown.
+    let spec = rolled("refine = 1\n[[param]]\nkey = \"dt\"\ndist = { kind = \"choice\", values = [1e-4, 5e-5] }\n");
+    let text = spec.csv_header();
+    assert!(text.contains(",dt,"), "{text}");
+    let tmp = tempfile::tempdir().unwrap();
+    let opts = SweepOptions {
+        runs: Some(16),
+        ..Default::default()
+    };
+    run_sweep(&spec, tmp.path(), &opts, &|_, _| {}).unwrap();
+    let (header, rows) = sorted_rows(tmp.path());
+    let h: Vec<&str> = header.split(',').collect();
+    let col = |name: &str| h.iter().position(|c| *c == name).unwrap();
+    let (phi, dt, k, flown, status) = (
+        col("initial.phi"),
+        col("dt"),
+        col("refinements"),
+        col("dt_flown"),
+        col("status"),
+    );
+    let mut kinds = std::collections::BTreeSet::new();
+    for r in &rows {
+        let f: Vec<&str> = r.split(',').collect();
+        let (drawn, flown) = (
+            f[dt].parse::<f64>().unwrap(),
+            f[flown].parse::<f64>().unwrap(),
+        );
+        assert_eq!(f[status], "ok", "{r}");
+        let expect = match (f[phi], drawn == 1e-4) {
+            ("-0.09", true) => (1, 2.5e-5),
+            _ => (0, drawn),
+        };
+        assert_eq!((f[k].parse::<u32>().unwrap(), flown), expect, "{r}");
+        kinds.insert((f[phi].to_string(), f[dt].to_string()));
+    }
+    assert!(
+        kinds.contains(&("-0.09".to_string(), "0.0001".to_string())),
+        "{kinds:?}"
+    );
+    assert!(
+        kinds.contains(&("-0.09".to_string(), "0.00005".to_string())),
+        "{kinds:?}"
+    );
+}
+
+#[test]
+fn resuming_with_another_refine_is_refused_and_the_message_says_refine_may_differ() {
+    // The header is the same (refinement adds no column), so only the fingerprint tells the
+    // two sweeps apart; its message must list refine among what may differ, since a user who
+    // changed only --refine (or --dt) changed neither the seed nor a distribution.
+    let tmp = tempfile::tempdir().unwrap();
+    let first = SweepOptions {
+        runs: Some(1),
+        ..Default::default()
+    };
+    run_sweep(&rolled(""), tmp.path(), &first, &|_, _| {}).unwrap();
+    let resume = SweepOptions {
+        resume: true,
+        ..Default::default()
+    };
+    let e = run_sweep(&rolled("refine = 1"), tmp.path(), &resume, &|_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("another sweep"), "{e}");
+    assert!(e.contains("refine") && e.contains("fixed"), "{e}");
+}
