@@ -42,6 +42,18 @@ generate() {
         "$py" "$here/$script" --case "$c" --golden --out "$gold/$c.csv"
     done
 }
+# compare SCRIPT LOG_EVERY LABEL CASE…: pmabc (the release binary $bin) and the reference
+# logged every LOG_EVERY steps into $tmp, compared per column (--compare only)
+compare() {
+    local script="$1" every="$2" label="$3" c
+    shift 3
+    for c in "$@"; do
+        "$bin" run "$gold/$c.toml" --log-every "$every" --out "$tmp/$c" > /dev/null
+        "$py" "$here/$script" --case "$c" --log-every "$every" --out "$tmp/$c/ref.csv"
+        echo "== $c ($label)"
+        "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
+    done
+}
 generate pmabc_ref.py $cases $step_cases
 # The environment cases (actuators, wind, trajectories, sensors): tools/reference/pmabc_ref_env.py
 env_cases="s2_rotor_dynamics s2_rotor_dynamics_measured s2_rotor_dynamics_practical s2_efficiency s2_wind traj_quintic traj_circle traj_figure_eight traj_min_jerk s1_latency s1_rate s1_rate_latency s1_rate_practical s2_wind_quadratic s2_rotor_dynamics_bouabdallah traj_steps s1_bias_practical s1_bias_latency_practical s2_rotor_dynamics_rate traj_figure_eight_2s s2_rotor_dynamics_latency"
@@ -59,17 +71,6 @@ if [ "${1:-}" = "--compare" ]; then
     bin="${CARGO_TARGET_DIR:-$root/target}/release/pmabc"
     [ -x "$bin" ] || { echo "build it first: cargo build --release -p pmabc-cli" >&2; exit 1; }
     tmp="$(mktemp -d)"
-    # compare SCRIPT LOG_EVERY LABEL CASE…: pmabc and the reference logged every LOG_EVERY steps
-    compare() {
-        local script="$1" every="$2" label="$3" c
-        shift 3
-        for c in "$@"; do
-            "$bin" run "$gold/$c.toml" --log-every "$every" --out "$tmp/$c" > /dev/null
-            "$py" "$here/$script" --case "$c" --log-every "$every" --out "$tmp/$c/ref.csv"
-            echo "== $c ($label)"
-            "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
-        done
-    }
     compare pmabc_ref.py 10 "1 ms grid" $cases
     compare pmabc_ref.py 1 "every step" $step_cases
     compare pmabc_ref_env.py 10 "1 ms grid" $env_cases
@@ -97,65 +98,32 @@ if [ "${1:-}" = "--compare" ]; then
     rm -rf "$tmp"
 fi
 # Dormand–Prince pass (README "Dormand–Prince (golden8)"): `integrator = "dopri5"` cases,
-# tools/reference/pmabc_ref_dopri5.py (written from the integrate.rs module docs)
-dopri5_cases="dopri5_s1_abc dopri5_s1_abc_offgrid dopri5_s1_abc_dt1ms"
-[ -n "${ONLY_ENV:-}${ONLY_BASELINES:-}" ] && dopri5_cases=""
-for c in $dopri5_cases; do
-    echo "reference: $c"
-    "$py" "$here/pmabc_ref_dopri5.py" --case "$c" --golden --out "$gold/$c.csv"
-done
-if [ "${1:-}" = "--compare" ]; then
-    bin="${CARGO_TARGET_DIR:-$root/target}/release/pmabc"
-    tmp="$(mktemp -d)"
-    for c in $dopri5_cases; do
-        every=10
-        [ "$c" = dopri5_s1_abc_dt1ms ] && every=1
-        "$bin" run "$gold/$c.toml" --log-every "$every" --out "$tmp/$c" > /dev/null
-        "$py" "$here/pmabc_ref_dopri5.py" --case "$c" --log-every "$every" --out "$tmp/$c/ref.csv"
-        echo "== $c (every $every steps)"
-        "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
-    done
-    rm -rf "$tmp"
-fi
+# tools/reference/pmabc_ref_dopri5.py (written from the integrate.rs module docs); the dt = 1 ms
+# case is compared at every step
+dopri5_cases="dopri5_s1_abc dopri5_s1_abc_offgrid"
+dopri5_step_cases="dopri5_s1_abc_dt1ms"
+[ -n "${ONLY_ENV:-}${ONLY_BASELINES:-}" ] && dopri5_cases="" && dopri5_step_cases=""
+generate pmabc_ref_dopri5.py $dopri5_cases $dopri5_step_cases
 # golden9 pass (README "Remaining gaps (golden9)"): several shots with fire_hold (overlapping
 # and nested hold windows, a severity-0 shot), PID's rate-integrator limit, and the baselines
 # with rotor dynamics and with deterministic wind: tools/reference/pmabc_ref_gap9.py
 gap9_cases="gap9_hold_overlap gap9_hold_nested gap9_hold_severity0 gap9_pid_rate_int_lim"
 gap9_cases="$gap9_cases gap9_pid_rotor_dynamics gap9_se3_rotor_dynamics gap9_se3_wind"
 [ -n "${ONLY_ENV:-}${ONLY_BASELINES:-}" ] && gap9_cases=""
-for c in $gap9_cases; do
-    echo "reference: $c"
-    "$py" "$here/pmabc_ref_gap9.py" --case "$c" --golden --out "$gold/$c.csv"
-done
-if [ "${1:-}" = "--compare" ]; then
-    bin="${CARGO_TARGET_DIR:-$root/target}/release/pmabc"
-    tmp="$(mktemp -d)"
-    for c in $gap9_cases; do
-        "$bin" run "$gold/$c.toml" --log-every 10 --out "$tmp/$c" > /dev/null
-        "$py" "$here/pmabc_ref_gap9.py" --case "$c" --log-every 10 --out "$tmp/$c/ref.csv"
-        echo "== $c (1 ms grid)"
-        "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
-    done
-    rm -rf "$tmp"
-fi
+generate pmabc_ref_gap9.py $gap9_cases
 # golden10 pass (README "PID velocity-integrator limits (golden10)"): PID's velocity
 # integrators at their state limits (g/K_i,z under a sustained force on z; acc_xy_max/K_i,xy
 # under a force on x during a move that accelerates with it):
 # tools/reference/pmabc_ref_baselines.py (GAP10_CASES, READINGS["vel_int"])
 gap10_cases="gap10_pid_vel_int_lim_z gap10_pid_vel_int_lim_x"
 [ -n "${ONLY_ENV:-}" ] && gap10_cases=""
-for c in $gap10_cases; do
-    echo "reference: $c"
-    "$py" "$here/pmabc_ref_baselines.py" --case "$c" --golden --out "$gold/$c.csv"
-done
+generate pmabc_ref_baselines.py $gap10_cases
 if [ "${1:-}" = "--compare" ]; then
     bin="${CARGO_TARGET_DIR:-$root/target}/release/pmabc"
     tmp="$(mktemp -d)"
-    for c in $gap10_cases; do
-        "$bin" run "$gold/$c.toml" --log-every 10 --out "$tmp/$c" > /dev/null
-        "$py" "$here/pmabc_ref_baselines.py" --case "$c" --log-every 10 --out "$tmp/$c/ref.csv"
-        echo "== $c (1 ms grid)"
-        "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
-    done
+    compare pmabc_ref_dopri5.py 10 "every 10 steps" $dopri5_cases
+    compare pmabc_ref_dopri5.py 1 "every step" $dopri5_step_cases
+    compare pmabc_ref_gap9.py 10 "1 ms grid" $gap9_cases
+    compare pmabc_ref_baselines.py 10 "1 ms grid" $gap10_cases
     rm -rf "$tmp"
 fi

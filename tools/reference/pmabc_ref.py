@@ -1124,8 +1124,15 @@ class ClosedLoop:
         k4 = self.rhs(t + dt, xc, m_p)
         return [combine(a, b1, b2, b3, b4, dt) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
 
+    def advance(self, k, t, x, m_p, dt, combine):
+        """The joint state at (k + 1)·dt from x at t = k·dt: here one classical RK4 step
+        (pmabc_ref_dopri5.py integrates the interval adaptively instead). None stops the run
+        (the override says why)."""
+        return self.rk4_step(t, x, m_p, dt, combine)
+
     def run(self, combine=None):
-        """Fixed-step classical RK4 (spec §4.7); log every log_every steps.
+        """Fixed-step classical RK4 (spec §4.7; each step by `advance`); log every log_every
+        steps.
 
         `combine(a, k1, k2, k3, k4, dt)` forms each component's update (default
         `rk4_combine`); roundoff.py passes a re-associated form of the same sum."""
@@ -1145,7 +1152,10 @@ class ClosedLoop:
                 rows.append(self.log_row(t, x, m_p, out))
             if k == n:
                 break
-            x = self.after_step(self.rk4_step(t, x, m_p, dt, combine))
+            x_next = self.advance(k, t, x, m_p, dt, combine)
+            if x_next is None:
+                break
+            x = self.after_step(x_next)
             if not all(math.isfinite(v) for v in x):
                 print(f"non-finite state at t = {t + dt}", file=sys.stderr)
                 break

@@ -161,33 +161,21 @@ class Dopri5ClosedLoop(R.ClosedLoop):
         self.dopri = None
 
     def run(self, combine=None):
-        sc = self.sc
-        dt = sc.dt
-        n = int(round(sc.duration / dt))
-        x = self.initial_state()
-        self.dopri = d = Dopri5(self.rtol, self.atol, dt, MIN_STEP * dt, self.wsum)
-        rows = []
-        for k in range(n + 1):
-            t = k * dt
-            m_p = self.payload_at_step(k)
-            self.before_step(k, t, x, m_p)
-            if k % sc.log_every == 0:
-                out = {}
-                self.rhs(t, x, m_p, out)
-                rows.append(self.log_row(t, x, m_p, out))
-            if k == n:
-                break
-            t1 = (k + 1) * dt
-            try:
-                x = d.integrate(lambda ts, xs: self.rhs(ts, xs, m_p), t, x, t1)
-            except DopriFailure as e:
-                print(f"integrator_failure at t = {t} ({e})", file=sys.stderr)
-                break
-            x = self.after_step(x)
-            if not all(math.isfinite(v) for v in x):
-                print(f"non-finite state at t = {t1}", file=sys.stderr)
-                break
-        return rows
+        """pmabc_ref.ClosedLoop.run with one integrator for the whole run (its step guess
+        carries over from interval to interval), first guess dt, h_min = MIN_STEP·dt."""
+        dt = self.sc.dt
+        self.dopri = Dopri5(self.rtol, self.atol, dt, MIN_STEP * dt, self.wsum)
+        return super().run(combine)
+
+    def advance(self, k, t, x, m_p, dt, combine):
+        """The interval [k·dt, (k + 1)·dt] by Dormand–Prince, the payload held at m_p; a
+        failure (a step below h_min) stops the run, reported at t_k as pmabc does."""
+        t1 = (k + 1) * dt
+        try:
+            return self.dopri.integrate(lambda ts, xs: self.rhs(ts, xs, m_p), t, x, t1)
+        except DopriFailure as e:
+            print(f"integrator_failure at t = {t} ({e})", file=sys.stderr)
+            return None
 
 
 # The golden cases: (scenario, preset, rtol, atol). Their pmabc scenario files are

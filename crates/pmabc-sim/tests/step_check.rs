@@ -31,6 +31,23 @@ impl Observer for MaxRollRate {
     }
 }
 
+/// The stop of the rolled S1 at 1e-4 s (an over-spin in roll after a millisecond).
+fn rolled_stop() -> ExitStatus {
+    ExitStatus::OverSpin {
+        var: "dphi",
+        value: 1e6,
+        limit: 100.0,
+        t: 0.001,
+    }
+}
+
+/// `c`'s check of `stop` is `not_comparable`, and nothing was flown for it.
+fn assert_not_flown(c: &SimConfig, stop: &ExitStatus) {
+    let check = check_step(c, stop).unwrap();
+    assert_eq!(check.verdict, StepVerdict::NotComparable, "{check:?}");
+    assert!(check.status.is_none() && check.horizon == 0.0, "{check:?}");
+}
+
 fn max_roll_rate(c: &SimConfig) -> (ExitStatus, f64) {
     let mut m = MaxRollRate::default();
     let r = run(c, &mut [&mut m]).unwrap();
@@ -116,15 +133,8 @@ fn a_flight_whose_sensors_count_steps_is_not_compared_at_another_step() {
         rate_hz: None,
         latency: 0,
     });
-    let stop = ExitStatus::OverSpin {
-        var: "dphi",
-        value: 1e6,
-        limit: 100.0,
-        t: 0.001,
-    };
-    let check = check_step(&c, &stop).unwrap();
-    assert_eq!(check.verdict, StepVerdict::NotComparable);
-    assert!(check.status.is_none() && check.horizon == 0.0, "{check:?}");
+    let stop = rolled_stop();
+    assert_not_flown(&c, &stop);
     // So does a latency counted in steps, without any noise.
     let mut lag = c.clone();
     lag.sensors = Some(SensorConfig {
@@ -132,10 +142,7 @@ fn a_flight_whose_sensors_count_steps_is_not_compared_at_another_step() {
         rate_hz: None,
         latency: 2,
     });
-    assert_eq!(
-        check_step(&lag, &stop).unwrap().verdict,
-        StepVerdict::NotComparable
-    );
+    assert_not_flown(&lag, &stop);
     // At a fixed controller rate the samples fall at the same times at every step (one
     // sample per 4 steps at dt/4 instead of one per step), and the check flies.
     let mut held = c.clone();
@@ -179,15 +186,8 @@ fn a_flight_in_dryden_turbulence_is_not_compared_at_another_step() {
     // So a stopped run in that turbulence is another flight at dt/4: nothing is flown.
     let mut c = s1_rolled(1e-4, 0.05);
     c.wind = Some(wind.clone());
-    let stop = ExitStatus::OverSpin {
-        var: "dphi",
-        value: 1e6,
-        limit: 100.0,
-        t: 0.001,
-    };
-    let check = check_step(&c, &stop).unwrap();
-    assert_eq!(check.verdict, StepVerdict::NotComparable, "{check:?}");
-    assert!(check.status.is_none() && check.horizon == 0.0, "{check:?}");
+    let stop = rolled_stop();
+    assert_not_flown(&c, &stop);
     // Without the turbulence (the mean, gusts and sinusoid are functions of time) it flies.
     let mut calm = c.clone();
     calm.wind = Some(Wind {
