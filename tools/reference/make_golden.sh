@@ -67,16 +67,6 @@ baseline_cases="$baseline_cases pid_s1_rotor se3_s1_rotor pid_quintic_sensors se
 baseline_cases="$baseline_cases pid_s1_thrust_priority se3_quintic_rate"
 [ -n "${ONLY_ENV:-}" ] && baseline_cases=""
 generate pmabc_ref_baselines.py $baseline_cases
-if [ "${1:-}" = "--compare" ]; then
-    bin="${CARGO_TARGET_DIR:-$root/target}/release/pmabc"
-    [ -x "$bin" ] || { echo "build it first: cargo build --release -p pmabc-cli" >&2; exit 1; }
-    tmp="$(mktemp -d)"
-    compare pmabc_ref.py 10 "1 ms grid" $cases
-    compare pmabc_ref.py 1 "every step" $step_cases
-    compare pmabc_ref_env.py 10 "1 ms grid" $env_cases
-    compare pmabc_ref_baselines.py 10 "1 ms grid" $baseline_cases
-    rm -rf "$tmp"
-fi
 # Differential pass (README "Differential pass (sampled sweep runs)"): paper-sweep runs frozen
 # as golden cases, tools/reference/differential.py (DIFF_CASES; their .toml files are written
 # by `differential.py --golden NAME OUT.csv OUT.toml` too, and committed)
@@ -86,17 +76,6 @@ for c in $diff_cases; do
     echo "reference: $c"
     "$py" "$here/differential.py" --golden "$c" "$gold/$c.csv"
 done
-if [ "${1:-}" = "--compare" ]; then
-    bin="${CARGO_TARGET_DIR:-$root/target}/release/pmabc"
-    tmp="$(mktemp -d)"
-    for c in $diff_cases; do
-        "$bin" run "$gold/$c.toml" --log-every 50 --out "$tmp/$c" > /dev/null
-        "$py" "$here/differential.py" --case "$c" "$tmp/$c/ref.csv" 50
-        echo "== $c (1 ms grid)"
-        "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
-    done
-    rm -rf "$tmp"
-fi
 # Dormand–Prince pass (README "Dormand–Prince (golden8)"): `integrator = "dopri5"` cases,
 # tools/reference/pmabc_ref_dopri5.py (written from the integrate.rs module docs); the dt = 1 ms
 # case is compared at every step
@@ -118,9 +97,22 @@ generate pmabc_ref_gap9.py $gap9_cases
 gap10_cases="gap10_pid_vel_int_lim_z gap10_pid_vel_int_lim_x"
 [ -n "${ONLY_ENV:-}" ] && gap10_cases=""
 generate pmabc_ref_baselines.py $gap10_cases
+# --compare: pmabc on every case above against the reference, column by column
 if [ "${1:-}" = "--compare" ]; then
     bin="${CARGO_TARGET_DIR:-$root/target}/release/pmabc"
+    [ -x "$bin" ] || { echo "build it first: cargo build --release -p pmabc-cli" >&2; exit 1; }
     tmp="$(mktemp -d)"
+    compare pmabc_ref.py 10 "1 ms grid" $cases
+    compare pmabc_ref.py 1 "every step" $step_cases
+    compare pmabc_ref_env.py 10 "1 ms grid" $env_cases
+    compare pmabc_ref_baselines.py 10 "1 ms grid" $baseline_cases
+    # differential.py takes its case and log interval positionally
+    for c in $diff_cases; do
+        "$bin" run "$gold/$c.toml" --log-every 50 --out "$tmp/$c" > /dev/null
+        "$py" "$here/differential.py" --case "$c" "$tmp/$c/ref.csv" 50
+        echo "== $c (1 ms grid)"
+        "$py" "$here/compare.py" "$tmp/$c/timeseries.csv" "$tmp/$c/ref.csv"
+    done
     compare pmabc_ref_dopri5.py 10 "every 10 steps" $dopri5_cases
     compare pmabc_ref_dopri5.py 1 "every step" $dopri5_step_cases
     compare pmabc_ref_gap9.py 10 "1 ms grid" $gap9_cases
