@@ -332,6 +332,41 @@ struct Param {
     base: Option<f64>,
 }
 
+/// The columns of `runs.csv` after the run id, seed and sampled keys: how the run ended.
+const STATUS_COLUMNS: [&str; 6] = [
+    "status",
+    "t_end",
+    "bounded",
+    "step_check",
+    "refinements",
+    "dt_flown",
+];
+
+/// The whole-run metric columns, before the per-event ones.
+const RUN_METRIC_COLUMNS: [&str; 10] = [
+    "max_abs_phi",
+    "max_abs_theta",
+    "max_abs_ez",
+    "min_u1",
+    "max_u1",
+    "rms_phi",
+    "rms_theta",
+    "rms_psi",
+    "params_converged",
+    "param_error",
+];
+
+/// The metric columns after the per-event ones.
+const TAIL_COLUMNS: [&str; 7] = [
+    "max_f_phi",
+    "max_f_theta",
+    "max_f_psi",
+    "max_f_mass",
+    "rho_rms",
+    "max_abs_ex",
+    "max_abs_ey",
+];
+
 /// A loaded, validated sweep.
 #[derive(Clone, Debug)]
 pub struct SweepSpec {
@@ -633,32 +668,8 @@ impl SweepSpec {
     pub fn csv_header(&self) -> String {
         let mut h = vec!["run".to_string(), "seed".to_string()];
         h.extend(self.params.iter().map(|p| p.spec.key.clone()));
-        h.extend(
-            [
-                "status",
-                "t_end",
-                "bounded",
-                "step_check",
-                "refinements",
-                "dt_flown",
-            ]
-            .map(String::from),
-        );
-        h.extend(
-            [
-                "max_abs_phi",
-                "max_abs_theta",
-                "max_abs_ez",
-                "min_u1",
-                "max_u1",
-                "rms_phi",
-                "rms_theta",
-                "rms_psi",
-                "params_converged",
-                "param_error",
-            ]
-            .map(String::from),
-        );
+        h.extend(STATUS_COLUMNS.map(String::from));
+        h.extend(RUN_METRIC_COLUMNS.map(String::from));
         for k in 0..self.n_mass {
             h.extend([
                 format!("t90_{k}"),
@@ -669,18 +680,7 @@ impl SweepSpec {
         for k in 0..self.n_recoil {
             h.extend([format!("recoil_peak_{k}"), format!("recoil_settle_{k}")]);
         }
-        h.extend(
-            [
-                "max_f_phi",
-                "max_f_theta",
-                "max_f_psi",
-                "max_f_mass",
-                "rho_rms",
-                "max_abs_ex",
-                "max_abs_ey",
-            ]
-            .map(String::from),
-        );
+        h.extend(TAIL_COLUMNS.map(String::from));
         h.join(",")
     }
 
@@ -930,21 +930,16 @@ pub const FINGERPRINT_FILE: &str = "sweep.fingerprint";
 fn header_mismatch(old: &str, new: &str) -> String {
     let old: Vec<&str> = old.split(',').collect();
     let new: Vec<&str> = new.split(',').collect();
-    // The columns a sweep chooses ([`SweepSpec::csv_header`]): its sampled keys (between
-    // `seed` and `status`) and its per-event metrics (between `param_error` and `max_f_phi`).
-    // A header lacking one of those is another sweep's (e.g. one sampling a key fewer), not
-    // an earlier version's.
-    let at = |name: &str| new.iter().position(|c| *c == name);
-    let per_sweep = |i: usize| match (at("status"), at("param_error"), at("max_f_phi")) {
-        (Some(st), Some(pe), Some(mf)) => (2..st).contains(&i) || (pe + 1..mf).contains(&i),
-        _ => true,
-    };
     let missing: Vec<&str> = new.iter().filter(|c| !old.contains(c)).copied().collect();
     let extra = old.iter().any(|c| !new.contains(c));
-    let sweeps_own = new
-        .iter()
-        .enumerate()
-        .any(|(i, c)| per_sweep(i) && !old.contains(c));
+    // A header lacking a column that only some sweeps write (a sampled key, a per-event
+    // metric) is another sweep's (e.g. one sampling a key fewer), not an earlier version's.
+    let every_sweeps = |c: &&str| {
+        [&STATUS_COLUMNS[..], &RUN_METRIC_COLUMNS, &TAIL_COLUMNS]
+            .iter()
+            .any(|cols| cols.contains(c))
+    };
+    let sweeps_own = !missing.iter().all(every_sweeps);
     if !extra && !sweeps_own && !missing.is_empty() {
         format!(
             "it was written by an earlier version of pmabc: its header lacks the column(s) {} \
