@@ -128,6 +128,17 @@ pub fn run(a: SweepArgs) -> Result<ExitCode, Failure> {
              controller, {how} before reading them as failures"
         );
     }
+    if let (true, Some(&n)) = (
+        spec.file.refine > 0,
+        s.step_check.get(StepVerdict::NotComparable.name()),
+    ) {
+        say!(
+            "note: {n} of the stopped runs could not be refined (step_check = not_comparable): \
+             their sensors or Dryden turbulence are drawn per integration step, so at another \
+             step each would be another flight; set sensors.rate_hz (and fly without Dryden \
+             turbulence) to make them checkable"
+        );
+    }
     say!(
         "wrote {} and {}",
         a.out.join("runs.csv").display(),

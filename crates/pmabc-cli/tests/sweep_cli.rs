@@ -162,3 +162,37 @@ fn dt_on_the_command_line_is_refused_when_the_file_samples_dt() {
     // Without the flag the file's sampled dt flies.
     assert!(pmabc(&["sweep", f], &out).status.success());
 }
+
+#[test]
+fn refine_says_when_stopped_runs_cannot_be_refined() {
+    // A sensor latency counted in integration steps (no sensors.rate_hz) makes every stop
+    // `not_comparable`: flown at dt/4 it would be a quarter of the delay, so `refine` has
+    // nothing it may fly again, and the command says so instead of staying silent. The rolled
+    // S1 at 1e-4 s stops within a millisecond (tests/step_check.rs in pmabc-sim).
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("noisy.toml");
+    std::fs::write(
+        &file,
+        "base = \"S1\"\nruns = 2\nseed = 1\nrefine = 1\n\
+         [[fixed]]\nkey = \"duration\"\nvalue = 0.05\n\
+         [[fixed]]\nkey = \"events.payload[0].t\"\nvalue = 0.02\n\
+         [[fixed]]\nkey = \"events.payload[1].t\"\nvalue = 0.04\n\
+         [[fixed]]\nkey = \"disturbances.recoil[0].t0\"\nvalue = 0.03\n\
+         [[fixed]]\nkey = \"initial.phi\"\nvalue = -0.09\n\
+         [[fixed]]\nkey = \"sensors\"\nvalue = { latency = 1 }\n",
+    )
+    .unwrap();
+    let out = pmabc(&["sweep", file.to_str().unwrap()], &tmp.path().join("o"));
+    assert!(out.status.success(), "{out:?}");
+    let said =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(
+        said.contains("2 of the stopped runs could not be refined"),
+        "{said}"
+    );
+    let rows = rows(&tmp.path().join("o"));
+    assert!(
+        rows.iter().all(|r| r.contains(",not_comparable,0,")),
+        "{rows:?}"
+    );
+}
