@@ -100,14 +100,36 @@ fn bad_sweep_exits_2() {
     assert!(!tmp.path().join("o").exists());
 }
 
+/// A sweep file over S1 shortened to `d[0]` s with its pick-up, drop and shot moved inside it
+/// (at `d[1]`, `d[2]`, `d[3]` s): `head` (base, runs, seed, …) first, then those fixed keys,
+/// then `rest` (more `[[fixed]]` or `[[param]]` tables).
+fn short_s1(head: &str, d: [f64; 4], rest: &str) -> String {
+    let keys = [
+        "duration",
+        "events.payload[0].t",
+        "events.payload[1].t",
+        "disturbances.recoil[0].t0",
+    ];
+    let fixed: String = keys
+        .iter()
+        .zip(d)
+        .map(|(k, v)| format!("[[fixed]]\nkey = \"{k}\"\nvalue = {v:?}\n"))
+        .collect();
+    format!("{head}\n{fixed}{rest}")
+}
+
 #[test]
 fn dt_and_refine_on_the_command_line_are_the_file_settings() {
     // `--dt` replaces the file's fixed dt and `--refine` its refine: the rows are those of a
     // file that says the same, and a --resume without the flags is another sweep.
     let tmp = tempfile::tempdir().unwrap();
-    let base = "base = \"S1\"\nruns = 3\nseed = 5\n[[fixed]]\nkey = \"duration\"\nvalue = 0.05\n[[fixed]]\nkey = \"events.payload[0].t\"\nvalue = 0.02\n[[fixed]]\nkey = \"events.payload[1].t\"\nvalue = 0.04\n[[fixed]]\nkey = \"disturbances.recoil[0].t0\"\nvalue = 0.03\n[[fixed]]\nkey = \"dt\"\nvalue = 1e-4\n[[param]]\nkey = \"initial.phi\"\ndist = { kind = \"choice\", values = [-0.09, 0.0] }\n";
+    let base = short_s1(
+        "base = \"S1\"\nruns = 3\nseed = 5",
+        [0.05, 0.02, 0.04, 0.03],
+        "[[fixed]]\nkey = \"dt\"\nvalue = 1e-4\n[[param]]\nkey = \"initial.phi\"\ndist = { kind = \"choice\", values = [-0.09, 0.0] }\n",
+    );
     let plain = tmp.path().join("plain.toml");
-    std::fs::write(&plain, base).unwrap();
+    std::fs::write(&plain, &base).unwrap();
     let edited = tmp.path().join("edited.toml");
     std::fs::write(
         &edited,
@@ -149,7 +171,11 @@ fn dt_on_the_command_line_is_refused_when_the_file_samples_dt() {
     let file = tmp.path().join("s.toml");
     std::fs::write(
         &file,
-        "base = \"S1\"\nruns = 2\n[[fixed]]\nkey = \"duration\"\nvalue = 0.01\n[[fixed]]\nkey = \"events.payload[0].t\"\nvalue = 0.004\n[[fixed]]\nkey = \"events.payload[1].t\"\nvalue = 0.008\n[[fixed]]\nkey = \"disturbances.recoil[0].t0\"\nvalue = 0.006\n[[param]]\nkey = \"dt\"\ndist = { kind = \"choice\", values = [1e-4, 5e-5] }\n",
+        short_s1(
+            "base = \"S1\"\nruns = 2",
+            [0.01, 0.004, 0.008, 0.006],
+            "[[param]]\nkey = \"dt\"\ndist = { kind = \"choice\", values = [1e-4, 5e-5] }\n",
+        ),
     )
     .unwrap();
     let f = file.to_str().unwrap();
@@ -173,13 +199,12 @@ fn refine_says_when_stopped_runs_cannot_be_refined() {
     let file = tmp.path().join("noisy.toml");
     std::fs::write(
         &file,
-        "base = \"S1\"\nruns = 2\nseed = 1\nrefine = 1\n\
-         [[fixed]]\nkey = \"duration\"\nvalue = 0.05\n\
-         [[fixed]]\nkey = \"events.payload[0].t\"\nvalue = 0.02\n\
-         [[fixed]]\nkey = \"events.payload[1].t\"\nvalue = 0.04\n\
-         [[fixed]]\nkey = \"disturbances.recoil[0].t0\"\nvalue = 0.03\n\
-         [[fixed]]\nkey = \"initial.phi\"\nvalue = -0.09\n\
-         [[fixed]]\nkey = \"sensors\"\nvalue = { latency = 1 }\n",
+        short_s1(
+            "base = \"S1\"\nruns = 2\nseed = 1\nrefine = 1",
+            [0.05, 0.02, 0.04, 0.03],
+            "[[fixed]]\nkey = \"initial.phi\"\nvalue = -0.09\n\
+             [[fixed]]\nkey = \"sensors\"\nvalue = { latency = 1 }\n",
+        ),
     )
     .unwrap();
     let out = pmabc(&["sweep", file.to_str().unwrap()], &tmp.path().join("o"));
