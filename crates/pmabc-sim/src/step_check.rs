@@ -65,9 +65,11 @@ pub enum StepVerdict {
     /// the flight would be another system (another noise realisation, four times the noise
     /// bandwidth, a quarter of the delay), and its outcome says nothing about this one's
     /// step. With `sensors.rate_hz` set, samples fall at the same times at every step and
-    /// the check flies. The same holds for Dryden turbulence (`disturbances.wind.dryden`):
-    /// it is drawn once per integration step ([`crate::wind`], "Discretisation"), so at dt/4
-    /// the same seed gives another gust history.
+    /// the check flies. The same holds for Dryden turbulence (`disturbances.wind.dryden`)
+    /// without its clock: it is then drawn once per integration step ([`crate::wind`],
+    /// "Discretisation"), so at dt/4 the same seed gives another gust history; with
+    /// `disturbances.wind.dryden.rate_hz` the gusts are the same at every step and the check
+    /// flies.
     NotComparable,
 }
 
@@ -138,10 +140,10 @@ impl StepCheck {
             ),
             StepVerdict::NotComparable => format!(
                 "not checked at dt/{DIVISOR}: the sensors draw noise or count latency per \
-                 integration step (no sensors.rate_hz), or Dryden turbulence is drawn per step, \
-                 so a flight at another step is another system (another noise or gust \
-                 realisation); set sensors.rate_hz (and fly without Dryden turbulence) to make \
-                 the check possible"
+                 integration step (no sensors.rate_hz), or Dryden turbulence is drawn per step \
+                 (no disturbances.wind.dryden.rate_hz), so a flight at another step is another \
+                 system (another noise or gust realisation); set those rates to make the check \
+                 possible"
             ),
         }
     }
@@ -163,8 +165,12 @@ pub fn check_step(cfg: &SimConfig, status: &ExitStatus) -> Option<StepCheck> {
     if !matches!(cfg.integrator, IntegratorConfig::Rk4) {
         return None;
     }
-    // Dryden turbulence advances once per step, so another step is another gust history.
-    let per_step_wind = cfg.wind.as_ref().is_some_and(|w| w.dryden.is_some());
+    // Dryden turbulence without a clock advances once per step, so another step is another
+    // gust history; with `rate_hz` it ticks at the same times at every step.
+    let per_step_wind = cfg
+        .wind
+        .as_ref()
+        .is_some_and(|w| w.dryden.is_some_and(|d| d.rate_hz.is_none()));
     let per_step_sensors = cfg.sensors.as_ref().is_some_and(|s| s.depends_on_step());
     if per_step_sensors || per_step_wind {
         return Some(StepCheck {

@@ -31,7 +31,7 @@
 //! ([`crate::step_check`]); the `step_check` column says what that showed (`step_size`: the
 //! stop was the step's, not the controller's; `converged`: the stop is the closed loop's;
 //! `inconclusive`; `not_comparable` when the sensors or the Dryden turbulence are drawn per
-//! step; empty for a completed run), and summary.json counts the verdicts. A stop the step
+//! step, i.e. without their `rate_hz`; empty for a completed run), and summary.json counts the verdicts. A stop the step
 //! caused would otherwise count against the controller's success rate.
 //!
 //! With `refine = K` (or `pmabc sweep --refine K`) a run whose check says `step_size` is flown

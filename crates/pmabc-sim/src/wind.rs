@@ -33,11 +33,23 @@
 //!   `f_n(z) = ∫₀¹ uⁿ e^{−zu} du` (series for small z, so nothing cancels when Δt ≪ L/V).
 //!
 //! Each process starts from its stationary distribution (so a run is statistically stationary
-//! from t = 0), and is advanced **once per simulation step**: the runner calls
-//! [`WindState::advance`] at the start of every step and holds the wind velocity over the RK
-//! stages (as the payload mass is held, see `ClosedLoop::m_p`). The sequence therefore depends
-//! only on (seed, dt), never on the integrator's stages. The deterministic components are
-//! evaluated at the step time t_k too.
+//! from t = 0). The runner calls [`WindState::advance`] at the start of every step and holds
+//! the wind velocity over the RK stages (as the payload mass is held, see `ClosedLoop::m_p`).
+//! The turbulence advances by Δt_w on the steps where its clock ticks:
+//!
+//! * **without a clock** (`rate_hz` absent, the default) on every step, Δt_w = dt: the
+//!   sequence depends on (seed, dt), so a flight at another step is another gust history
+//!   (which is why the step check calls such runs `not_comparable`);
+//! * **with a clock** (`rate_hz`) every M = 1/(rate_hz·dt) steps (a whole number, checked by
+//!   the scenario validation), Δt_w = 1/rate_hz, held in between: the sequence at the ticks
+//!   t = j/rate_hz depends on (seed, rate_hz) alone, so a flight at dt/4 meets the same gusts
+//!   and the step check and a sweep's `refine` apply. The exact update keeps the Dryden
+//!   statistics at the ticks whatever Δt_w; holding between ticks is a zero-order hold, which
+//!   loses nothing while Δt_w is far below the forming filters' time constants L/V (seconds
+//!   for a small vehicle near the ground, against 1 ms at 1 kHz).
+//!
+//! Never on the integrator's stages. The deterministic components are evaluated at the step
+//! time t_k.
 //!
 //! **Axes.** MIL-F-8785C's low-altitude components are in mean-wind axes: u along the mean
 //! wind's horizontal direction, v across it, w vertical. They are turned into the inertial
@@ -125,6 +137,10 @@ pub struct Dryden {
     pub length: [f64; 3],
     /// Airspeed V [m/s] (> 0) that converts the spatial spectra to time.
     pub airspeed: f64,
+    /// Turbulence clock [Hz]: the generator advances every 1/`rate_hz` s, a whole multiple of
+    /// the step, so the gust history depends on (seed, rate_hz) alone and not on dt (see
+    /// "Discretisation" in the module docs). `None`: once per integration step.
+    pub rate_hz: Option<f64>,
 }
 
 impl Dryden {
@@ -141,7 +157,23 @@ impl Dryden {
             sigma: [sigma_uv, sigma_uv, sigma_w],
             length: [l_uv, l_uv, altitude],
             airspeed,
+            rate_hz: None,
         }
+    }
+
+    /// Steps per turbulence sample M = round(1/(rate_hz·dt)) (1 without `rate_hz`), the rule
+    /// of `SensorConfig::steps_per_sample`; the scenario validation makes 1/(rate_hz·dt) whole.
+    pub fn steps_per_sample(&self, dt: f64) -> u64 {
+        match self.rate_hz {
+            Some(r) => ((1.0 / (r * dt)).round() as u64).max(1),
+            None => 1,
+        }
+    }
+
+    /// The generator's step Δt_w [s]: 1/rate_hz with a clock (exactly the same number at
+    /// every dt, so a flight at dt/4 draws the same history), else the integration step.
+    pub fn sample_period(&self, dt: f64) -> f64 {
+        self.rate_hz.map_or(dt, |r| 1.0 / r)
     }
 
     /// The analytic autocorrelation of component `axis` (0 = u, 1 = v, 2 = w) at lag τ [m²/s²]:
@@ -352,8 +384,8 @@ pub struct DrydenState {
 }
 
 impl DrydenState {
-    /// A generator with step `dt` [s] seeded with `seed`, started from its stationary
-    /// distribution. `d` must be valid (σ ≥ 0, L > 0, V > 0, as the scenario validation
+    /// A generator with step `dt` [s] (its own Δt_w, see [`Dryden::sample_period`]) seeded
+    /// with `seed`, started from its stationary distribution. `d` must be valid (σ ≥ 0, L > 0, V > 0, as the scenario validation
     /// ensures); zero intensities give zero turbulence.
     pub fn new(d: &Dryden, dt: f64, seed: u64) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -406,7 +438,10 @@ pub struct WindState<'a> {
     /// (cos χ, sin χ) of the mean wind's horizontal heading χ when it is not along +x (then
     /// the turbulence's u, v are turned into it); `None` for a mean wind along +x or zero.
     heading: Option<(f64, f64)>,
-    started: bool,
+    /// Steps per turbulence sample M ([`Dryden::steps_per_sample`]; 1 without turbulence).
+    every: u64,
+    /// Steps begun so far (calls of [`WindState::advance`]).
+    calls: u64,
 }
 
 /// (cos χ, sin χ) of the horizontal heading χ of `mean` [m/s]; `None` when it points along +x
@@ -431,18 +466,22 @@ impl<'a> WindState<'a> {
             dryden: wind
                 .dryden
                 .as_ref()
-                .map(|d| DrydenState::new(d, dt, stream_seed(seed, WIND_STREAM))),
+                .map(|d| DrydenState::new(d, d.sample_period(dt), stream_seed(seed, WIND_STREAM))),
             heading: mean_heading(&wind.mean),
-            started: false,
+            every: wind.dryden.as_ref().map_or(1, |d| d.steps_per_sample(dt)),
+            calls: 0,
         }
     }
 
     /// The wind velocity at the start of the next step, at time t_k [s]: the turbulence is
-    /// advanced by one Δt on every call but the first (step 0 uses the initial state).
+    /// advanced by one Δt_w on the calls where its clock ticks, every M-th but the first
+    /// (step 0 uses the initial state; M = 1 without a clock).
     pub fn advance(&mut self, t: f64) -> [f64; 3] {
         let mut w = self.wind.deterministic(t);
+        let tick = self.calls > 0 && self.calls.is_multiple_of(self.every);
+        self.calls += 1;
         if let Some(d) = self.dryden.as_mut() {
-            if self.started {
+            if tick {
                 d.step();
             }
             let [u, v, wz] = d.velocity();
@@ -456,7 +495,6 @@ impl<'a> WindState<'a> {
                 w[i] += tv[i];
             }
         }
-        self.started = true;
         w
     }
 }

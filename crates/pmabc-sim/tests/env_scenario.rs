@@ -22,6 +22,7 @@ kind = "explicit"
 sigma = [1.0, 0.8, 0.5]
 length = [30.0, 30.0, 10.0]
 airspeed = 4.0
+rate_hz = 500.0
 
 [[disturbances.wind.gust]]
 t_start = 0.2

@@ -198,4 +198,17 @@ fn a_flight_in_dryden_turbulence_is_not_compared_at_another_step() {
         check_step(&calm, &stop).unwrap().verdict,
         StepVerdict::NotComparable
     );
+    // With the turbulence clock (1 kHz: 10 steps per tick at 1e-4 s, 40 at dt/4) the gusts
+    // are the same at both steps (tests/wind.rs), and the check flies.
+    let mut clocked = c.clone();
+    clocked.wind = Some(Wind {
+        dryden: Some(Dryden {
+            rate_hz: Some(1000.0),
+            ..Dryden::low_altitude(5.0, 2.0, 1.0)
+        }),
+        ..Wind::default()
+    });
+    let flown = check_step(&clocked, &stop).unwrap();
+    assert_ne!(flown.verdict, StepVerdict::NotComparable, "{flown:?}");
+    assert!(flown.status.is_some() && flown.horizon > 0.0, "{flown:?}");
 }

@@ -449,6 +449,57 @@ fn refine_flies_step_size_stops_again_at_a_quarter_step_and_leaves_the_others_al
 }
 
 #[test]
+fn refine_flies_again_in_clocked_turbulence_and_not_in_turbulence_drawn_per_step() {
+    // Light Dryden turbulence on the rolled runs. Drawn per step, a flight at dt/4 would meet
+    // other gusts, so the stops are `not_comparable` and stay as they are; on its 1 kHz clock
+    // the gusts are the same at both steps (tests/wind.rs), so the stops are checked and, the
+    // step being what stopped them (as in still air: 50 ms of 0.5 m/s turbulence cannot
+    // upset the flight), flown again at dt/4 to the end.
+    let wind = |clock: &str| {
+        format!(
+            "refine = 1\n[[fixed]]\nkey = \"disturbances.wind\"\nvalue = {{ dryden = {{ kind = \"low_altitude\", w20 = 5.0, altitude = 2.0, airspeed = 1.0{clock} }} }}"
+        )
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let go = |extra: &str, dir: &str| {
+        let out = tmp.path().join(dir);
+        let s = run_sweep(&rolled(extra), &out, &SweepOptions::default(), &|_, _| {}).unwrap();
+        (s, sorted_rows(&out))
+    };
+    let (per_step, (header, drawn)) = go(&wind(""), "per_step");
+    let (clocked, (_, ticked)) = go(&wind(", rate_hz = 1000.0"), "clocked");
+    let h: Vec<&str> = header.split(',').collect();
+    let col = |name: &str| h.iter().position(|c| *c == name).unwrap();
+    let (phi, status, check, k) = (
+        col("initial.phi"),
+        col("status"),
+        col("step_check"),
+        col("refinements"),
+    );
+    let rolled_rows = |rows: &[String]| {
+        rows.iter()
+            .map(|r| r.split(',').map(str::to_owned).collect::<Vec<_>>())
+            .filter(|f| f[phi] == "-0.09")
+            .collect::<Vec<_>>()
+    };
+    let (a, b) = (rolled_rows(&drawn), rolled_rows(&ticked));
+    assert!(!a.is_empty() && a.len() == b.len(), "{drawn:?}");
+    for f in &a {
+        assert_eq!(
+            (f[status].as_str(), f[check].as_str(), f[k].as_str()),
+            ("over_spin", "not_comparable", "0"),
+            "{f:?}"
+        );
+    }
+    for f in &b {
+        assert_eq!((f[status].as_str(), f[k].as_str()), ("ok", "1"), "{f:?}");
+    }
+    assert!(per_step.success_rate < 1.0 && !per_step.refined.contains_key(&1));
+    assert_eq!(clocked.success_rate, 1.0);
+    assert_eq!(clocked.refined.get(&1), Some(&(b.len() as u64)));
+}
+
+#[test]
 fn refine_beyond_its_limit_is_refused_naming_the_field() {
     let text = "base = \"S1\"\nruns = 2\nrefine = 5\n";
     let e = SweepSpec::from_toml(text, "<test>")

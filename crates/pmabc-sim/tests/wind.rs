@@ -22,6 +22,7 @@ fn dryden() -> Dryden {
         sigma: [1.0, 0.8, 0.6],
         length: [20.0, 20.0, 10.0],
         airspeed: 10.0,
+        rate_hz: None,
     }
 }
 
@@ -124,6 +125,59 @@ fn dryden_is_reproducible_from_the_seed_and_independent_of_dt_resolution() {
 }
 
 #[test]
+fn with_its_clock_the_turbulence_is_the_same_at_every_step() {
+    // The clock's definition (wind.rs, "Discretisation"): at 1 kHz the generator advances by
+    // the exact update over 1 ms at t = 1, 2, 3 ... ms and holds in between, so at dt = 1e-4
+    // (10 steps per tick) and dt = 2.5e-5 (40 steps per tick) the wind at the same instant is
+    // the same number, and at the ticks it is the sequence of a generator stepped at 1 ms.
+    let d = Dryden {
+        rate_hz: Some(1000.0),
+        ..dryden()
+    };
+    let w = Wind {
+        dryden: Some(d),
+        ..Default::default()
+    };
+    let history = |dt: f64, steps: usize| {
+        let mut s = WindState::new(&w, dt, 3);
+        (0..steps)
+            .map(|k| s.advance(k as f64 * dt))
+            .collect::<Vec<_>>()
+    };
+    let coarse = history(1e-4, 10_000);
+    let fine = history(2.5e-5, 40_000);
+    for (k, c) in coarse.iter().enumerate() {
+        assert_eq!(*c, fine[4 * k], "step {k}");
+    }
+    let mut g = DrydenState::new(&d, 1e-3, stream_seed(3, WIND_STREAM));
+    for (k, c) in coarse.iter().enumerate() {
+        if k > 0 && k % 10 == 0 {
+            g.step();
+        }
+        assert_eq!(
+            *c,
+            g.velocity(),
+            "step {k}: held between ticks, a 1 ms step at each"
+        );
+    }
+    // Without the clock the same seed at a quarter of the step is another history.
+    let free = Wind {
+        dryden: Some(dryden()),
+        ..Default::default()
+    };
+    let mut a = WindState::new(&free, 1e-4, 3);
+    let mut b = WindState::new(&free, 2.5e-5, 3);
+    let (mut va, mut vb) = (a.advance(0.0), b.advance(0.0));
+    for k in 1..=1000u32 {
+        va = a.advance(f64::from(k) * 1e-4);
+        for j in 1..=4 {
+            vb = b.advance(f64::from(4 * (k - 1) + j) * 2.5e-5);
+        }
+    }
+    assert_ne!(va, vb);
+}
+
+#[test]
 fn dryden_is_exact_for_a_step_as_long_as_the_correlation_time() {
     // One step of Δt = T_c (a step Euler could not take: it would give R(T_c) = 0) from the
     // stationary start must still have the analytic lag-T_c correlation. Averaging u₁·u₀ over
@@ -133,6 +187,7 @@ fn dryden_is_exact_for_a_step_as_long_as_the_correlation_time() {
         sigma: [2.0, 1.0, 1.0],
         length: [10.0, 10.0, 10.0],
         airspeed: 10.0,
+        rate_hz: None,
     };
     let m = 20_000;
     let mut s = [0.0; 3];

@@ -16,6 +16,7 @@
 //! w20 = 5.0               # [m/s] wind speed at 20 ft
 //! altitude = 10.0         # [m]
 //! airspeed = 5.0          # [m/s]
+//! rate_hz = 1000.0        # optional: turbulence clock [Hz] (absent: once per step)
 //! [[disturbances.wind.gust]]
 //! t_start = 3.0           # [s]
 //! duration = 1.0          # [s]
@@ -145,6 +146,11 @@ pub enum DrydenSpec {
         altitude: f64,
         /// Airspeed V [m/s] (> 0) that converts the spatial spectra to time.
         airspeed: f64,
+        /// Turbulence clock [Hz]: the generator advances every 1/rate_hz s, a whole multiple
+        /// of dt, so the gusts do not depend on the step (the step check and `refine` then
+        /// apply). Absent: once per integration step.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        rate_hz: Option<f64>,
     },
     /// Explicit intensities and scale lengths.
     Explicit {
@@ -154,6 +160,11 @@ pub enum DrydenSpec {
         length: [f64; 3],
         /// Airspeed V [m/s] (> 0).
         airspeed: f64,
+        /// Turbulence clock [Hz]: the generator advances every 1/rate_hz s, a whole multiple
+        /// of dt, so the gusts do not depend on the step (the step check and `refine` then
+        /// apply). Absent: once per integration step.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        rate_hz: Option<f64>,
     },
 }
 
@@ -231,6 +242,29 @@ fn pos(errs: &mut Vec<ScenarioError>, key: &str, v: f64, unit: &str) {
     );
 }
 
+/// A clock rate [Hz] whose period 1/rate is a whole multiple of the step `dt` [s] (the sensors'
+/// sample-and-hold rate, the turbulence clock): the models tick on step starts, so a period
+/// between two multiples would be rounded to one of them silently. The 1e-9 slack absorbs the
+/// round-off of 1/(rate·dt) for decimal inputs such as 1000 Hz at 1e-4 s.
+fn whole_rate(errs: &mut Vec<ScenarioError>, key: &str, r: f64, dt: f64) {
+    let m = 1.0 / (r * dt);
+    let whole = r.is_finite() && r > 0.0 && m.is_finite() && m >= 0.5 && {
+        let n = m.round();
+        (m - n).abs() <= 1e-9 * n
+    };
+    if !whole {
+        errs.push(ScenarioError::value(
+            key,
+            num(r),
+            format!(
+                "> 0 Hz with a period 1/rate_hz that is a whole multiple of dt = {} s (it is {} dt)",
+                num(dt),
+                num(m)
+            ),
+        ));
+    }
+}
+
 impl Scenario {
     /// Validate and resolve `[disturbances.wind]`.
     pub(super) fn check_wind(&self, errs: &mut Vec<ScenarioError>) -> Option<Wind> {
@@ -304,6 +338,7 @@ impl Scenario {
                 w20,
                 altitude,
                 airspeed,
+                rate_hz,
             } => {
                 check(
                     errs,
@@ -320,22 +355,33 @@ impl Scenario {
                     "in (0, 304.8] m: the MIL-F-8785C low-altitude model holds below 1000 ft; use kind = \"explicit\" above",
                 );
                 pos(errs, &format!("{p}.dryden.airspeed"), airspeed, "m/s");
-                Dryden::low_altitude(w20, altitude, airspeed)
+                if let Some(r) = rate_hz {
+                    whole_rate(errs, &format!("{p}.dryden.rate_hz"), r, self.dt);
+                }
+                Dryden {
+                    rate_hz,
+                    ..Dryden::low_altitude(w20, altitude, airspeed)
+                }
             }
             DrydenSpec::Explicit {
                 sigma,
                 length,
                 airspeed,
+                rate_hz,
             } => {
                 nonneg3(errs, &format!("{p}.dryden.sigma"), &sigma, "m/s");
                 for (i, l) in length.iter().enumerate() {
                     pos(errs, &format!("{p}.dryden.length[{i}]"), *l, "m");
                 }
                 pos(errs, &format!("{p}.dryden.airspeed"), airspeed, "m/s");
+                if let Some(r) = rate_hz {
+                    whole_rate(errs, &format!("{p}.dryden.rate_hz"), r, self.dt);
+                }
                 Dryden {
                     sigma,
                     length,
                     airspeed,
+                    rate_hz,
                 }
             }
         });
@@ -384,22 +430,7 @@ impl Scenario {
             };
         }
         if let Some(r) = s.rate_hz {
-            let m = 1.0 / (r * self.dt);
-            let whole = r.is_finite() && r > 0.0 && m.is_finite() && m >= 0.5 && {
-                let n = m.round();
-                (m - n).abs() <= 1e-9 * n
-            };
-            if !whole {
-                errs.push(ScenarioError::value(
-                    "sensors.rate_hz",
-                    num(r),
-                    format!(
-                        "> 0 Hz with a sample period 1/rate_hz that is a whole multiple of dt = {} s (it is {} dt)",
-                        num(self.dt),
-                        num(m)
-                    ),
-                ));
-            }
+            whole_rate(errs, "sensors.rate_hz", r, self.dt);
         }
         if s.latency > LATENCY_MAX {
             errs.push(ScenarioError::value(
@@ -471,6 +502,7 @@ impl Scenario {
             w20: 5.0,
             altitude: 10.0,
             airspeed: 5.0,
+            rate_hz: None,
         });
         o.sub(d_on, |o| {
             o.section(
@@ -482,6 +514,7 @@ impl Scenario {
                     w20,
                     altitude,
                     airspeed,
+                    ..
                 } => {
                     o.kv(
                         "kind",
@@ -496,6 +529,7 @@ impl Scenario {
                     sigma,
                     length,
                     airspeed,
+                    ..
                 } => {
                     o.kv(
                         "kind",
@@ -507,6 +541,18 @@ impl Scenario {
                     o.kv("airspeed", &fmt(*airspeed), "[m/s] airspeed V (> 0).");
                 }
             }
+            let rate = match &d {
+                DrydenSpec::LowAltitude { rate_hz, .. } | DrydenSpec::Explicit { rate_hz, .. } => {
+                    *rate_hz
+                }
+            };
+            o.sub(rate.is_some(), |o| {
+                o.kv(
+                    "rate_hz",
+                    &fmt(rate.unwrap_or(1000.0)),
+                    "[Hz] turbulence clock (1/(rate_hz·dt) whole): the gusts do not depend on dt. Absent: once per step.",
+                )
+            });
         });
         let gusts: Vec<(GustSpec, bool)> = if w.gust.is_empty() {
             vec![(
