@@ -53,7 +53,7 @@ use crate::claims::Outcome;
 use crate::config::SimConfig;
 use crate::metrics::{Metrics, RunMetrics};
 use crate::runner::{run, ExitStatus, Observer};
-use crate::scenario::{self, Scenario};
+use crate::scenario::{self, Scenario, MAX_STEPS};
 use crate::step_check::{check_step, StepCheck, StepVerdict};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -743,6 +743,10 @@ pub struct Flight {
 /// The check's own flight (to a little past the stop, without observers) is not reused as the
 /// refined flight: that one must carry the metrics from t = 0, and for the stops this is for
 /// (within milliseconds of the start) the check costs a few steps.
+///
+/// A refined flight obeys the scenario's limit of [`MAX_STEPS`] steps like any flight (a guard
+/// against runs of days: four refinements multiply the steps by 256): a run whose next
+/// refinement would take more stays as it is, with its `step_size` verdict.
 pub fn fly(cfg: &SimConfig, refine: u32) -> Flight {
     let mut c = cfg.clone();
     let mut refinements = 0;
@@ -750,9 +754,9 @@ pub fn fly(cfg: &SimConfig, refine: u32) -> Flight {
         let outcome = run_metrics(&c);
         let check = check_step(&c, &outcome.status);
         let again = refinements < refine
-            && check
-                .as_ref()
-                .is_some_and(|k| k.verdict == StepVerdict::StepSize);
+            && check.as_ref().is_some_and(|k| {
+                k.verdict == StepVerdict::StepSize && c.duration / k.dt() <= MAX_STEPS
+            });
         if !again {
             return Flight {
                 outcome,

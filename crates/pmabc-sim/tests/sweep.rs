@@ -500,6 +500,65 @@ fn refine_flies_again_in_clocked_turbulence_and_not_in_turbulence_drawn_per_step
 }
 
 #[test]
+fn a_refinement_that_would_exceed_the_step_limit_is_not_flown() {
+    // The scenario limit of 1e9 steps holds for refined flights too. S1 0.03 rad off in roll
+    // at dt = 4e-4 s stops within milliseconds because of the step: at 1e-4 s the same flight
+    // passes that stop. A 1e6 N·m roll torque from t = 0.1 s then stops any flight a step
+    // later, so a refined flight would end at 0.1 s, not at the end. The duration, 2e5 s, is
+    // 5e8 steps of 4e-4 s (allowed) and 2e9 of 1e-4 s: the refinement is refused, and the
+    // row keeps the first flight with its `step_size` verdict. (At 7 s instead of 2e5 s the
+    // same run is refined once and stops at 0.1 s; without the guard so would this one.)
+    let text = |duration: &str| {
+        format!(
+            r#"
+        base = "S1"
+        runs = 1
+        seed = 3
+        refine = 1
+        [[fixed]]
+        key = "duration"
+        value = {duration}
+        [[fixed]]
+        key = "dt"
+        value = 4e-4
+        [[fixed]]
+        key = "initial.phi"
+        value = -0.03
+        [[fixed]]
+        key = "disturbances.injection"
+        value = [{{ t_start = 0.1, torque = [1e6, 0.0, 0.0] }}]
+    "#
+        )
+    };
+    let row = |duration: &str| {
+        let tmp = tempfile::tempdir().unwrap();
+        let spec = SweepSpec::from_toml(&text(duration), "<test>").unwrap();
+        let s = run_sweep(&spec, tmp.path(), &SweepOptions::default(), &|_, _| {}).unwrap();
+        let (header, rows) = sorted_rows(tmp.path());
+        let h: Vec<String> = header.split(',').map(str::to_owned).collect();
+        let f: Vec<String> = rows[0].split(',').map(str::to_owned).collect();
+        let get = |name: &str| f[h.iter().position(|c| c == name).unwrap()].clone();
+        (
+            get("step_check"),
+            get("refinements"),
+            get("dt_flown"),
+            get("t_end").parse::<f64>().unwrap(),
+            s.refined,
+        )
+    };
+    let (check, k, dt, t_end, refined) = row("2e5");
+    assert_eq!(
+        (check.as_str(), k.as_str(), dt.as_str()),
+        ("step_size", "0", "0.0004")
+    );
+    assert!(t_end < 0.01, "{t_end}");
+    assert!(refined.is_empty(), "{refined:?}");
+    let (_, k, dt, t_end, _) = row("7.0");
+    assert_eq!((k.as_str(), dt.as_str()), ("1", "0.0001"));
+    assert!((t_end - 0.1).abs() < 1e-3, "{t_end}");
+}
+
+#[test]
 fn refine_beyond_its_limit_is_refused_naming_the_field() {
     let text = "base = \"S1\"\nruns = 2\nrefine = 5\n";
     let e = SweepSpec::from_toml(text, "<test>")
