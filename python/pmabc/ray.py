@@ -53,7 +53,8 @@ def sweep(
         chunk: run ids per task (≥ 1). Larger chunks amortise task overhead; smaller ones
             balance load.
         out: directory for ``runs.csv`` (rows sorted by run id) and ``summary.json``; a new
-            temporary directory when omitted.
+            temporary directory when omitted. A sweep the directory held is replaced, as by
+            ``pmabc sweep`` without ``--resume``.
         runs: overrides the file's number of runs.
         num_cpus: CPUs of the local Ray started here (ignored with ``address``).
         shutdown: shut Ray down afterwards; default: only if this call started it.
@@ -100,6 +101,15 @@ def sweep(
     wall = time.perf_counter() - t0
     out_dir = os.fspath(out) if out is not None else tempfile.mkdtemp(prefix="pmabc-ray-sweep-")
     os.makedirs(out_dir, exist_ok=True)
+    # A new sweep replaces what a directory held, as ``pmabc sweep`` without ``--resume``
+    # does: the old sweep's fingerprint, summary and Parquet file go first. (Left in place,
+    # the fingerprint would refuse the summary below after the rows had replaced the old
+    # runs.csv.)
+    for stale in ("sweep.fingerprint", "summary.json", "runs.parquet"):
+        try:
+            os.remove(os.path.join(out_dir, stale))
+        except FileNotFoundError:
+            pass
     csv = os.path.join(out_dir, "runs.csv")
     tmp = csv + ".partial"
     with open(tmp, "w", encoding="utf-8") as f:

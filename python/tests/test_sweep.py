@@ -110,8 +110,14 @@ def test_ray_sweep_refines_as_the_local_sweep_does(tmp_path: Path) -> None:
     import pmabc.ray
 
     local = pmabc.sweep(ROLLED, out=tmp_path / "local", jobs=2)
+    # The Ray sweep goes into a directory that holds another sweep (another seed): it
+    # replaces it, as `pmabc sweep` without --resume does, and the directory is then this
+    # sweep's (a local resume finds every run done).
+    pmabc.sweep(dict(ROLLED, seed=4), out=tmp_path / "ray", jobs=2)
     dist = pmabc.ray.sweep(ROLLED, chunk=4, out=tmp_path / "ray", num_cpus=2)
     ray_lines = (tmp_path / "ray" / "runs.csv").read_text().splitlines()
     assert ray_lines == _sorted_lines(tmp_path / "local" / "runs.csv")
     assert 0 < int(local["refinements"].sum()) < 6
     assert dist["summary"]["refined"] == local["summary"]["refined"] != {}
+    again = pmabc.sweep(ROLLED, out=tmp_path / "ray", resume=True)
+    assert again["summary"]["executed"] == 0 and again["summary"]["resumed"] == 6
