@@ -135,8 +135,8 @@ pub fn run(a: SweepArgs) -> Result<ExitCode, Failure> {
         say!(
             "note: {n} of the stopped runs could not be refined (step_check = not_comparable): \
              their sensors or Dryden turbulence are drawn per integration step, so at another \
-             step each would be another flight; set sensors.rate_hz and \
-             disturbances.wind.dryden.rate_hz to make them checkable"
+             step each would be another flight; put them on a clock (sensors.sample_hz or \
+             sensors.rate_hz, disturbances.wind.dryden.rate_hz) to make them checkable"
         );
     }
     say!(

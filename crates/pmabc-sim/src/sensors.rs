@@ -6,8 +6,8 @@
 //! `y_k = x(t_k) + b_k + σ n_k`, with the bias random walk `b_{k+1} = b_k + σ_b √Δt_s · n'_k`
 //! (so Var b(t) = σ_b² t about b₀) started at the configured initial bias b₀, and n, n' ~ N(0, 1)
 //! independent, from a ChaCha8 stream seeded with [`stream_seed`]`(seed, SENSOR_STREAM)`
-//! (separate from the wind's). Δt_s is the sample period: the controller's
-//! (`rate_hz`) or else the simulation step.
+//! (separate from the wind's). Δt_s is the sample period: the controller's (`rate_hz`), the
+//! sensors' own clock (`sample_hz`), or else the simulation step.
 //!
 //! **Latency** of N samples: the controller at sample j sees y_{j−N} (a ring buffer of N + 1
 //! measurements allocated once per run; before N samples exist it sees y₀).
@@ -20,9 +20,15 @@
 //! step of the whole period would diverge. The runner does this by holding the command and the
 //! measurement inside the closed-loop ODE (`closed_loop::Environment`).
 //!
-//! Without `rate_hz` a new measurement is drawn once per step and held over the RK stages:
+//! Without `rate_hz` a new measurement is drawn once per sample and held over the RK stages:
 //! with no latency the noise and bias are an *offset* added to each stage's true state; with
-//! latency the delayed measurement itself is held.
+//! latency the delayed measurement itself is held. A sample is every step by default, so the
+//! noise realisation, its bandwidth 1/(2·dt) and a latency counted in steps all change with
+//! dt. **With the sensors' clock** (`sample_hz`, controller still in continuous time) a sample
+//! is every M = 1/(sample_hz·dt) steps (a whole number, as for `rate_hz`), and what was drawn
+//! is held until the next sample: the noise, the bias walk and the latency then live on the
+//! clock's grid t = j/sample_hz and are the same at every dt that divides its period, so the
+//! step check and a sweep's `refine` apply (see `crate::step_check`).
 //!
 //! The measurement never enters the plant or the metrics: observers see the true state.
 
@@ -73,8 +79,12 @@ pub struct SensorConfig {
     /// Controller rate [Hz] for sample-and-hold; `None`: the controller runs in continuous
     /// time (evaluated at every RK stage).
     pub rate_hz: Option<f64>,
-    /// Latency N in controller samples (in steps without `rate_hz`).
+    /// Latency N in controller samples (in sensor samples with `sample_hz`, in steps
+    /// without either).
     pub latency: usize,
+    /// The sensors' own sample clock [Hz] with a continuous-time controller; `None`: a sample
+    /// every step (or every controller sample with `rate_hz`; the two are exclusive).
+    pub sample_hz: Option<f64>,
 }
 
 impl SensorConfig {
@@ -84,11 +94,12 @@ impl SensorConfig {
     }
 
     /// True when the measurement depends on the integration step itself, not only on time:
-    /// without `rate_hz` every step is a sample, so white noise and the bias walk are drawn
-    /// per step (another realisation, and a noise bandwidth of 1/(2·dt), at another dt) and
-    /// `latency` counts steps. Constant biases and a fixed controller rate do not.
+    /// without `rate_hz` or `sample_hz` every step is a sample, so white noise and the bias
+    /// walk are drawn per step (another realisation, and a noise bandwidth of 1/(2·dt), at
+    /// another dt) and `latency` counts steps. Constant biases and a fixed sample clock do not.
     pub fn depends_on_step(&self) -> bool {
         self.rate_hz.is_none()
+            && self.sample_hz.is_none()
             && (self.latency > 0
                 || self
                     .groups
@@ -96,9 +107,10 @@ impl SensorConfig {
                     .any(|g| g.noise != 0.0 || g.bias_walk != 0.0))
     }
 
-    /// Steps per controller sample M = round(1/(rate_hz·dt)) (1 without `rate_hz`).
+    /// Steps per sample M = round(1/(rate·dt)) of the controller's `rate_hz` or the sensors'
+    /// `sample_hz` (1 without either).
     pub fn steps_per_sample(&self, dt: f64) -> u64 {
-        match self.rate_hz {
+        match self.rate_hz.or(self.sample_hz) {
             Some(r) => ((1.0 / (r * dt)).round() as u64).max(1),
             None => 1,
         }
@@ -162,6 +174,9 @@ impl Sensors {
             env.command = None;
             env.measured = Some(self.measure(x));
             true
+        } else if !k.is_multiple_of(self.every) {
+            // Between two samples of the sensors' clock what was drawn stays in `env`.
+            false
         } else if self.cfg.latency == 0 {
             env.offset = Some(self.offset());
             false

@@ -61,11 +61,11 @@ pub enum StepVerdict {
     /// is shown.
     Inconclusive,
     /// Not flown: the sensors draw their noise or count their latency per integration step
-    /// (no `sensors.rate_hz`; [`crate::sensors::SensorConfig::depends_on_step`]), so at dt/4
-    /// the flight would be another system (another noise realisation, four times the noise
-    /// bandwidth, a quarter of the delay), and its outcome says nothing about this one's
-    /// step. With `sensors.rate_hz` set, samples fall at the same times at every step and
-    /// the check flies. The same holds for Dryden turbulence (`disturbances.wind.dryden`)
+    /// (neither `sensors.rate_hz` nor `sensors.sample_hz`;
+    /// [`crate::sensors::SensorConfig::depends_on_step`]), so at dt/4 the flight would be
+    /// another system (another noise realisation, four times the noise bandwidth, a quarter
+    /// of the delay), and its outcome says nothing about this one's step. With either rate
+    /// set, samples fall at the same times at every step and the check flies. The same holds for Dryden turbulence (`disturbances.wind.dryden`)
     /// without its clock: it is then drawn once per integration step ([`crate::wind`],
     /// "Discretisation"), so at dt/4 the same seed gives another gust history; with
     /// `disturbances.wind.dryden.rate_hz` the gusts are the same at every step and the check
@@ -140,7 +140,7 @@ impl StepCheck {
             ),
             StepVerdict::NotComparable => format!(
                 "not checked at dt/{DIVISOR}: the sensors draw noise or count latency per \
-                 integration step (no sensors.rate_hz), or Dryden turbulence is drawn per step \
+                 integration step (no sensors.rate_hz or sensors.sample_hz), or Dryden turbulence is drawn per step \
                  (no disturbances.wind.dryden.rate_hz), so a flight at another step is another \
                  system (another noise or gust realisation); set those rates to make the check \
                  possible"

@@ -43,10 +43,10 @@ attitude = { noise = 0.001, bias = -0.002 }
 rate = { noise = 0.005, bias_walk = 0.0005 }
 "#;
 
-fn scenario() -> Scenario {
+fn scenario_with(extra: &str) -> Scenario {
     let src = pmabc_sim::scenario::builtin("S1").unwrap().source;
     let text =
-        format!("{src}\n{EXTRA}").replace("preset = \"corrected\"", "preset = \"practical\"");
+        format!("{src}\n{extra}").replace("preset = \"corrected\"", "preset = \"practical\"");
     // One second (the payload events after it are dropped, as `--duration 1` does).
     let o = pmabc_sim::scenario::Overrides {
         duration: Some(1.0),
@@ -94,7 +94,18 @@ impl Observer for Trace {
 
 #[test]
 fn wind_and_sensors_print_round_trip_and_run_bit_identically() {
-    let s = scenario();
+    // A sample-and-hold controller, and the sensors on their own clock instead.
+    assert!(EXTRA.contains("\nrate_hz = 2000.0\n"));
+    for extra in [
+        EXTRA,
+        &EXTRA.replace("\nrate_hz = 2000.0\n", "\nsample_hz = 2000.0\n"),
+    ] {
+        round_trip(&scenario_with(extra));
+    }
+}
+
+fn round_trip(s: &Scenario) {
+    let s = s.clone();
     let want = s.resolve().unwrap_or_else(|e| panic!("{e}"));
     assert!(want.wind.is_some() && want.sensors.is_some());
     let go = |cfg: &pmabc_sim::config::SimConfig| {

@@ -3,6 +3,7 @@
 
 use pmabc_core::control::Preset;
 use pmabc_core::model::idx;
+use pmabc_sim::closed_loop::Environment;
 use pmabc_sim::config::SimConfig;
 use pmabc_sim::runner::{run, Observer, StepView};
 use pmabc_sim::scenario::{load, Overrides};
@@ -99,6 +100,53 @@ fn latency_delays_the_measurement_by_exactly_n_samples() {
             let y = s.measure(&x);
             // Sample j sees sample j − N (sample 0 before N samples exist).
             assert_eq!(y[idx::Z], j.saturating_sub(n) as f64, "N = {n}, j = {j}");
+        }
+    }
+}
+
+#[test]
+fn on_their_own_clock_the_sensors_draw_the_same_samples_at_every_step() {
+    // The clock's definition (sensors.rs): at sample_hz = 1 kHz a sample is every 10 steps of
+    // 1e-4 s and every 40 of 2.5e-5 s, held in between, with the bias walk over 1 ms either
+    // way. So the measurement the controller is given at the same instant is the same number
+    // at both steps: the offset (no latency) and the delayed held sample (latency 2 samples).
+    // The true state is the sample index, so only the sensor model can make them differ.
+    let noisy = Channel {
+        noise: 0.01,
+        bias_walk: 0.002,
+        bias: 0.1,
+    };
+    for latency in [0usize, 2] {
+        let cfg = SensorConfig {
+            groups: [noisy; 4],
+            latency,
+            sample_hz: Some(1000.0),
+            ..Default::default()
+        };
+        let seen = |dt: f64, per_sample: u64, steps: u64| {
+            let mut s = Sensors::new(&cfg, dt, 21);
+            let mut env = Environment::default();
+            (0..steps)
+                .map(|k| {
+                    let mut x = [0.0; 12];
+                    x[idx::Z] = (k / per_sample) as f64;
+                    s.begin_step(k, &x, &mut env);
+                    (env.offset, env.measured)
+                })
+                .collect::<Vec<_>>()
+        };
+        let coarse = seen(1e-4, 10, 2_000);
+        let fine = seen(2.5e-5, 40, 8_000);
+        for (k, c) in coarse.iter().enumerate() {
+            assert_eq!(*c, fine[4 * k], "latency {latency}, step {k}");
+            assert_eq!(*c, coarse[k - k % 10], "held between samples: step {k}");
+        }
+        assert_ne!(coarse[20], coarse[30], "a new sample every 10 steps");
+        if latency == 2 {
+            // Sample j sees sample j − 2 (the first one before two exist): z is the sample
+            // index plus the 0.1 bias and noise of σ = 0.01, so rounding z − 0.1 recovers it.
+            let z = |k: usize| (coarse[k].1.unwrap()[idx::Z] - 0.1).round();
+            assert_eq!((z(0), z(10), z(20), z(50)), (0.0, 0.0, 0.0, 3.0));
         }
     }
 }

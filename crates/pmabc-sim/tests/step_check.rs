@@ -132,6 +132,7 @@ fn a_flight_whose_sensors_count_steps_is_not_compared_at_another_step() {
         groups,
         rate_hz: None,
         latency: 0,
+        sample_hz: None,
     });
     let stop = rolled_stop();
     assert_not_flown(&c, &stop);
@@ -141,6 +142,7 @@ fn a_flight_whose_sensors_count_steps_is_not_compared_at_another_step() {
         groups: [Channel::default(); 4],
         rate_hz: None,
         latency: 2,
+        sample_hz: None,
     });
     assert_not_flown(&lag, &stop);
     // At a fixed controller rate the samples fall at the same times at every step (one
@@ -150,10 +152,26 @@ fn a_flight_whose_sensors_count_steps_is_not_compared_at_another_step() {
         groups,
         rate_hz: Some(1e4),
         latency: 0,
+        sample_hz: None,
     });
     let flown = check_step(&held, &stop).unwrap();
     assert_ne!(flown.verdict, StepVerdict::NotComparable, "{flown:?}");
     assert!(flown.status.is_some() && flown.horizon > 0.0, "{flown:?}");
+    // So do the sensors on their own clock with the controller in continuous time: the
+    // noise and a latency of 2 samples are drawn and counted on the 10 kHz grid, the same at
+    // 1e-4 s (a sample per step) and at dt/4 (one per 4 steps; tests/sensors.rs).
+    for latency in [0, 2] {
+        let mut clocked = c.clone();
+        clocked.sensors = Some(SensorConfig {
+            groups,
+            rate_hz: None,
+            latency,
+            sample_hz: Some(1e4),
+        });
+        let flown = check_step(&clocked, &stop).unwrap();
+        assert_ne!(flown.verdict, StepVerdict::NotComparable, "{flown:?}");
+        assert!(flown.status.is_some() && flown.horizon > 0.0, "{flown:?}");
+    }
 }
 
 #[test]

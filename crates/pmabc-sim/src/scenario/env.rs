@@ -24,6 +24,7 @@
 //!
 //! [sensors]
 //! rate_hz = 500.0         # optional: sample-and-hold controller rate [Hz]
+//! # sample_hz = 1000.0    # or (not both): the sensors' own clock, controller continuous [Hz]
 //! latency = 1             # [samples]
 //! attitude = { noise = 1e-3, bias_walk = 1e-4, bias = 0.0 }  # [rad], [rad/√s], [rad]
 //! ```
@@ -184,7 +185,14 @@ pub struct SensorSpec {
     /// the controller runs in continuous time.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rate_hz: Option<f64>,
-    /// Latency N [controller samples; steps without rate_hz] (default 0).
+    /// The sensors' sample clock [Hz] with a continuous-time controller; 1/(sample_hz·dt)
+    /// must be a whole number, and it excludes `rate_hz` (which sets the samples itself).
+    /// Noise, bias walk and latency are then counted in its samples and do not depend on dt.
+    /// Absent: a sample every step.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sample_hz: Option<f64>,
+    /// Latency N [controller samples; sensor samples with sample_hz; steps without either]
+    /// (default 0).
     pub latency: u64,
 }
 
@@ -257,7 +265,7 @@ fn whole_rate(errs: &mut Vec<ScenarioError>, key: &str, r: f64, dt: f64) {
             key,
             num(r),
             format!(
-                "> 0 Hz with a period 1/rate_hz that is a whole multiple of dt = {} s (it is {} dt)",
+                "> 0 Hz, with a period that is a whole multiple of dt = {} s (it is {} dt)",
                 num(dt),
                 num(m)
             ),
@@ -432,6 +440,16 @@ impl Scenario {
         if let Some(r) = s.rate_hz {
             whole_rate(errs, "sensors.rate_hz", r, self.dt);
         }
+        if let Some(r) = s.sample_hz {
+            whole_rate(errs, "sensors.sample_hz", r, self.dt);
+            if s.rate_hz.is_some() {
+                errs.push(ScenarioError::value(
+                    "sensors.sample_hz",
+                    num(r),
+                    "absent when sensors.rate_hz is set: a sample-and-hold controller samples the sensors at its own rate",
+                ));
+            }
+        }
         if s.latency > LATENCY_MAX {
             errs.push(ScenarioError::value(
                 "sensors.latency",
@@ -443,6 +461,7 @@ impl Scenario {
             groups,
             rate_hz: s.rate_hz,
             latency: s.latency.min(LATENCY_MAX) as usize,
+            sample_hz: s.sample_hz,
         };
         if cfg.is_noisy() {
             if let ControllerConfig::Pmabc(p) = controller {
@@ -593,7 +612,7 @@ impl Scenario {
         o.kv(
             "latency",
             &s.latency.to_string(),
-            "[samples] latency N (controller samples; steps without rate_hz).",
+            "[samples] latency N (controller samples; sensor samples with sample_hz; steps without either).",
         );
         let r_on = s.rate_hz.is_some();
         o.sub(r_on, |o| {
@@ -601,6 +620,13 @@ impl Scenario {
                 "rate_hz",
                 &fmt(s.rate_hz.unwrap_or(500.0)),
                 "[Hz] sample-and-hold controller rate (1/(rate_hz·dt) whole). Absent: continuous time.",
+            )
+        });
+        o.sub(s.sample_hz.is_some(), |o| {
+            o.kv(
+                "sample_hz",
+                &fmt(s.sample_hz.unwrap_or(1000.0)),
+                "[Hz] sensor sample clock, continuous controller (1/(sample_hz·dt) whole; not with rate_hz): noise and latency do not depend on dt. Absent: a sample every step.",
             )
         });
         for (name, c, unit) in [
