@@ -1087,3 +1087,93 @@ fn pid_vertical_velocity_integrator_at_its_limit_matches_the_reference() {
 fn pid_horizontal_velocity_integrator_at_its_limit_matches_the_reference() {
     check_tol("gap10_pid_vel_int_lim_x", TOL_GAP10);
 }
+
+// golden11 pass (tools/reference/README.md, "golden11"): the last deterministic combinations,
+// the reference tools/reference/pmabc_ref_gap11.py (written from docs/scenarios.md, the errata
+// and doc comments only). Shots on the step of a payload event: `gap11_shot_pickup` (a
+// single-gun shot with its translational kick and the pick-up both at 0.2 s, a grid time: the
+// hold, the new mass and the pulse start at the start of step 2000; the mass estimate is held
+// while the mass jumps) and `gap11_shot_drop` (a shot and the drop both at 0.50003 s, off the
+// grid: both act from step 5001); `gap11_fire_hold0` (fire_hold = 0: by docs/scenarios.md the
+// hold runs "from each shot's start until fire_hold after its pulse ends", so it covers the
+// pulse, the 100 steps starting in [0.40003, 0.41003] s, neither none nor one step). PID's
+// horizontal velocity integrators at their limits: `gap11_pid_vel_int_lim_y` (golden10's x
+// case mirrored onto +y) and `gap11_pid_vel_int_lim_xy` (x at −L and y at +L together: one
+// limit per axis, pid.rs step 2, not a disc). The baselines with rotor lag and the
+// thrust-priority allocation (`gap11_pid_rotor_thrust_priority`: pid_quintic's move;
+// `gap11_se3_rotor_thrust_priority`: S1's attitude-only mode with the recoil at severity 0.3),
+// with wind and rotor lag together (`gap11_{pid,se3}_wind_rotor`) and with quadratic drag
+// (`gap11_{pid,se3}_quadratic_drag`).
+//
+// Tolerance TOL_NEW = 1e-9 of each column's scale, from the reference's own drift with its RK4
+// sum re-associated (`pmabc_ref_gap11.py --drift CASE`, max over columns of |Δ|/max|column|,
+// 1 ms grid), listed with pmabc's agreement in the README section; TOL_NEW is ≥ 12× each drift
+// (the shot cases drift most, ≤ 8.0e-11, β̂_ψ1). The two velocity-integrator cases take
+// golden10's TOL_GAP10 = 1e-10 (their drift 5.5e-13 and 5.6e-13, so ≥ 180×), as the contribution
+// of the clamped stage state moves `_y` by only 3.8e-9 (26× above TOL_GAP10, 3.8× above
+// TOL_NEW); the disc reading of the limits moves `_xy` by 0.56 (ż) and `_y` by 5.0e-2.
+// `gap11_pid_rotor_thrust_priority` uses TOL_GAP11_TP = 1e-7: when the
+// thrust-priority factor puts a rotor on Ω_min = 0, Ω² = a + λd is 0 only up to a few ulps of
+// Ω² ~ 1e7 rad²/s² (1.5e-8 at Ω_max²), and the rotor's target speed is the square root of that
+// residue, up to ~1e-4 rad/s, 1.6e-8 of the rotor speeds' scale (6.3e3 rad/s): 112 allocated
+// rotors in this case get such a residue (587 an exact 0). A one-ulp change of every factor
+// λ < 1 (`--drift CASE tp_rounding=ulp`) moves the case by 2.6e-8 (U₂); pmabc agrees to 4.0e-9.
+// TOL_GAP11_TP is 3.8× that experiment and still 1e7× below the clamp allocation's distance.
+
+#[test]
+fn a_shot_on_the_pick_up_step_matches_the_reference() {
+    check_tol("gap11_shot_pickup", TOL_NEW);
+}
+
+#[test]
+fn a_shot_on_the_drop_step_matches_the_reference() {
+    check_tol("gap11_shot_drop", TOL_NEW);
+}
+
+#[test]
+fn a_zero_fire_hold_holds_over_the_pulse_as_the_reference() {
+    check_tol("gap11_fire_hold0", TOL_NEW);
+}
+
+#[test]
+fn pid_y_velocity_integrator_at_its_limit_matches_the_reference() {
+    check_tol("gap11_pid_vel_int_lim_y", TOL_GAP10);
+}
+
+#[test]
+fn pid_x_and_y_velocity_integrators_at_their_limits_at_once_match_the_reference() {
+    check_tol("gap11_pid_vel_int_lim_xy", TOL_GAP10);
+}
+
+/// Agreement required of `gap11_pid_rotor_thrust_priority` (the block comment above).
+const TOL_GAP11_TP: f64 = 1e-7;
+
+#[test]
+fn pid_baseline_with_rotor_dynamics_and_thrust_priority_matches_the_reference() {
+    check_tol("gap11_pid_rotor_thrust_priority", TOL_GAP11_TP);
+}
+
+#[test]
+fn se3_baseline_with_rotor_dynamics_and_thrust_priority_matches_the_reference() {
+    check_tol("gap11_se3_rotor_thrust_priority", TOL_NEW);
+}
+
+#[test]
+fn pid_baseline_in_wind_with_rotor_dynamics_matches_the_reference() {
+    check_tol("gap11_pid_wind_rotor", TOL_NEW);
+}
+
+#[test]
+fn se3_baseline_in_wind_with_rotor_dynamics_matches_the_reference() {
+    check_tol("gap11_se3_wind_rotor", TOL_NEW);
+}
+
+#[test]
+fn pid_baseline_with_quadratic_drag_matches_the_reference() {
+    check_tol("gap11_pid_quadratic_drag", TOL_NEW);
+}
+
+#[test]
+fn se3_baseline_with_quadratic_drag_matches_the_reference() {
+    check_tol("gap11_se3_quadratic_drag", TOL_NEW);
+}
