@@ -121,12 +121,15 @@ if [ "${1:-}" = "--compare" ]; then
 fi
 # golden11 pass (README "golden11"): the last deterministic combinations: shots on the step of
 # a payload event and a fire_hold of 0 (the hold then covers the pulse), PID's y velocity
-# integrator and both horizontal ones at their limits at once (one limit per axis), and the
+# integrator and both horizontal ones at their limits at once (one limit per axis), the
+# vertical one at its limit while the thrust saturates, and the
 # baselines with rotor lag and thrust priority, with wind and rotor lag together, and with
 # quadratic drag: tools/reference/pmabc_ref_gap11.py
 gap11_shot_cases="gap11_shot_pickup gap11_shot_drop gap11_fire_hold0"
 gap11_baseline_cases="gap11_pid_vel_int_lim_y gap11_pid_vel_int_lim_xy"
-gap11_baseline_cases="$gap11_baseline_cases gap11_pid_rotor_thrust_priority gap11_se3_rotor_thrust_priority"
+gap11_baseline_cases="$gap11_baseline_cases gap11_pid_vel_int_lim_z_thrust"
+gap11_baseline_cases="$gap11_baseline_cases gap11_pid_rotor_thrust_priority"
+gap11_baseline_cases="$gap11_baseline_cases gap11_se3_rotor_thrust_priority"
 gap11_baseline_cases="$gap11_baseline_cases gap11_pid_wind_rotor gap11_se3_wind_rotor"
 gap11_baseline_cases="$gap11_baseline_cases gap11_pid_quadratic_drag gap11_se3_quadratic_drag"
 [ -n "${ONLY_ENV:-}${ONLY_BASELINES:-}" ] && gap11_shot_cases=""

@@ -18,9 +18,10 @@ readings for the sensitivity experiments:
      same step start; the translational kick divided by the new total mass), and a
      `fire_hold` of 0: by the docs' sentence the hold then covers the pulse itself, every step
      whose start lies in [t_r, t_r + T_r] (neither empty nor one step);
-  2. PID's y velocity integrator at its limit, and x and y at their limits at once (the
-     limits per axis, pid.rs step 2; READINGS_G11["xy_limit"] = "norm" limits the vector
-     (∫e_v,x, ∫e_v,y) to the disc of radius L instead, for the sensitivity experiment);
+  2. PID's y velocity integrator at its limit, x and y at their limits at once, and z at its
+     limit while the vertical thrust saturates (the limits per axis, pid.rs step 2;
+     READINGS_G11["xy_limit"] = "norm" limits the vector (∫e_v,x, ∫e_v,y) to the disc of
+     radius L instead, for the sensitivity experiment);
   3. the baselines with `rotor_dynamics` and the thrust-priority allocation, with wind and
      rotor lag together, and with quadratic drag.
 
@@ -179,6 +180,9 @@ class Gap11Baseline(B.BaselineClosedLoop):
             super().vel_int_stop(c, cdot, [i for i in axes if i == 2])
         else:
             super().vel_int_stop(c, cdot, axes)
+        # at the limit with the rate already 0 (the vertical clamping stopped it first)
+        if 2 in axes and abs(c[B.VEL_INT + 2]) >= lims[2] and before[2] == 0.0:
+            COUNT["integral e_v,z at its limit, already stopped by the thrust clamping"] += 1
         stopped = [i for i in axes if before[i] != 0.0 and cdot[B.VEL_INT + i] == 0.0]
         for i in stopped:
             COUNT[f"integral e_v,{'xyz'[i]} stopped at its limit (RK stages)"] += 1
@@ -265,6 +269,17 @@ BASELINE_CASES = {
     "gap11_pid_quadratic_drag": (B.S2_LIKE, "pid", dict(B.QUINTIC, **WIND_QUAD)),
     "gap11_se3_quadratic_drag": (B.S2_LIKE, "se3", dict(B.QUINTIC, **WIND_QUAD)),
 }
+
+# the velocity limit together with the thrust saturation ("Not covered (after golden10)"):
+# gap10_pid_vel_int_lim_z (−20 N on z on [0.10003, 3.00007) s: K_i,z∫e_v,z reaches g at 2.38 s)
+# with another −25 N on [2.60003, 2.90007) s: F_z = m_o(g + a_z) then exceeds thrust_max while
+# the integrator sits at g, so the vertical clamping (rate 0 while F_z saturates and e_v,z
+# pushes further) and the stop at the limit act at the same stages. (−25 N throughout instead
+# saturates the thrust only at 0.45–0.7 s, long before the limit; −15 N extra never saturates)
+INJ_Z_THRUST = [(0.10003, 3.00007, (0.0, 0.0, -20.0), (0.0, 0.0, 0.0)),
+                (2.60003, 2.90007, (0.0, 0.0, -25.0), (0.0, 0.0, 0.0))]
+BASELINE_CASES["gap11_pid_vel_int_lim_z_thrust"] = (
+    dict(R.SHORT, duration=4.0, recoil_severity=0.0, injections=INJ_Z_THRUST), "pid", {})
 
 CASES = sorted(SHOT_CASES) + sorted(BASELINE_CASES)
 

@@ -1097,28 +1097,30 @@ fn pid_horizontal_velocity_integrator_at_its_limit_matches_the_reference() {
 // grid: both act from step 5001); `gap11_fire_hold0` (fire_hold = 0: by docs/scenarios.md the
 // hold runs "from each shot's start until fire_hold after its pulse ends", so it covers the
 // pulse, the 100 steps starting in [0.40003, 0.41003] s, neither none nor one step). PID's
-// horizontal velocity integrators at their limits: `gap11_pid_vel_int_lim_y` (golden10's x
-// case mirrored onto +y) and `gap11_pid_vel_int_lim_xy` (x at −L and y at +L together: one
-// limit per axis, pid.rs step 2, not a disc). The baselines with rotor lag and the
-// thrust-priority allocation (`gap11_pid_rotor_thrust_priority`: pid_quintic's move;
-// `gap11_se3_rotor_thrust_priority`: S1's attitude-only mode with the recoil at severity 0.3),
-// with wind and rotor lag together (`gap11_{pid,se3}_wind_rotor`) and with quadratic drag
+// velocity integrators at their limits: `gap11_pid_vel_int_lim_y` (golden10's x case mirrored
+// onto +y), `gap11_pid_vel_int_lim_xy` (x at −L and y at +L together: one limit per axis, pid.rs
+// step 2, not a disc) and `gap11_pid_vel_int_lim_z_thrust` (golden10's z case with another −25 N
+// on [2.60003, 2.90007) s: F_z saturates at thrust_max while the integrator sits at g, so the
+// vertical clamping and the stop at the limit act at the same 8 543 stages). The baselines with
+// rotor lag and the thrust-priority allocation (`gap11_pid_rotor_thrust_priority`: pid_quintic's
+// move; `gap11_se3_rotor_thrust_priority`: S1's attitude-only mode with the recoil at severity
+// 0.3), with wind and rotor lag together (`gap11_{pid,se3}_wind_rotor`) and with quadratic drag
 // (`gap11_{pid,se3}_quadratic_drag`).
 //
 // Tolerance TOL_NEW = 1e-9 of each column's scale, from the reference's own drift with its RK4
-// sum re-associated (`pmabc_ref_gap11.py --drift CASE`, max over columns of |Δ|/max|column|,
-// 1 ms grid), listed with pmabc's agreement in the README section; TOL_NEW is ≥ 12× each drift
-// (the shot cases drift most, ≤ 8.0e-11, β̂_ψ1). The two velocity-integrator cases take
-// golden10's TOL_GAP10 = 1e-10 (their drift 5.5e-13 and 5.6e-13, so ≥ 180×), as the contribution
-// of the clamped stage state moves `_y` by only 3.8e-9 (26× above TOL_GAP10, 3.8× above
+// sum re-associated (`pmabc_ref_gap11.py --drift CASE`, max over columns of |Δ|/max|column|, 1
+// ms grid), listed with pmabc's agreement in the README section; TOL_NEW is ≥ 12× each drift
+// (the shot cases drift most, ≤ 8.0e-11, β̂_ψ1). The three velocity-integrator cases take
+// golden10's TOL_GAP10 = 1e-10 (their drift 5.5e-13, 5.6e-13, 1.5e-13, so ≥ 180×), since the
+// contribution of the clamped stage state moves `_y` by only 3.8e-9 (38× TOL_GAP10, 3.8×
 // TOL_NEW); the disc reading of the limits moves `_xy` by 0.56 (ż) and `_y` by 5.0e-2.
-// `gap11_pid_rotor_thrust_priority` uses TOL_GAP11_TP = 1e-7: when the
-// thrust-priority factor puts a rotor on Ω_min = 0, Ω² = a + λd is 0 only up to a few ulps of
-// Ω² ~ 1e7 rad²/s² (1.5e-8 at Ω_max²), and the rotor's target speed is the square root of that
-// residue, up to ~1e-4 rad/s, 1.6e-8 of the rotor speeds' scale (6.3e3 rad/s): 112 allocated
-// rotors in this case get such a residue (587 an exact 0). A one-ulp change of every factor
-// λ < 1 (`--drift CASE tp_rounding=ulp`) moves the case by 2.6e-8 (U₂); pmabc agrees to 4.0e-9.
-// TOL_GAP11_TP is 3.8× that experiment and still 1e7× below the clamp allocation's distance.
+// `gap11_pid_rotor_thrust_priority` uses TOL_GAP11_TP = 1e-7: when the thrust-priority factor
+// puts a rotor on Ω_min = 0, Ω² = a + λd is 0 only up to a few ulps of Ω² ~ 1e7 rad²/s² (1.5e-8
+// at Ω_max²), and the rotor's target speed is the square root of that residue, up to ~1e-4
+// rad/s, 1.6e-8 of the rotor speeds' scale (6.3e3 rad/s): 112 allocated rotors in this case get
+// such a residue (587 an exact 0). A one-ulp change of every factor λ < 1 (`--drift CASE
+// tp_rounding=ulp`) moves the case by 2.6e-8 (U₂); pmabc agrees to 4.0e-9. TOL_GAP11_TP is 3.8×
+// that experiment and 6e6× below the clamp allocation's distance (0.62).
 
 #[test]
 fn a_shot_on_the_pick_up_step_matches_the_reference() {
@@ -1143,6 +1145,11 @@ fn pid_y_velocity_integrator_at_its_limit_matches_the_reference() {
 #[test]
 fn pid_x_and_y_velocity_integrators_at_their_limits_at_once_match_the_reference() {
     check_tol("gap11_pid_vel_int_lim_xy", TOL_GAP10);
+}
+
+#[test]
+fn pid_z_velocity_integrator_at_its_limit_while_the_thrust_saturates_matches_the_reference() {
+    check_tol("gap11_pid_vel_int_lim_z_thrust", TOL_GAP10);
 }
 
 /// Agreement required of `gap11_pid_rotor_thrust_priority` (the block comment above).
