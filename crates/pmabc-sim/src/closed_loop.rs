@@ -454,7 +454,11 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             x: meas,
             omega: self.cfg.actuator.has_rotor_states().then_some(omega),
         };
-        let mut out = self.law.rhs(t, &meas, c, reference, &mut probe);
+        // The law writes its state derivative straight into the controller slots of Ẋ.
+        let dxc: &mut CtrlState = (&mut dx[NX..ROTOR])
+            .try_into()
+            .expect("NC controller states");
+        let mut out = self.law.rhs_into(t, &meas, c, reference, &mut probe, dxc);
         // Every law calls `respond` exactly once; if one did not, the plant still sees the
         // command (applied here) so the loop stays closed.
         let (pd, resp) = match probe.out {
@@ -478,7 +482,6 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             out.cmd = h;
         }
         dx[..NX].copy_from_slice(&pd);
-        dx[NX..ROTOR].copy_from_slice(&out.dxc);
         dx[ROTOR..].copy_from_slice(&resp.omega_dot);
         if let Some(c) = cap {
             c.cmd = out.cmd;

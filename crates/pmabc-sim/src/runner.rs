@@ -15,7 +15,7 @@ use crate::integrate::{rk4_step_with_k1_into, Dopri5};
 use pmabc_core::control::settings::SettingsError;
 use pmabc_core::control::{
     Backstepping, Command, ControlLaw, CtrlState, Estimates, Measurement, Pid, Pmabc, Probe,
-    Reference, RhsOut, Se3, StatusFlags, Truth,
+    Reference, RhsOut, RhsReport, Se3, StatusFlags, Truth,
 };
 use pmabc_core::model::{idx, Mixer, PlantState, NX};
 
@@ -305,6 +305,23 @@ impl ControlLaw for AnyLaw {
             AnyLaw::Backstepping(l) => l.rhs(t, meas, xc, r, probe),
             AnyLaw::Pid(l) => l.rhs(t, meas, xc, r, probe),
             AnyLaw::Se3(l) => l.rhs(t, meas, xc, r, probe),
+        }
+    }
+    #[inline(always)]
+    fn rhs_into<P: Probe>(
+        &self,
+        t: f64,
+        meas: &Measurement,
+        xc: &CtrlState,
+        r: &Reference,
+        probe: &mut P,
+        dxc: &mut CtrlState,
+    ) -> RhsReport {
+        match self {
+            AnyLaw::Pmabc(l) => l.rhs_into(t, meas, xc, r, probe, dxc),
+            AnyLaw::Backstepping(l) => l.rhs_into(t, meas, xc, r, probe, dxc),
+            AnyLaw::Pid(l) => l.rhs_into(t, meas, xc, r, probe, dxc),
+            AnyLaw::Se3(l) => l.rhs_into(t, meas, xc, r, probe, dxc),
         }
     }
     fn post_step(&self, xc: &mut CtrlState) -> StatusFlags {

@@ -3,7 +3,10 @@
 //! Every law is a struct built from a validated settings struct, with a continuous-time
 //! right-hand side [`ControlLaw::rhs`] `(t, measurement, controller state, reference) →
 //! (inputs, controller-state derivative)` that the simulator integrates together with the
-//! plant (RK4 evaluates it at every stage, spec §4.7), a post-step hook (the discrete
+//! plant (RK4 evaluates it at every stage, spec §4.7), its in-place form
+//! [`ControlLaw::rhs_into`] (the same evaluation writing the controller-state derivative into
+//! a caller's buffer, e.g. the controller slots of the closed-loop derivative, so that no
+//! state-sized array is returned and copied per evaluation), a post-step hook (the discrete
 //! re-projection, spec §2.4), and a discrete wrapper [`Discrete`] with `update(dt, …)`,
 //! `reset()` and `status()` for flight code.
 //!
@@ -155,9 +158,9 @@ pub struct PlantResponse {
 
 /// The explicit channel through which a simulator hands a controller what only it knows.
 ///
-/// `respond` is called exactly once per [`ControlLaw::rhs`] call, after all four commands are
-/// known (spec §2.10 step 8), so a simulator can compute the plant derivative there and reuse
-/// it.
+/// `respond` is called exactly once per [`ControlLaw::rhs`] (or [`ControlLaw::rhs_into`])
+/// call, after all four commands are known (spec §2.10 step 8), so a simulator can compute
+/// the plant derivative there and reuse it.
 pub trait Probe {
     /// Apply the command to the plant and report its accelerations and saturation.
     fn respond(&mut self, cmd: &Command) -> PlantResponse;
@@ -224,6 +227,32 @@ pub struct RhsOut {
     pub att_ref: [Ref3; 3],
 }
 
+/// Result of [`ControlLaw::rhs_into`]: everything of [`RhsOut`] except the controller-state
+/// derivative, which `rhs_into` writes into the caller's buffer instead.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RhsReport {
+    /// Commands.
+    pub cmd: Command,
+    /// Flags raised by this evaluation.
+    pub flags: StatusFlags,
+    /// The attitude references actually tracked (φ, θ, ψ), e.g. from the command filter.
+    pub att_ref: [Ref3; 3],
+}
+
+impl RhsOut {
+    /// Split into the report and the derivative (what [`ControlLaw::rhs_into`]'s default
+    /// does with [`ControlLaw::rhs`]'s result).
+    #[inline(always)]
+    pub fn into_report(self, dxc: &mut CtrlState) -> RhsReport {
+        *dxc = self.dxc;
+        RhsReport {
+            cmd: self.cmd,
+            flags: self.flags,
+            att_ref: self.att_ref,
+        }
+    }
+}
+
 /// Adaptive estimates in a law's own parameterisation (for logs and metrics). Laws without
 /// a given estimate report their fixed value.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -277,6 +306,26 @@ pub trait ControlLaw {
         probe: &mut P,
     ) -> RhsOut;
 
+    /// [`ControlLaw::rhs`] writing the controller-state derivative into `dxc` (every slot is
+    /// overwritten) instead of returning it, so that a simulator that integrates plant and
+    /// controller as one state vector can point `dxc` at the controller part of its
+    /// derivative and no `NC`-state array is moved per evaluation (docs/performance.md,
+    /// session 9). Same arithmetic, same order: the outputs are bit-identical to `rhs`'s.
+    /// The default calls `rhs` and copies; a law whose evaluation is hot overrides it (and
+    /// then implements `rhs` through it).
+    #[inline(always)]
+    fn rhs_into<P: Probe>(
+        &self,
+        t: f64,
+        meas: &Measurement,
+        xc: &CtrlState,
+        reference: &Reference,
+        probe: &mut P,
+        dxc: &mut CtrlState,
+    ) -> RhsReport {
+        self.rhs(t, meas, xc, reference, probe).into_report(dxc)
+    }
+
     /// Hook after each accepted integration step: the discrete re-projection of spec §2.4 and
     /// the replacement of any non-finite state. Returns the flags it raised.
     fn post_step(&self, xc: &mut CtrlState) -> StatusFlags;
@@ -296,14 +345,32 @@ pub(crate) fn safe_out<P: Probe>(
     probe: &mut P,
     flags: StatusFlags,
 ) -> RhsOut {
+    let mut dxc = [0.0; NC];
+    let r = safe_report(model, probe, flags, &mut dxc);
+    RhsOut {
+        cmd: r.cmd,
+        dxc,
+        flags: r.flags,
+        att_ref: r.att_ref,
+    }
+}
+
+/// [`safe_out`] for [`ControlLaw::rhs_into`]: the derivative (every state held) written as
+/// zeros into `dxc`.
+pub(crate) fn safe_report<P: Probe>(
+    model: &VehicleParams,
+    probe: &mut P,
+    flags: StatusFlags,
+    dxc: &mut CtrlState,
+) -> RhsReport {
     let cmd = Command {
         u: [model.m_o * model.g, 0.0, 0.0, 0.0],
         omega_phi: 0.0,
     };
     let _ = probe.respond(&cmd);
-    RhsOut {
+    *dxc = [0.0; NC];
+    RhsReport {
         cmd,
-        dxc: [0.0; NC],
         flags,
         att_ref: [Ref3::default(); 3],
     }

@@ -17,7 +17,9 @@ use super::position::Position;
 use super::settings::*;
 use super::state::*;
 use super::status::StatusFlags;
-use super::{Command, ControlLaw, Estimates, Measurement, Probe, Reference, RhsOut, Truth};
+use super::{
+    Command, ControlLaw, Estimates, Measurement, Probe, Reference, RhsOut, RhsReport, Truth,
+};
 use crate::math::{all_finite, norm};
 use crate::model::{idx, Mixer, OmegaPhiEval, VehicleParams};
 
@@ -273,9 +275,15 @@ impl Pmabc {
         }
     }
 
-    /// The safe command of every law (hover thrust of the model, zero torques).
-    fn safe_out<P: Probe>(&self, probe: &mut P, flags: StatusFlags) -> RhsOut {
-        super::safe_out(&self.settings.model, probe, flags)
+    /// The safe command of every law (hover thrust of the model, zero torques), every
+    /// controller state held (`dxc` = 0).
+    fn safe_report<P: Probe>(
+        &self,
+        probe: &mut P,
+        flags: StatusFlags,
+        dxc: &mut CtrlState,
+    ) -> RhsReport {
+        super::safe_report(&self.settings.model, probe, flags, dxc)
     }
 }
 
@@ -327,12 +335,34 @@ impl ControlLaw for Pmabc {
     #[inline(always)]
     fn rhs<P: Probe>(
         &self,
-        _t: f64,
+        t: f64,
         meas: &Measurement,
         xc: &CtrlState,
         r: &Reference,
         probe: &mut P,
     ) -> RhsOut {
+        let mut dxc = [0.0; NC];
+        let o = self.rhs_into(t, meas, xc, r, probe, &mut dxc);
+        RhsOut {
+            cmd: o.cmd,
+            dxc,
+            flags: o.flags,
+            att_ref: o.att_ref,
+        }
+    }
+
+    /// The evaluation itself (`rhs` is this with a local `dxc`): the derivative is written
+    /// straight into the caller's buffer (the closed loop's controller slots).
+    #[inline(always)]
+    fn rhs_into<P: Probe>(
+        &self,
+        _t: f64,
+        meas: &Measurement,
+        xc: &CtrlState,
+        r: &Reference,
+        probe: &mut P,
+        dxc: &mut CtrlState,
+    ) -> RhsReport {
         use idx::*;
         let x = &meas.x;
         // Rotor telemetry is read only by `OmegaPhiEval::Measured`; a bad value elsewhere is
@@ -342,7 +372,7 @@ impl ControlLaw for Pmabc {
             OmegaPhiEval::Measured
         ) || meas.omega.is_none_or(|w| all_finite(&w));
         if !(all_finite(x) && all_finite(xc) && r.is_finite() && omega_ok) {
-            return self.safe_out(probe, StatusFlags::NONFINITE_INPUT);
+            return self.safe_report(probe, StatusFlags::NONFINITE_INPUT, dxc);
         }
         let s = &self.settings.switches;
         let mut flags = StatusFlags::NONE;
@@ -363,7 +393,7 @@ impl ControlLaw for Pmabc {
         let u1 = a_law.u1;
 
         // 3. Position loop → command-filtered roll and pitch references (S2).
-        let mut dxc = [0.0; NC];
+        *dxc = [0.0; NC];
         let (phi_ref, theta_ref) = match r.xy {
             Some([rx, ry]) => {
                 let m_hat = self.alt.mass_hat(xc[BETA_Z2], delta_z);
@@ -457,7 +487,7 @@ impl ControlLaw for Pmabc {
             omega_phi,
         };
         if !(all_finite(&cmd.u) && omega_phi.is_finite()) {
-            return self.safe_out(probe, flags | StatusFlags::NONFINITE_OUTPUT);
+            return self.safe_report(probe, flags | StatusFlags::NONFINITE_OUTPUT, dxc);
         }
 
         // 7.-8. Actuators and plant (inside the probe).
@@ -529,14 +559,13 @@ impl ControlLaw for Pmabc {
         }
         dxc[MASS_W] = w_dot;
         dxc[MASS_YF] = yf_dot;
-        if !all_finite(&dxc) {
+        if !all_finite(dxc) {
             // Never integrate a non-finite estimate: hold every state for this evaluation.
-            dxc = [0.0; NC];
+            *dxc = [0.0; NC];
             flags |= StatusFlags::NONFINITE_OUTPUT;
         }
-        RhsOut {
+        RhsReport {
             cmd,
-            dxc,
             flags,
             att_ref: [phi_ref, theta_ref, r.psi],
         }
