@@ -20,8 +20,8 @@ use pmabc_core::control::{
     StatusFlags, Truth, NC,
 };
 use pmabc_core::model::{
-    idx, plant, ActuatorModel, AttitudeTrig, Coeffs, ExternalInputs, Mixer, PlantOptions,
-    PlantState, RotorResponse, VehicleParams, NX,
+    idx, plant, ActuatorModel, AttitudeTrig, Coeffs, ExternalInputs, Mixer, PlantState,
+    RotorResponse, NX,
 };
 
 /// Number of rotor states (Ω₁…Ω₄).
@@ -101,17 +101,11 @@ pub struct Capture {
     pub flags: StatusFlags,
 }
 
-struct SimProbe<'a> {
-    coeffs: &'a Coeffs,
-    vehicle: &'a VehicleParams,
-    opts: &'a PlantOptions,
-    actuator: &'a ActuatorModel,
-    mixer: &'a Mixer,
-    /// Whether the plant evaluates Ω_Φ itself (with the vehicle's rotors) instead of taking
-    /// the controller's value (see [`ClosedLoop`]'s `plant_omega_phi`).
-    plant_omega_phi: bool,
-    mass: f64,
-    m_p: f64,
+/// The probe of one evaluation. What is held over the step (the vehicle, the actuator and
+/// plant options, Ω_Φ's rule, the payload mass, the hold request, the held command) is read
+/// through `cl` rather than copied into the probe at every evaluation.
+struct SimProbe<'a, 'c, C: ControlLaw> {
+    cl: &'a ClosedLoop<'c, C>,
     x: &'a PlantState,
     /// The sines and cosines of x's φ, θ, ψ, computed once for the plant and, when the
     /// controller measures the true state, for the controller too.
@@ -120,28 +114,36 @@ struct SimProbe<'a> {
     meas_is_truth: bool,
     omega: &'a [f64; 4],
     ext: &'a ExternalInputs,
-    hold: bool,
-    /// The held command of sample-and-hold mode: the plant gets it whatever the law asks.
-    held: Option<Command>,
-    out: Option<(PlantState, RotorResponse)>,
+    /// Ẋ's plant part: `respond` writes the plant derivative here, in place (no copy out of
+    /// the probe afterwards).
+    plant_dot: &'a mut PlantState,
+    /// Ẋ's rotor part Ω̇ (0 without rotor states), written by `respond` likewise.
+    rotor_dot: &'a mut [f64; N_ROTOR],
+    /// The capture of an observed evaluation: `respond` writes what the actuators applied and
+    /// the plant derivative into it.
+    cap: Option<&'a mut Capture>,
+    /// Whether `respond` ran (a law that never called it gets it called for it).
+    responded: bool,
 }
 
-impl Probe for SimProbe<'_> {
+impl<C: ControlLaw> Probe for SimProbe<'_, '_, C> {
     #[inline(always)]
     fn respond(&mut self, cmd: &Command) -> PlantResponse {
-        let cmd = self.held.as_ref().unwrap_or(cmd);
+        let cl = self.cl;
+        // The held command of sample-and-hold mode: the plant gets it whatever the law asks.
+        let cmd = cl.env.command.as_ref().unwrap_or(cmd);
         // Ω_Φ by the rule of spec §1.5 gap 4 ([C] `FromU1U4`), from the vehicle's own rotors
         // when the controller's model of them differs; otherwise the controller's value,
         // which is then the same number (one evaluation, the spec's "same value").
-        let omega_phi = if self.plant_omega_phi {
-            self.mixer.omega_phi_from_u1u4(cmd.u[0], cmd.u[3])
+        let omega_phi = if cl.plant_omega_phi {
+            cl.mixer.omega_phi_from_u1u4(cmd.u[0], cmd.u[3])
         } else {
             cmd.omega_phi
         };
         // Ideal actuators: the command flies as it is; the rotor speeds it implies (an inverse
         // mix and four square roots per RK stage) are only for the log, computed when a step
         // is observed (`implied_rotor_speeds`).
-        let a = if matches!(self.actuator, ActuatorModel::Ideal) {
+        let a = if matches!(cl.cfg.actuator, ActuatorModel::Ideal) {
             RotorResponse {
                 u: cmd.u,
                 omega: [0.0; 4],
@@ -150,31 +152,41 @@ impl Probe for SimProbe<'_> {
                 saturated: false,
             }
         } else {
-            self.actuator
-                .respond(self.mixer, &cmd.u, omega_phi, self.omega)
+            cl.cfg
+                .actuator
+                .respond(&cl.mixer, &cmd.u, omega_phi, self.omega)
         };
         let d = plant::derivative_trig(
-            self.coeffs,
-            self.vehicle,
-            self.opts,
-            self.mass,
+            &cl.coeffs,
+            &cl.cfg.vehicle,
+            &cl.cfg.plant,
+            cl.cfg.vehicle.m_o + cl.m_p,
             self.x,
             &self.trig,
             &a.u,
             a.omega_phi,
             self.ext,
         );
-        self.out = Some((d, a));
+        *self.plant_dot = d;
+        *self.rotor_dot = a.omega_dot;
+        if let Some(c) = self.cap.as_deref_mut() {
+            c.u_applied = a.u;
+            c.saturated = a.saturated;
+            c.omega = a.omega;
+            c.omega_phi_plant = a.omega_phi;
+            c.plant_dot = d;
+        }
+        self.responded = true;
         PlantResponse {
             accel: Some([d[idx::DPHI], d[idx::DTHETA], d[idx::DPSI], d[idx::VZ]]),
             saturated: a.saturated,
         }
     }
     fn truth(&self) -> Option<Truth> {
-        Some(Truth::from_vehicle(self.vehicle, self.m_p))
+        Some(Truth::from_vehicle(&self.cl.cfg.vehicle, self.cl.m_p))
     }
     fn hold_adaptation(&self) -> bool {
-        self.hold
+        self.cl.hold
     }
     fn measured_trig(&self) -> Option<AttitudeTrig> {
         self.meas_is_truth.then_some(self.trig)
@@ -430,23 +442,23 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
         }
         let meas_is_truth = self.env.measured.is_none() && self.env.offset.is_none();
         let meas = self.measured_plant(p);
+        // Ẋ in its three parts: the probe writes the plant's and the rotors', the law its own.
+        let (plant_dot, rest) = dx.split_at_mut(NX);
+        let (dxc, rotor_dot) = rest.split_at_mut(NC);
+        let plant_dot: &mut PlantState = plant_dot.try_into().expect("NX plant states");
+        let dxc: &mut CtrlState = dxc.try_into().expect("NC controller states");
+        let rotor_dot: &mut [f64; N_ROTOR] = rotor_dot.try_into().expect("N_ROTOR rotor states");
         let mut probe = SimProbe {
-            coeffs: &self.coeffs,
-            vehicle: &self.cfg.vehicle,
-            opts: &self.cfg.plant,
-            actuator: &self.cfg.actuator,
-            mixer: &self.mixer,
-            plant_omega_phi: self.plant_omega_phi,
-            mass: self.cfg.vehicle.m_o + self.m_p,
-            m_p: self.m_p,
+            cl: self,
             x: p,
             trig: AttitudeTrig::of(p),
             meas_is_truth,
             omega: &omega,
             ext: &ext,
-            hold: self.hold,
-            held: self.env.command,
-            out: None,
+            plant_dot,
+            rotor_dot,
+            cap,
+            responded: false,
         };
         // The controller sees the (noisy, delayed or held) measured state and, with rotor
         // states, the rotor speeds as ESC telemetry.
@@ -455,44 +467,22 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             omega: self.cfg.actuator.has_rotor_states().then_some(omega),
         };
         // The law writes its state derivative straight into the controller slots of Ẋ.
-        let dxc: &mut CtrlState = (&mut dx[NX..ROTOR])
-            .try_into()
-            .expect("NC controller states");
         let mut out = self.law.rhs_into(t, &meas, c, reference, &mut probe, dxc);
         // Every law calls `respond` exactly once; if one did not, the plant still sees the
         // command (applied here) so the loop stays closed.
-        let (pd, resp) = match probe.out {
-            Some(o) => o,
-            None => {
-                probe.respond(&out.cmd);
-                probe.out.unwrap_or((
-                    [0.0; NX],
-                    RotorResponse {
-                        u: out.cmd.u,
-                        omega,
-                        omega_dot: [0.0; 4],
-                        omega_phi: out.cmd.omega_phi,
-                        saturated: false,
-                    },
-                ))
-            }
-        };
+        if !probe.responded {
+            probe.respond(&out.cmd);
+        }
         if let Some(h) = self.env.command {
             // Zero-order hold: what flies (and is logged and checked) is the held command.
             out.cmd = h;
         }
-        dx[..NX].copy_from_slice(&pd);
-        dx[ROTOR..].copy_from_slice(&resp.omega_dot);
-        if let Some(c) = cap {
+        // `respond` wrote the applied inputs and the plant derivative; the rest here.
+        if let Some(c) = probe.cap {
             c.cmd = out.cmd;
-            c.u_applied = resp.u;
-            c.saturated = resp.saturated;
-            c.omega = resp.omega;
-            c.omega_phi_plant = resp.omega_phi;
             c.ext = ext;
             c.reference = *reference;
             c.att_ref = out.att_ref;
-            c.plant_dot = pd;
             c.flags = out.flags;
         }
     }
