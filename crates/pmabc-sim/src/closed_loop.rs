@@ -241,8 +241,10 @@ struct TimeCache {
 }
 
 impl TimeCache {
-    /// The slot holding the terms at `t` (filled on a miss).
-    #[inline]
+    /// The slot holding the terms at `t` (filled on a miss). The lookup is inlined into
+    /// every evaluation and the fill is not: inlined together, the fill's register pressure
+    /// made every lookup (3 of the 5 per RK4 step are hits) save and restore registers.
+    #[inline(always)]
     fn slot(&mut self, cfg: &SimConfig, t: f64) -> usize {
         let bits = Some(t.to_bits());
         if self.key[self.newest] == bits {
@@ -250,12 +252,18 @@ impl TimeCache {
         } else if self.key[1 - self.newest] == bits {
             1 - self.newest
         } else {
-            let i = 1 - self.newest;
-            self.key[i] = bits;
-            self.terms[i].fill(cfg, t);
-            self.newest = i;
-            i
+            self.fill_other(cfg, t)
         }
+    }
+
+    /// A miss of [`TimeCache::slot`]: the terms at `t` replace the older slot.
+    #[inline(never)]
+    fn fill_other(&mut self, cfg: &SimConfig, t: f64) -> usize {
+        let i = 1 - self.newest;
+        self.key[i] = Some(t.to_bits());
+        self.terms[i].fill(cfg, t);
+        self.newest = i;
+        i
     }
 }
 
