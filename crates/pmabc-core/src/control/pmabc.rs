@@ -241,20 +241,22 @@ impl Pmabc {
     /// Move every projected estimate to the nearest point of its set (spec §2.4 discrete
     /// re-projection). Returns true when something moved.
     fn reproject_all(&self, xc: &mut CtrlState) -> bool {
+        // In place on the state's own slots (copying each estimate out and back cost more
+        // than the test itself, after every step).
+        // The slots are constants inside NC, so every `if let` holds and folds away.
         let mut moved = false;
-        let mut b = arr3(xc, BETA_PHI);
-        moved |= self.roll.set.reproject(&mut b);
-        xc[BETA_PHI..BETA_PHI + 3].copy_from_slice(&b);
-        let mut b = arr3(xc, BETA_THETA);
-        moved |= self.pitch.set.reproject(&mut b);
-        xc[BETA_THETA..BETA_THETA + 3].copy_from_slice(&b);
-        let mut b = [xc[BETA_PSI], xc[BETA_PSI + 1]];
-        moved |= self.yaw.set.reproject(&mut b);
-        xc[BETA_PSI] = b[0];
-        xc[BETA_PSI + 1] = b[1];
-        let mut m = [xc[BETA_Z2]];
-        moved |= self.alt.bounds.reproject(&mut m);
-        xc[BETA_Z2] = m[0];
+        if let Some(b) = slots_mut(xc, BETA_PHI) {
+            moved |= self.roll.set.reproject(b);
+        }
+        if let Some(b) = slots_mut(xc, BETA_THETA) {
+            moved |= self.pitch.set.reproject(b);
+        }
+        if let Some(b) = slots_mut(xc, BETA_PSI) {
+            moved |= self.yaw.set.reproject(b);
+        }
+        if let Some(m) = slots_mut(xc, BETA_Z2) {
+            moved |= self.alt.bounds.reproject(m);
+        }
         moved
     }
 
@@ -289,6 +291,12 @@ impl Pmabc {
 
 fn arr3(xc: &CtrlState, i: usize) -> [f64; 3] {
     [xc[i], xc[i + 1], xc[i + 2]]
+}
+
+/// The N slots of `xc` from `i` on, as an array borrowed in place (`None` if they do not fit).
+#[inline(always)]
+fn slots_mut<const N: usize>(xc: &mut CtrlState, i: usize) -> Option<&mut [f64; N]> {
+    xc.get_mut(i..)?.first_chunk_mut()
 }
 
 impl ControlLaw for Pmabc {
