@@ -80,17 +80,19 @@ pub struct Reference {
 impl Reference {
     /// True when every value a law reads is finite: z and ψ, and (x, y) when set or else φ
     /// and θ (which are ignored when `xy` is set, so a NaN there is not an input).
+    #[allow(clippy::eq_op)] // v − v is the test itself (as in `math::all_finite`), not a typo
     pub fn is_finite(&self) -> bool {
-        // One branch-free pass (`math::all_finite`) over the 12 values that are read.
+        // One branch-free pass over the 12 values that are read, with `math::all_finite`'s
+        // test (v − v is +0 when v is finite and NaN otherwise, and a NaN term makes the sum
+        // NaN whatever the order), summed straight from the fields: gathering them into an
+        // array first cost a copy of each at every evaluation.
         let (z, p) = (&self.z, &self.psi);
         let (a, b) = match &self.xy {
             Some([x, y]) => (x, y),
             None => (&self.phi, &self.theta),
         };
-        let v = [
-            z.r, z.rd, z.rdd, p.r, p.rd, p.rdd, a.r, a.rd, a.rdd, b.r, b.rd, b.rdd,
-        ];
-        crate::math::all_finite(&v)
+        let d = |q: &Ref3| (q.r - q.r) + (q.rd - q.rd) + (q.rdd - q.rdd);
+        (d(z) + d(p)) + (d(a) + d(b)) == 0.0
     }
 }
 
@@ -501,5 +503,65 @@ impl<C: ControlLaw> Discrete<C> {
     /// Current estimates.
     pub fn estimates(&self, meas: &Measurement) -> Estimates {
         self.law.estimates(meas, &self.xc)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Ref3, Reference};
+
+    /// The 12 values of a reference as mutable places, in the order z, ψ, φ/x, θ/y with
+    /// (r, ṙ, r̈) each: `xy` chooses the position references instead of φ, θ.
+    fn places(r: &mut Reference, xy: bool) -> [&mut f64; 12] {
+        let [a, b] = match (&mut r.xy, xy) {
+            (Some([x, y]), true) => [x, y],
+            _ => [&mut r.phi, &mut r.theta],
+        };
+        let [z, p] = [&mut r.z, &mut r.psi];
+        [
+            &mut z.r, &mut z.rd, &mut z.rdd, &mut p.r, &mut p.rd, &mut p.rdd, &mut a.r, &mut a.rd,
+            &mut a.rdd, &mut b.r, &mut b.rd, &mut b.rdd,
+        ]
+    }
+
+    #[test]
+    fn reference_is_finite_exactly_when_every_read_value_is() {
+        // Finiteness by its IEEE 754 definition: NaN and both infinities are not finite; the
+        // largest and smallest finite magnitudes are.
+        let base = |xy: bool| Reference {
+            z: Ref3::hold(1.0),
+            phi: Ref3::hold(0.1),
+            theta: Ref3::hold(-0.1),
+            psi: Ref3::hold(0.2),
+            xy: xy.then_some([Ref3::hold(3.0), Ref3::hold(-3.0)]),
+        };
+        for xy in [false, true] {
+            assert!(base(xy).is_finite());
+            for i in 0..12 {
+                for (v, finite) in [
+                    (f64::NAN, false),
+                    (f64::INFINITY, false),
+                    (f64::NEG_INFINITY, false),
+                    (f64::MAX, true),
+                    (-f64::MAX, true),
+                    (f64::MIN_POSITIVE / 2.0, true),
+                ] {
+                    let mut r = base(xy);
+                    *places(&mut r, xy)[i] = v;
+                    assert_eq!(r.is_finite(), finite, "xy {xy}, value {i} = {v}");
+                }
+            }
+        }
+        // With position references the roll and pitch references are not read.
+        let mut r = base(true);
+        r.phi.r = f64::NAN;
+        r.theta.rdd = f64::INFINITY;
+        assert!(r.is_finite());
+        // Twelve largest finite values: their v − v is still 0 (no overflow in the test).
+        let mut r = base(false);
+        for p in places(&mut r, false) {
+            *p = f64::MAX;
+        }
+        assert!(r.is_finite());
     }
 }
