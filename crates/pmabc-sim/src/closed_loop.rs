@@ -156,7 +156,8 @@ impl<C: ControlLaw> Probe for SimProbe<'_, '_, C> {
                 .actuator
                 .respond(&cl.mixer, &cmd.u, omega_phi, self.omega)
         };
-        let d = plant::derivative_trig(
+        // Evaluated straight into Ẋ (no temporary copied over) and read back from there.
+        *self.plant_dot = plant::derivative_trig(
             &cl.coeffs,
             &cl.cfg.vehicle,
             &cl.cfg.plant,
@@ -167,14 +168,14 @@ impl<C: ControlLaw> Probe for SimProbe<'_, '_, C> {
             a.omega_phi,
             self.ext,
         );
-        *self.plant_dot = d;
+        let d = &*self.plant_dot;
         *self.rotor_dot = a.omega_dot;
         if let Some(c) = self.cap.as_deref_mut() {
             c.u_applied = a.u;
             c.saturated = a.saturated;
             c.omega = a.omega;
             c.omega_phi_plant = a.omega_phi;
-            c.plant_dot = d;
+            c.plant_dot = *d;
         }
         self.responded = true;
         PlantResponse {
