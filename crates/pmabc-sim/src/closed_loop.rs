@@ -184,7 +184,11 @@ impl<C: ControlLaw> Probe for SimProbe<'_, '_, C> {
         }
     }
     fn truth(&self) -> Option<Truth> {
-        Some(Truth::from_vehicle(&self.cl.cfg.vehicle, self.cl.m_p))
+        // `Truth::from_vehicle(vehicle, m_p)`: its inertia differences do not change.
+        Some(Truth {
+            m_p: self.cl.m_p,
+            ..self.cl.truth
+        })
     }
     fn hold_adaptation(&self) -> bool {
         self.cl.hold
@@ -290,6 +294,9 @@ pub struct ClosedLoop<'a, C: ControlLaw> {
     /// start; all `None` without wind and sensors).
     pub env: Environment,
     cache: TimeCache,
+    /// The vehicle's true inertia parameters (`Truth::from_vehicle` with m_p = 0), so that an
+    /// evaluation only puts in the payload mass of its step.
+    truth: Truth,
 }
 
 /// What the runner holds over one step for the wind and sensor models (crate::wind,
@@ -322,6 +329,7 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             hold: false,
             env: Environment::default(),
             cache: TimeCache::default(),
+            truth: Truth::from_vehicle(&cfg.vehicle, 0.0),
         }
     }
 
