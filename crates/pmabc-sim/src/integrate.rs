@@ -168,6 +168,37 @@ pub fn rk4_step_with_k1_into<S: System<N>, const N: usize>(
     }
 }
 
+/// [`rk4_step_with_k1_into`] overwriting `x` with the new state; `scratch` holds a stage
+/// (its contents on entry do not matter). For a step loop that does not need the old state
+/// after the step: it saves copying the new state back into `x` (bit-identical: x is read
+/// element by element before its element is written, the same operations in the same order).
+#[inline]
+pub fn rk4_step_with_k1_in_place<S: System<N>, const N: usize>(
+    sys: &mut S,
+    t: f64,
+    x: &mut [f64; N],
+    h: f64,
+    k1: &[f64; N],
+    scratch: &mut [f64; N],
+) {
+    let th = t + 0.5 * h;
+    let a = 0.5 * h;
+    let mut y: [f64; N] = core::array::from_fn(|i| x[i] + a * k1[i]);
+    let mut ksum = [0.0; N];
+    sys.rhs_into(th, &y, &mut ksum); // k2
+    axpy_into(&mut y, x, 0.5 * h, &ksum);
+    sys.rhs_into(th, &y, scratch); // k3
+    for i in 0..N {
+        ksum[i] += scratch[i];
+    }
+    axpy_into(&mut y, x, h, scratch);
+    sys.rhs_into(t + h, &y, scratch); // k4
+    let h6 = h / 6.0;
+    for i in 0..N {
+        x[i] = x[i] + h6 * (k1[i] + 2.0 * ksum[i] + scratch[i]);
+    }
+}
+
 /// One classical RK4 step from (t, x) with step h.
 #[inline]
 pub fn rk4_step<S: System<N>, const N: usize>(
@@ -398,6 +429,35 @@ mod tests {
         assert!((r - 16.0).abs() < 0.5, "ratio {r}");
         let r2 = rk4_error(0.01) / rk4_error(0.005);
         assert!((r2 - 16.0).abs() < 0.5, "ratio {r2}");
+    }
+
+    /// ẋ = x: one classical RK4 step multiplies x by the degree-4 Taylor polynomial of e^h.
+    struct Growth;
+    impl System<1> for Growth {
+        fn rhs(&mut self, _t: f64, x: &[f64; 1]) -> [f64; 1] {
+            [x[0]]
+        }
+    }
+
+    #[test]
+    fn rk4_in_place_is_the_rk4_step_bit_for_bit() {
+        // By hand: for ẋ = x and h = 1/2, k1 = 1, k2 = 5/4, k3 = 21/16, k4 = 53/32, so
+        // x₁ = 1 + (1/12)(1 + 5/2 + 21/8 + 53/32) = 1 + h + h²/2 + h³/6 + h⁴/24 = 211/128.
+        let mut x = [1.0];
+        let mut scratch = [f64::NAN];
+        rk4_step_with_k1_in_place(&mut Growth, 0.0, &mut x, 0.5, &[1.0], &mut scratch);
+        assert!((x[0] - 211.0 / 128.0).abs() < 1e-15, "{}", x[0]);
+        // Over 200 oscillator steps the in-place form (scratch starting as NaN, so its
+        // contents on entry cannot matter) equals the by-value step in every bit.
+        let (mut a, mut b) = ([1.0, 0.0], [1.0, 0.0]);
+        for k in 0..200 {
+            let t = k as f64 * 0.01;
+            a = rk4_step(&mut Osc, t, &a, 0.01);
+            let k1 = Osc.rhs(t, &b);
+            let mut scratch = [f64::NAN; 2];
+            rk4_step_with_k1_in_place(&mut Osc, t, &mut b, 0.01, &k1, &mut scratch);
+            assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "step {k}");
+        }
     }
 
     #[test]

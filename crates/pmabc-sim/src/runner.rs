@@ -11,7 +11,7 @@ use crate::closed_loop::{
 };
 use crate::config::{ControllerConfig, IntegratorConfig, SimConfig};
 use crate::disturbance::{HoldSchedule, PayloadSchedule};
-use crate::integrate::{rk4_step_with_k1_into, Dopri5};
+use crate::integrate::{rk4_step_with_k1_in_place, Dopri5};
 use pmabc_core::control::settings::SettingsError;
 use pmabc_core::control::{
     Backstepping, Command, ControlLaw, CtrlState, Estimates, Measurement, Pid, Pmabc, Probe,
@@ -726,11 +726,11 @@ pub fn run_law_with<C: ControlLaw>(
         }
         None
     };
-    // One capture, one k1 and one next-state buffer for the whole run, overwritten at every
+    // One capture, one k1 and one RK4 stage buffer for the whole run, overwritten at every
     // step (no zero-fill or copy per step).
     let mut cap = Capture::default();
     let mut k1 = [0.0; N_CL];
-    let mut next = [0.0; N_CL];
+    let mut scratch = [0.0; N_CL];
     loop {
         let t = k as f64 * dt;
         cl.m_p = schedule.mass_at_step(k);
@@ -778,9 +778,10 @@ pub fn run_law_with<C: ControlLaw>(
         }
         let t1 = (k + 1) as f64 * dt;
         match dopri.as_mut() {
-            None => rk4_step_with_k1_into(&mut cl, t, &x, dt, &k1, &mut next),
+            // The new state overwrites x in place (no copy of it back at the end of the step).
+            None => rk4_step_with_k1_in_place(&mut cl, t, &mut x, dt, &k1, &mut scratch),
             Some(d) => match d.integrate(&mut cl, t, &x, t1) {
-                Ok(v) => next = v,
+                Ok(v) => x = v,
                 Err(_) => {
                     status = ExitStatus::IntegratorFailure { t };
                     break;
@@ -788,7 +789,7 @@ pub fn run_law_with<C: ControlLaw>(
             },
         }
         // The law's hook works on the controller slots in place; the rotor states are untouched.
-        let c: &mut CtrlState = (&mut next[NX..ROTOR])
+        let c: &mut CtrlState = (&mut x[NX..ROTOR])
             .try_into()
             .expect("NC controller states");
         flags |= law.post_step(c);
@@ -796,21 +797,20 @@ pub fn run_law_with<C: ControlLaw>(
         // The reference at t1 from the closed loop's time cache: the next step's first
         // evaluation is at t1 too, so it is evaluated once for both (its z and xy are those
         // of `References::eval_position`).
-        if let Some(s) = check_state(&next, t1, cl.reference_at(t1), limits) {
+        if let Some(s) = check_state(&x, t1, cl.reference_at(t1), limits) {
             // Observe the failing state as far as it is finite so the log shows the divergence.
-            if s.time().is_some() && next.iter().all(|v| v.is_finite()) {
+            if s.time().is_some() && x.iter().all(|v| v.is_finite()) {
                 cl.m_p = schedule.mass_at_step(k);
                 cl.hold = holds.held_at(t1);
-                let (_, mut cap) = cl.eval(t1, &next);
+                let (_, mut cap) = cl.eval(t1, &x);
                 if cap.cmd.u.iter().all(|v| v.is_finite()) && cap.cmd.omega_phi.is_finite() {
                     // Not observed when an output would not be finite; the status stands.
-                    let _ = observe(observers, k, t1, &next, &mut cap, cl.m_p, true);
+                    let _ = observe(observers, k, t1, &x, &mut cap, cl.m_p, true);
                 }
             }
             status = s;
             break;
         }
-        x = next;
     }
     let result = RunResult {
         status,
