@@ -195,7 +195,7 @@ pub fn rk4_step_with_k1_in_place<S: System<N>, const N: usize>(
     sys.rhs_into(t + h, &y, scratch); // k4
     let h6 = h / 6.0;
     for i in 0..N {
-        x[i] = x[i] + h6 * (k1[i] + 2.0 * ksum[i] + scratch[i]);
+        x[i] += h6 * (k1[i] + 2.0 * ksum[i] + scratch[i]);
     }
 }
 
