@@ -3,7 +3,10 @@
 //! Every law is a struct built from a validated settings struct, with a continuous-time
 //! right-hand side [`ControlLaw::rhs`] `(t, measurement, controller state, reference) →
 //! (inputs, controller-state derivative)` that the simulator integrates together with the
-//! plant (RK4 evaluates it at every stage, spec §4.7), a post-step hook (the discrete
+//! plant (RK4 evaluates it at every stage, spec §4.7), its in-place form
+//! [`ControlLaw::rhs_into`] (the same evaluation writing the controller-state derivative into
+//! a caller's buffer, e.g. the controller slots of the closed-loop derivative, so that no
+//! state-sized array is returned and copied per evaluation), a post-step hook (the discrete
 //! re-projection, spec §2.4), and a discrete wrapper [`Discrete`] with `update(dt, …)`,
 //! `reset()` and `status()` for flight code.
 //!
@@ -77,17 +80,19 @@ pub struct Reference {
 impl Reference {
     /// True when every value a law reads is finite: z and ψ, and (x, y) when set or else φ
     /// and θ (which are ignored when `xy` is set, so a NaN there is not an input).
+    #[allow(clippy::eq_op)] // v − v is the test itself (as in `math::all_finite`), not a typo
     pub fn is_finite(&self) -> bool {
-        // One branch-free pass (`math::all_finite`) over the 12 values that are read.
+        // One branch-free pass over the 12 values that are read, with `math::all_finite`'s
+        // test (v − v is +0 when v is finite and NaN otherwise, and a NaN term makes the sum
+        // NaN whatever the order), summed straight from the fields: gathering them into an
+        // array first cost a copy of each at every evaluation.
         let (z, p) = (&self.z, &self.psi);
         let (a, b) = match &self.xy {
             Some([x, y]) => (x, y),
             None => (&self.phi, &self.theta),
         };
-        let v = [
-            z.r, z.rd, z.rdd, p.r, p.rd, p.rdd, a.r, a.rd, a.rdd, b.r, b.rd, b.rdd,
-        ];
-        crate::math::all_finite(&v)
+        let d = |q: &Ref3| (q.r - q.r) + (q.rd - q.rd) + (q.rdd - q.rdd);
+        (d(z) + d(p)) + (d(a) + d(b)) == 0.0
     }
 }
 
@@ -155,9 +160,9 @@ pub struct PlantResponse {
 
 /// The explicit channel through which a simulator hands a controller what only it knows.
 ///
-/// `respond` is called exactly once per [`ControlLaw::rhs`] call, after all four commands are
-/// known (spec §2.10 step 8), so a simulator can compute the plant derivative there and reuse
-/// it.
+/// `respond` is called exactly once per [`ControlLaw::rhs`] (or [`ControlLaw::rhs_into`])
+/// call, after all four commands are known (spec §2.10 step 8), so a simulator can compute
+/// the plant derivative there and reuse it.
 pub trait Probe {
     /// Apply the command to the plant and report its accelerations and saturation.
     fn respond(&mut self, cmd: &Command) -> PlantResponse;
@@ -224,6 +229,32 @@ pub struct RhsOut {
     pub att_ref: [Ref3; 3],
 }
 
+/// Result of [`ControlLaw::rhs_into`]: everything of [`RhsOut`] except the controller-state
+/// derivative, which `rhs_into` writes into the caller's buffer instead.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RhsReport {
+    /// Commands.
+    pub cmd: Command,
+    /// Flags raised by this evaluation.
+    pub flags: StatusFlags,
+    /// The attitude references actually tracked (φ, θ, ψ), e.g. from the command filter.
+    pub att_ref: [Ref3; 3],
+}
+
+impl RhsOut {
+    /// Split into the report and the derivative (what [`ControlLaw::rhs_into`]'s default
+    /// does with [`ControlLaw::rhs`]'s result).
+    #[inline(always)]
+    pub fn into_report(self, dxc: &mut CtrlState) -> RhsReport {
+        *dxc = self.dxc;
+        RhsReport {
+            cmd: self.cmd,
+            flags: self.flags,
+            att_ref: self.att_ref,
+        }
+    }
+}
+
 /// Adaptive estimates in a law's own parameterisation (for logs and metrics). Laws without
 /// a given estimate report their fixed value.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -277,6 +308,26 @@ pub trait ControlLaw {
         probe: &mut P,
     ) -> RhsOut;
 
+    /// [`ControlLaw::rhs`] writing the controller-state derivative into `dxc` (every slot is
+    /// overwritten) instead of returning it, so that a simulator that integrates plant and
+    /// controller as one state vector can point `dxc` at the controller part of its
+    /// derivative and no `NC`-state array is moved per evaluation (docs/performance.md,
+    /// session 9). Same arithmetic, same order: the outputs are bit-identical to `rhs`'s.
+    /// The default calls `rhs` and copies; a law whose evaluation is hot overrides it (and
+    /// then implements `rhs` through it).
+    #[inline(always)]
+    fn rhs_into<P: Probe>(
+        &self,
+        t: f64,
+        meas: &Measurement,
+        xc: &CtrlState,
+        reference: &Reference,
+        probe: &mut P,
+        dxc: &mut CtrlState,
+    ) -> RhsReport {
+        self.rhs(t, meas, xc, reference, probe).into_report(dxc)
+    }
+
     /// Hook after each accepted integration step: the discrete re-projection of spec §2.4 and
     /// the replacement of any non-finite state. Returns the flags it raised.
     fn post_step(&self, xc: &mut CtrlState) -> StatusFlags;
@@ -296,14 +347,32 @@ pub(crate) fn safe_out<P: Probe>(
     probe: &mut P,
     flags: StatusFlags,
 ) -> RhsOut {
+    let mut dxc = [0.0; NC];
+    let r = safe_report(model, probe, flags, &mut dxc);
+    RhsOut {
+        cmd: r.cmd,
+        dxc,
+        flags: r.flags,
+        att_ref: r.att_ref,
+    }
+}
+
+/// [`safe_out`] for [`ControlLaw::rhs_into`]: the derivative (every state held) written as
+/// zeros into `dxc`.
+pub(crate) fn safe_report<P: Probe>(
+    model: &VehicleParams,
+    probe: &mut P,
+    flags: StatusFlags,
+    dxc: &mut CtrlState,
+) -> RhsReport {
     let cmd = Command {
         u: [model.m_o * model.g, 0.0, 0.0, 0.0],
         omega_phi: 0.0,
     };
     let _ = probe.respond(&cmd);
-    RhsOut {
+    *dxc = [0.0; NC];
+    RhsReport {
         cmd,
-        dxc: [0.0; NC],
         flags,
         att_ref: [Ref3::default(); 3],
     }
@@ -434,5 +503,65 @@ impl<C: ControlLaw> Discrete<C> {
     /// Current estimates.
     pub fn estimates(&self, meas: &Measurement) -> Estimates {
         self.law.estimates(meas, &self.xc)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Ref3, Reference};
+
+    /// The 12 values of a reference as mutable places, in the order z, ψ, φ/x, θ/y with
+    /// (r, ṙ, r̈) each: `xy` chooses the position references instead of φ, θ.
+    fn places(r: &mut Reference, xy: bool) -> [&mut f64; 12] {
+        let [a, b] = match (&mut r.xy, xy) {
+            (Some([x, y]), true) => [x, y],
+            _ => [&mut r.phi, &mut r.theta],
+        };
+        let [z, p] = [&mut r.z, &mut r.psi];
+        [
+            &mut z.r, &mut z.rd, &mut z.rdd, &mut p.r, &mut p.rd, &mut p.rdd, &mut a.r, &mut a.rd,
+            &mut a.rdd, &mut b.r, &mut b.rd, &mut b.rdd,
+        ]
+    }
+
+    #[test]
+    fn reference_is_finite_exactly_when_every_read_value_is() {
+        // Finiteness by its IEEE 754 definition: NaN and both infinities are not finite; the
+        // largest and smallest finite magnitudes are.
+        let base = |xy: bool| Reference {
+            z: Ref3::hold(1.0),
+            phi: Ref3::hold(0.1),
+            theta: Ref3::hold(-0.1),
+            psi: Ref3::hold(0.2),
+            xy: xy.then_some([Ref3::hold(3.0), Ref3::hold(-3.0)]),
+        };
+        for xy in [false, true] {
+            assert!(base(xy).is_finite());
+            for i in 0..12 {
+                for (v, finite) in [
+                    (f64::NAN, false),
+                    (f64::INFINITY, false),
+                    (f64::NEG_INFINITY, false),
+                    (f64::MAX, true),
+                    (-f64::MAX, true),
+                    (f64::MIN_POSITIVE / 2.0, true),
+                ] {
+                    let mut r = base(xy);
+                    *places(&mut r, xy)[i] = v;
+                    assert_eq!(r.is_finite(), finite, "xy {xy}, value {i} = {v}");
+                }
+            }
+        }
+        // With position references the roll and pitch references are not read.
+        let mut r = base(true);
+        r.phi.r = f64::NAN;
+        r.theta.rdd = f64::INFINITY;
+        assert!(r.is_finite());
+        // Twelve largest finite values: their v − v is still 0 (no overflow in the test).
+        let mut r = base(false);
+        for p in places(&mut r, false) {
+            *p = f64::MAX;
+        }
+        assert!(r.is_finite());
     }
 }

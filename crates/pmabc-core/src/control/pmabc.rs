@@ -17,7 +17,9 @@ use super::position::Position;
 use super::settings::*;
 use super::state::*;
 use super::status::StatusFlags;
-use super::{Command, ControlLaw, Estimates, Measurement, Probe, Reference, RhsOut, Truth};
+use super::{
+    Command, ControlLaw, Estimates, Measurement, Probe, Reference, RhsOut, RhsReport, Truth,
+};
 use crate::math::{all_finite, norm};
 use crate::model::{idx, Mixer, OmegaPhiEval, VehicleParams};
 
@@ -239,20 +241,22 @@ impl Pmabc {
     /// Move every projected estimate to the nearest point of its set (spec §2.4 discrete
     /// re-projection). Returns true when something moved.
     fn reproject_all(&self, xc: &mut CtrlState) -> bool {
+        // In place on the state's own slots (copying each estimate out and back cost more
+        // than the test itself, after every step).
+        // The slots are constants inside NC, so every `if let` holds and folds away.
         let mut moved = false;
-        let mut b = arr3(xc, BETA_PHI);
-        moved |= self.roll.set.reproject(&mut b);
-        xc[BETA_PHI..BETA_PHI + 3].copy_from_slice(&b);
-        let mut b = arr3(xc, BETA_THETA);
-        moved |= self.pitch.set.reproject(&mut b);
-        xc[BETA_THETA..BETA_THETA + 3].copy_from_slice(&b);
-        let mut b = [xc[BETA_PSI], xc[BETA_PSI + 1]];
-        moved |= self.yaw.set.reproject(&mut b);
-        xc[BETA_PSI] = b[0];
-        xc[BETA_PSI + 1] = b[1];
-        let mut m = [xc[BETA_Z2]];
-        moved |= self.alt.bounds.reproject(&mut m);
-        xc[BETA_Z2] = m[0];
+        if let Some(b) = slots_mut(xc, BETA_PHI) {
+            moved |= self.roll.set.reproject(b);
+        }
+        if let Some(b) = slots_mut(xc, BETA_THETA) {
+            moved |= self.pitch.set.reproject(b);
+        }
+        if let Some(b) = slots_mut(xc, BETA_PSI) {
+            moved |= self.yaw.set.reproject(b);
+        }
+        if let Some(m) = slots_mut(xc, BETA_Z2) {
+            moved |= self.alt.bounds.reproject(m);
+        }
         moved
     }
 
@@ -273,14 +277,26 @@ impl Pmabc {
         }
     }
 
-    /// The safe command of every law (hover thrust of the model, zero torques).
-    fn safe_out<P: Probe>(&self, probe: &mut P, flags: StatusFlags) -> RhsOut {
-        super::safe_out(&self.settings.model, probe, flags)
+    /// The safe command of every law (hover thrust of the model, zero torques), every
+    /// controller state held (`dxc` = 0).
+    fn safe_report<P: Probe>(
+        &self,
+        probe: &mut P,
+        flags: StatusFlags,
+        dxc: &mut CtrlState,
+    ) -> RhsReport {
+        super::safe_report(&self.settings.model, probe, flags, dxc)
     }
 }
 
 fn arr3(xc: &CtrlState, i: usize) -> [f64; 3] {
     [xc[i], xc[i + 1], xc[i + 2]]
+}
+
+/// The N slots of `xc` from `i` on, as an array borrowed in place (`None` if they do not fit).
+#[inline(always)]
+fn slots_mut<const N: usize>(xc: &mut CtrlState, i: usize) -> Option<&mut [f64; N]> {
+    xc.get_mut(i..)?.first_chunk_mut()
 }
 
 impl ControlLaw for Pmabc {
@@ -327,12 +343,34 @@ impl ControlLaw for Pmabc {
     #[inline(always)]
     fn rhs<P: Probe>(
         &self,
-        _t: f64,
+        t: f64,
         meas: &Measurement,
         xc: &CtrlState,
         r: &Reference,
         probe: &mut P,
     ) -> RhsOut {
+        let mut dxc = [0.0; NC];
+        let o = self.rhs_into(t, meas, xc, r, probe, &mut dxc);
+        RhsOut {
+            cmd: o.cmd,
+            dxc,
+            flags: o.flags,
+            att_ref: o.att_ref,
+        }
+    }
+
+    /// The evaluation itself (`rhs` is this with a local `dxc`): the derivative is written
+    /// straight into the caller's buffer (the closed loop's controller slots).
+    #[inline(always)]
+    fn rhs_into<P: Probe>(
+        &self,
+        _t: f64,
+        meas: &Measurement,
+        xc: &CtrlState,
+        r: &Reference,
+        probe: &mut P,
+        dxc: &mut CtrlState,
+    ) -> RhsReport {
         use idx::*;
         let x = &meas.x;
         // Rotor telemetry is read only by `OmegaPhiEval::Measured`; a bad value elsewhere is
@@ -342,7 +380,7 @@ impl ControlLaw for Pmabc {
             OmegaPhiEval::Measured
         ) || meas.omega.is_none_or(|w| all_finite(&w));
         if !(all_finite(x) && all_finite(xc) && r.is_finite() && omega_ok) {
-            return self.safe_out(probe, StatusFlags::NONFINITE_INPUT);
+            return self.safe_report(probe, StatusFlags::NONFINITE_INPUT, dxc);
         }
         let s = &self.settings.switches;
         let mut flags = StatusFlags::NONE;
@@ -363,7 +401,7 @@ impl ControlLaw for Pmabc {
         let u1 = a_law.u1;
 
         // 3. Position loop → command-filtered roll and pitch references (S2).
-        let mut dxc = [0.0; NC];
+        *dxc = [0.0; NC];
         let (phi_ref, theta_ref) = match r.xy {
             Some([rx, ry]) => {
                 let m_hat = self.alt.mass_hat(xc[BETA_Z2], delta_z);
@@ -457,7 +495,7 @@ impl ControlLaw for Pmabc {
             omega_phi,
         };
         if !(all_finite(&cmd.u) && omega_phi.is_finite()) {
-            return self.safe_out(probe, flags | StatusFlags::NONFINITE_OUTPUT);
+            return self.safe_report(probe, flags | StatusFlags::NONFINITE_OUTPUT, dxc);
         }
 
         // 7.-8. Actuators and plant (inside the probe).
@@ -529,14 +567,13 @@ impl ControlLaw for Pmabc {
         }
         dxc[MASS_W] = w_dot;
         dxc[MASS_YF] = yf_dot;
-        if !all_finite(&dxc) {
+        if !all_finite(dxc) {
             // Never integrate a non-finite estimate: hold every state for this evaluation.
-            dxc = [0.0; NC];
+            *dxc = [0.0; NC];
             flags |= StatusFlags::NONFINITE_OUTPUT;
         }
-        RhsOut {
+        RhsReport {
             cmd,
-            dxc,
             flags,
             att_ref: [phi_ref, theta_ref, r.psi],
         }
