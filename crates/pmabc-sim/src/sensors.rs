@@ -110,10 +110,17 @@ impl SensorConfig {
     /// Steps per sample M = round(1/(rate·dt)) of the controller's `rate_hz` or the sensors'
     /// `sample_hz` (1 without either).
     pub fn steps_per_sample(&self, dt: f64) -> u64 {
-        match self.rate_hz.or(self.sample_hz) {
-            Some(r) => ((1.0 / (r * dt)).round() as u64).max(1),
-            None => 1,
-        }
+        steps_per_tick(self.rate_hz.or(self.sample_hz), dt)
+    }
+}
+
+/// Steps of `dt` [s] per tick of a clock at `rate_hz` [Hz], M = round(1/(rate_hz·dt)) ≥ 1 (1
+/// without a clock): the sensors' and the turbulence's clocks, whose periods the scenario
+/// validation makes whole multiples of dt.
+pub fn steps_per_tick(rate_hz: Option<f64>, dt: f64) -> u64 {
+    match rate_hz {
+        Some(r) => ((1.0 / (r * dt)).round() as u64).max(1),
+        None => 1,
     }
 }
 

@@ -161,13 +161,10 @@ impl Dryden {
         }
     }
 
-    /// Steps per turbulence sample M = round(1/(rate_hz·dt)) (1 without `rate_hz`), the rule
-    /// of `SensorConfig::steps_per_sample`; the scenario validation makes 1/(rate_hz·dt) whole.
+    /// Steps per turbulence sample M = round(1/(rate_hz·dt)) (1 without `rate_hz`;
+    /// [`crate::sensors::steps_per_tick`]); the scenario validation makes 1/(rate_hz·dt) whole.
     pub fn steps_per_sample(&self, dt: f64) -> u64 {
-        match self.rate_hz {
-            Some(r) => ((1.0 / (r * dt)).round() as u64).max(1),
-            None => 1,
-        }
+        crate::sensors::steps_per_tick(self.rate_hz, dt)
     }
 
     /// The generator's step Δt_w [s]: 1/rate_hz with a clock (exactly the same number at
