@@ -302,18 +302,12 @@ def make(case):
     return cl
 
 
-def columns(cl):
-    if isinstance(cl, Gap11Shots):
-        return R.golden_columns(cl.sc, cl.sw)
-    return B.golden_columns(cl)
+# Gap11Shots is a pmabc_ref_gap9 ShotsClosedLoop: the same golden columns.
+columns = G.columns
 
 
 def about(c):
-    what = (f"preset {SHOT_CASES[c][1]}" if c in SHOT_CASES
-            else f"controller {BASELINE_CASES[c][1]}")
-    return [f"golden data of case {c} ({what}), written by tools/reference/pmabc_ref_gap11.py",
-            "(an independent implementation written from the docs; regenerate with "
-            "tools/reference/make_golden.sh)"]
+    return G.describe(c, SHOT_CASES, BASELINE_CASES, "pmabc_ref_gap11.py")
 
 
 def set_readings(readings):

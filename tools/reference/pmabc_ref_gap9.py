@@ -151,12 +151,18 @@ def columns(cl):
     return B.golden_columns(cl)
 
 
-def about(c):
-    what = (f"preset {SHOT_CASES[c][1]}" if c in SHOT_CASES
-            else f"controller {(BASELINE_CASES | EXTRA)[c][1]}")
-    return [f"golden data of case {c} ({what}), written by tools/reference/pmabc_ref_gap9.py",
+def describe(c, shot_cases, baseline_cases, script):
+    """The golden file's comment lines for case `c` of a shots-and-baselines pass (this one's
+    and pmabc_ref_gap11's): its preset or controller, and the script that wrote it."""
+    what = (f"preset {shot_cases[c][1]}" if c in shot_cases
+            else f"controller {baseline_cases[c][1]}")
+    return [f"golden data of case {c} ({what}), written by tools/reference/{script}",
             "(an independent implementation written from the docs; regenerate with "
             "tools/reference/make_golden.sh)"]
+
+
+def about(c):
+    return describe(c, SHOT_CASES, BASELINE_CASES | EXTRA, "pmabc_ref_gap9.py")
 
 
 def main(argv=None):
