@@ -9,9 +9,13 @@
 //!   derivative `rhs_into` leaves in the buffer. The states are spread over the flight
 //!   envelope, with and without the position loop, and include a non-finite measurement,
 //!   which takes the safe-command path.
-//! * `rhs_into` writes every slot. The buffer starts full of NaN, and the slots a law does
-//!   not use must come back as `rhs`'s zeros: a slot left unwritten would keep its NaN. A
-//!   simulator whose buffer holds the previous RK stage relies on this.
+//!   Both paths now share one body (`Pmabc::rhs` calls `rhs_into` with a zeroed buffer, the
+//!   default `rhs_into` calls `rhs`), so this part guards against the two drifting apart if
+//!   either is written out again; on its own it is not evidence of anything else.
+//! * `rhs_into` writes every slot, the part that can fail today. The buffer starts full of
+//!   NaN, and the slots a law does not use must come back as `rhs`'s zeros (which start from
+//!   a zeroed buffer): a slot left unwritten would keep its NaN. A simulator whose buffer
+//!   holds the previous RK stage relies on this.
 //! * `respond` is called exactly once per call on either path (the `Probe` contract).
 
 mod common;
