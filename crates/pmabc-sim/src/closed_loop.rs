@@ -313,6 +313,19 @@ pub struct Environment {
     /// A held command the plant gets at every stage instead of the controller's (zero-order
     /// hold of sample-and-hold mode); the controller's state still integrates at every stage.
     pub command: Option<Command>,
+    /// The held samples of the sensor groups on their own clocks (`sensors.<group>.sample_hz`),
+    /// which replace their states in what the controller sees, over `measured` and `offset`.
+    pub groups: Option<HeldGroups>,
+}
+
+/// What the controller sees of the sensor groups on their own clocks ([`crate::sensors`]):
+/// `value[i]` replaces state i where `mask[i]`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HeldGroups {
+    /// The held (delayed) samples [state units]; read only where `mask` is set.
+    pub value: PlantState,
+    /// The states that belong to a group on its own clock.
+    pub mask: [bool; NX],
 }
 
 impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
@@ -355,10 +368,11 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
 
     /// The plant state the controller measures over the current step when the true one is `p`:
     /// the held sample (latency, sample-and-hold), `p` plus the held noise and bias, or `p`
-    /// itself without sensors (set by the runner at each step start, `env`).
+    /// itself without sensors (set by the runner at each step start, `env`), with the states of
+    /// the sensor groups on their own clocks replaced by their held samples.
     #[inline(always)]
     pub fn measured_plant(&self, p: &PlantState) -> PlantState {
-        match (&self.env.measured, &self.env.offset) {
+        let mut m = match (&self.env.measured, &self.env.offset) {
             (Some(m), _) => *m,
             (None, Some(o)) => {
                 let mut m = *p;
@@ -368,7 +382,15 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
                 m
             }
             (None, None) => *p,
+        };
+        if let Some(g) = &self.env.groups {
+            for i in 0..NX {
+                if g.mask[i] {
+                    m[i] = g.value[i];
+                }
+            }
         }
+        m
     }
 
     /// The law's initial state from what it measures first: its filters of measured signals
@@ -457,7 +479,8 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
                 ext.torque[i] += tq[i];
             }
         }
-        let meas_is_truth = self.env.measured.is_none() && self.env.offset.is_none();
+        let meas_is_truth =
+            self.env.measured.is_none() && self.env.offset.is_none() && self.env.groups.is_none();
         let meas = self.measured_plant(p);
         // Ẋ in its three parts: the probe writes the plant's and the rotors', the law its own.
         let (plant_dot, rest) = dx.split_at_mut(NX);

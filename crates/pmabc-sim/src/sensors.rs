@@ -30,9 +30,21 @@
 //! clock's grid t = j/sample_hz and are the same at every dt that divides its period, so the
 //! step check and a sweep's `refine` apply (see `crate::step_check`).
 //!
+//! **Groups on their own clocks** (`sensors.<group>.sample_hz`, e.g. a 10 Hz position fix
+//! beside a 1 kHz IMU): such a group is sampled every M_g = 1/(sample_hz_g·dt) steps, from its
+//! own random stream ([`GROUP_STREAMS`]), with its bias walk over its own period, and the
+//! controller sees its sample *held* until the next one (the reading of a slow sensor, not a
+//! continuous state plus a held error), delayed by the group's own `latency` in its own
+//! samples. Its states are then left out of the global model above. With a sample-and-hold
+//! controller (`rate_hz`) the controller reads, at each of its samples, the group's latest
+//! (delayed) sample; between the controller's samples a group still ticks on its own clock, and
+//! what it draws is seen at the controller's next sample. Like the sensors' clock, a group's
+//! clock puts its samples on the grid t = j/sample_hz_g, the same at every dt that divides its
+//! period.
+//!
 //! The measurement never enters the plant or the metrics: observers see the true state.
 
-use crate::closed_loop::Environment;
+use crate::closed_loop::{Environment, HeldGroups};
 use crate::wind::stream_seed;
 use pmabc_core::model::{idx, PlantState, NX};
 use rand::SeedableRng;
@@ -52,6 +64,21 @@ pub const GROUPS: [[usize; 3]; 4] = [
 
 /// Names of the groups, in [`GROUPS`] order (the scenario keys).
 pub const GROUP_NAMES: [&str; 4] = ["position", "velocity", "attitude", "rate"];
+
+/// Stream tags of the groups on their own clocks, in [`GROUPS`] order: "sen" and the group's
+/// initial in ASCII ("senp", "senv", "sena", "senr"), so that each such group draws from a
+/// stream of its own and another group's clock never changes its numbers (and none is the
+/// global [`SENSOR_STREAM`] "sens" or the wind's).
+pub const GROUP_STREAMS: [u64; 4] = [0x7365_6e70, 0x7365_6e76, 0x7365_6e61, 0x7365_6e72];
+
+/// The own clock of one sensor group (`sensors.<group>.sample_hz`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GroupClock {
+    /// Sample rate of the group [Hz]; 1/(sample_hz·dt) is a whole number (validated).
+    pub sample_hz: f64,
+    /// Latency N_g [samples of this clock]: the controller sees the group's sample j − N_g.
+    pub latency: usize,
+}
 
 /// Noise model of one group of three states (units of the group: m, m/s, rad, rad/s).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -85,6 +112,9 @@ pub struct SensorConfig {
     /// The sensors' own sample clock [Hz] with a continuous-time controller; `None`: a sample
     /// every step (or every controller sample with `rate_hz`; the two are exclusive).
     pub sample_hz: Option<f64>,
+    /// Groups on their own clocks ([`GROUP_NAMES`] order; `None`: the group follows the
+    /// model above). See the module docs.
+    pub clocks: [Option<GroupClock>; 4],
 }
 
 impl SensorConfig {
@@ -97,6 +127,7 @@ impl SensorConfig {
     /// without `rate_hz` or `sample_hz` every step is a sample, so white noise and the bias
     /// walk are drawn per step (another realisation, and a noise bandwidth of 1/(2·dt), at
     /// another dt) and `latency` counts steps. Constant biases and a fixed sample clock do not.
+    /// A group on its own clock never does: its samples fall on its clock's grid.
     pub fn depends_on_step(&self) -> bool {
         self.rate_hz.is_none()
             && self.sample_hz.is_none()
@@ -104,7 +135,8 @@ impl SensorConfig {
                 || self
                     .groups
                     .iter()
-                    .any(|g| g.noise != 0.0 || g.bias_walk != 0.0))
+                    .zip(&self.clocks)
+                    .any(|(g, c)| c.is_none() && (g.noise != 0.0 || g.bias_walk != 0.0)))
     }
 
     /// Steps per sample M = round(1/(rate·dt)) of the controller's `rate_hz` or the sensors'
@@ -124,6 +156,74 @@ pub fn steps_per_tick(rate_hz: Option<f64>, dt: f64) -> u64 {
     }
 }
 
+/// A latency buffer of N + 1 samples, allocated once per run: [`Ring::push`] stores the
+/// newest sample and returns the one N samples back (the first one while fewer exist).
+#[derive(Clone, Debug)]
+struct Ring<T: Copy> {
+    slots: Vec<T>,
+    head: usize,
+    count: usize,
+}
+
+impl<T: Copy> Ring<T> {
+    fn new(latency: usize, zero: T) -> Self {
+        Self {
+            slots: vec![zero; latency + 1],
+            head: 0,
+            count: 0,
+        }
+    }
+
+    fn push(&mut self, y: T) -> T {
+        let n = self.slots.len();
+        self.slots[self.head] = y;
+        self.head = (self.head + 1) % n;
+        self.count += 1;
+        if self.count < n {
+            // Fewer than N + 1 samples: the first one is the oldest that exists.
+            self.slots[0]
+        } else {
+            // The slot after the newest holds the sample N samples back.
+            self.slots[self.head]
+        }
+    }
+}
+
+/// One group on its own clock while it runs (module docs).
+#[derive(Clone, Debug)]
+struct OwnClock {
+    /// Index into [`GROUPS`].
+    group: usize,
+    /// Steps per sample M_g.
+    every: u64,
+    rng: ChaCha8Rng,
+    ch: Channel,
+    bias: [f64; 3],
+    /// σ_b √Δt_g.
+    walk: f64,
+    ring: Ring<[f64; 3]>,
+}
+
+impl OwnClock {
+    /// Sample the group's three true states `x`: y = x + b + σn (b then takes its walk step,
+    /// drawn after the noise, as in [`Sensors::offset`]); returns the sample N_g back.
+    fn sample(&mut self, x: &PlantState) -> [f64; 3] {
+        let mut y = [0.0; 3];
+        for (j, &i) in GROUPS[self.group].iter().enumerate() {
+            y[j] = x[i];
+            if self.ch.is_active() {
+                let n: f64 = StandardNormal.sample(&mut self.rng);
+                y[j] += self.bias[j] + self.ch.noise * n;
+                if self.walk != 0.0 {
+                    let w: f64 = StandardNormal.sample(&mut self.rng);
+                    self.bias[j] += self.walk * w;
+                }
+            }
+        }
+        self.ring.push(y)
+    }
+}
+
 /// The running sensor model: bias states, the random stream and the latency buffer.
 #[derive(Clone, Debug)]
 pub struct Sensors {
@@ -133,10 +233,12 @@ pub struct Sensors {
     /// σ_b √Δt_s per state.
     walk: PlantState,
     noise: PlantState,
-    ring: Vec<PlantState>,
-    head: usize,
-    count: usize,
+    ring: Ring<PlantState>,
     every: u64,
+    /// The groups on their own clocks, and what the controller currently sees of them
+    /// (`held.mask` marks their states).
+    own: Vec<OwnClock>,
+    held: HeldGroups,
 }
 
 impl Sensors {
@@ -148,7 +250,26 @@ impl Sensors {
         let mut bias = [0.0; NX];
         let mut walk = [0.0; NX];
         let mut noise = [0.0; NX];
-        for (g, ch) in GROUPS.iter().zip(&cfg.groups) {
+        let mut own = Vec::new();
+        let mut held = HeldGroups::default();
+        for (gi, ((g, ch), clock)) in GROUPS.iter().zip(&cfg.groups).zip(&cfg.clocks).enumerate() {
+            if let Some(c) = clock {
+                // Out of the global model: its own clock, stream, walk period and latency.
+                let every_g = steps_per_tick(Some(c.sample_hz), dt);
+                own.push(OwnClock {
+                    group: gi,
+                    every: every_g,
+                    rng: ChaCha8Rng::seed_from_u64(stream_seed(seed, GROUP_STREAMS[gi])),
+                    ch: *ch,
+                    bias: [ch.bias; 3],
+                    walk: ch.bias_walk * (every_g as f64 * dt).max(0.0).sqrt(),
+                    ring: Ring::new(c.latency, [0.0; 3]),
+                });
+                for &i in g {
+                    held.mask[i] = true;
+                }
+                continue;
+            }
             for &i in g {
                 bias[i] = ch.bias;
                 walk[i] = ch.bias_walk * dt_sample.max(0.0).sqrt();
@@ -161,11 +282,35 @@ impl Sensors {
             bias,
             walk,
             noise,
-            ring: vec![[0.0; NX]; cfg.latency + 1],
-            head: 0,
-            count: 0,
+            ring: Ring::new(cfg.latency, [0.0; NX]),
             every,
+            own,
+            held,
         }
+    }
+
+    /// Tick the groups on their own clocks at step k (true state `x`): each one whose clock
+    /// ticks takes a sample into what the controller sees of it.
+    fn tick_own(&mut self, k: u64, x: &PlantState) {
+        for o in &mut self.own {
+            if k.is_multiple_of(o.every) {
+                let y = o.sample(x);
+                for (j, &i) in GROUPS[o.group].iter().enumerate() {
+                    self.held.value[i] = y[j];
+                }
+            }
+        }
+    }
+
+    /// The states of the groups on their own clocks replaced by what the controller sees of
+    /// them.
+    fn with_own(&self, mut y: PlantState) -> PlantState {
+        for i in 0..NX {
+            if self.held.mask[i] {
+                y[i] = self.held.value[i];
+            }
+        }
+        y
     }
 
     /// The sensor work at the start of step k with true plant state `x`: set what the
@@ -173,23 +318,42 @@ impl Sensors {
     /// the controller samples at this step: the runner then evaluates the law with the new
     /// measurement and no held command, and holds the command of that evaluation (spec of the
     /// module docs).
+    /// Groups on their own clocks tick first, so a controller sample at the same step reads
+    /// their new sample.
     pub fn begin_step(&mut self, k: u64, x: &PlantState, env: &mut Environment) -> bool {
+        if !self.own.is_empty() {
+            self.tick_own(k, x);
+        }
         if self.cfg.rate_hz.is_some() {
             if !k.is_multiple_of(self.every) {
                 return false;
             }
             env.command = None;
-            env.measured = Some(self.measure(x));
+            let y = self.measure(x);
+            env.measured = Some(if self.own.is_empty() {
+                y
+            } else {
+                self.with_own(y)
+            });
             true
-        } else if !k.is_multiple_of(self.every) {
-            // Between two samples of the sensors' clock what was drawn stays in `env`.
+        } else {
+            if !self.own.is_empty() {
+                // A continuous-time controller sees the groups' held samples at every stage.
+                env.groups = Some(self.held);
+            }
+            self.begin_continuous(k, x, env);
             false
+        }
+    }
+
+    /// [`Sensors::begin_step`] for a continuous-time controller: the global model's sample.
+    fn begin_continuous(&mut self, k: u64, x: &PlantState, env: &mut Environment) {
+        if !k.is_multiple_of(self.every) {
+            // Between two samples of the sensors' clock what was drawn stays in `env`.
         } else if self.cfg.latency == 0 {
             env.offset = Some(self.offset());
-            false
         } else {
             env.measured = Some(self.measure(x));
-            false
         }
     }
 
@@ -222,17 +386,7 @@ impl Sensors {
         for i in 0..NX {
             y[i] += o[i];
         }
-        let n = self.ring.len();
-        self.ring[self.head] = y;
-        self.head = (self.head + 1) % n;
-        self.count += 1;
-        if self.count < n {
-            // Fewer than N + 1 samples: the first one is the oldest that exists.
-            self.ring[0]
-        } else {
-            // The slot after the newest holds the sample N steps back.
-            self.ring[self.head]
-        }
+        self.ring.push(y)
     }
 
     /// The configuration.

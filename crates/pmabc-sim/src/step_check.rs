@@ -140,7 +140,8 @@ impl StepCheck {
             ),
             StepVerdict::NotComparable => format!(
                 "not checked at dt/{DIVISOR}: the sensors draw noise or count latency per \
-                 integration step (no sensors.rate_hz or sensors.sample_hz), or Dryden turbulence is drawn per step \
+                 integration step (no sensors.rate_hz or sensors.sample_hz, nor the noisy group's own \
+                 sample_hz), or Dryden turbulence is drawn per step \
                  (no disturbances.wind.dryden.rate_hz), so a flight at another step is another \
                  system (another noise or gust realisation); set those rates to make the check \
                  possible"

@@ -96,9 +96,19 @@ impl Observer for Trace {
 fn wind_and_sensors_print_round_trip_and_run_bit_identically() {
     // A sample-and-hold controller, and the sensors on their own clock instead.
     assert!(EXTRA.contains("\nrate_hz = 2000.0\n"));
+    // And with a group on a clock of its own (a 100 Hz position fix, one sample late) under
+    // each of the two.
+    let fix = "position = { noise = 0.01, bias_walk = 0.001, bias = 0.02, sample_hz = 100.0, latency = 1 }";
+    let own = EXTRA.replace(
+        "position = { noise = 0.01, bias_walk = 0.001, bias = 0.02 }",
+        fix,
+    );
+    assert!(own.contains(fix));
     for extra in [
         EXTRA,
         &EXTRA.replace("\nrate_hz = 2000.0\n", "\nsample_hz = 2000.0\n"),
+        &own,
+        &own.replace("\nrate_hz = 2000.0\n", "\nsample_hz = 2000.0\n"),
     ] {
         round_trip(&scenario_with(extra));
     }

@@ -7,7 +7,7 @@ use pmabc_sim::closed_loop::Environment;
 use pmabc_sim::config::SimConfig;
 use pmabc_sim::runner::{run, Observer, StepView};
 use pmabc_sim::scenario::{load, Overrides};
-use pmabc_sim::sensors::{Channel, SensorConfig, Sensors};
+use pmabc_sim::sensors::{Channel, GroupClock, SensorConfig, Sensors};
 
 fn attitude_only(ch: Channel) -> SensorConfig {
     SensorConfig {
@@ -252,4 +252,137 @@ fn a_noisy_s1_with_practical_and_the_dirty_derivative_stays_bounded() {
     // Bounded tracking: the RMS error stays far below the 0.2 rad amplitude of the attitude
     // references (no loss of the loop).
     assert!(a < 0.05, "{a}");
+}
+
+#[test]
+fn a_group_on_its_own_clock_is_sampled_held_and_delayed_on_its_grid() {
+    // The definition (sensors.rs, "Groups on their own clocks"): a 10 Hz position fix with a
+    // latency of 1 sample, beside an attitude sensor drawn per step by the section's model. At
+    // dt = 1e-3 s the fix is sampled every 100 steps, at 2.5e-4 s every 400; the true position
+    // is the sample index j, so the fix seen over sample j is j − 1 (0 before one exists) plus
+    // its 0.1 bias and σ = 0.01 noise, held until the next sample, the same at both steps.
+    let fix = Channel {
+        noise: 0.01,
+        bias_walk: 0.0,
+        bias: 0.1,
+    };
+    let imu = Channel {
+        noise: 1e-3,
+        ..Default::default()
+    };
+    let mut cfg = SensorConfig {
+        groups: [fix, Channel::default(), imu, Channel::default()],
+        ..Default::default()
+    };
+    cfg.clocks[0] = Some(GroupClock {
+        sample_hz: 10.0,
+        latency: 1,
+    });
+    // Not step-dependent through the fix; the attitude's per-step noise still is.
+    assert!(cfg.depends_on_step());
+    let seen = |cfg: &SensorConfig, dt: f64, per_sample: u64, steps: u64| {
+        let mut s = Sensors::new(cfg, dt, 5);
+        let mut env = Environment::default();
+        (0..steps)
+            .map(|k| {
+                let mut x = [0.0; 12];
+                for i in [idx::X, idx::Y, idx::Z] {
+                    x[i] = (k / per_sample) as f64;
+                }
+                s.begin_step(k, &x, &mut env);
+                (env.groups.expect("the fix is held"), env.offset)
+            })
+            .collect::<Vec<_>>()
+    };
+    let coarse = seen(&cfg, 1e-3, 100, 1_000);
+    let fine = seen(&cfg, 2.5e-4, 400, 4_000);
+    for (k, (g, offset)) in coarse.iter().enumerate() {
+        let mut position = [false; 12];
+        for i in [idx::X, idx::Y, idx::Z] {
+            position[i] = true;
+        }
+        assert_eq!(g.mask, position, "only the position states are the group's");
+        assert_eq!(
+            g.value,
+            fine[4 * k].0.value,
+            "same fix at both steps: step {k}"
+        );
+        assert_eq!(g.value, coarse[k - k % 100].0.value, "held: step {k}");
+        let j = (k / 100) as f64;
+        assert_eq!(
+            (g.value[idx::X] - 0.1).round(),
+            (j - 1.0).max(0.0),
+            "step {k}"
+        );
+        // The group's states are out of the section's model: no offset is added to them.
+        let o = offset.expect("the attitude is drawn per step");
+        assert_eq!([o[idx::X], o[idx::Y], o[idx::Z]], [0.0; 3]);
+        assert_ne!(o[idx::THETA], 0.0);
+    }
+    // The fix comes from a stream of its own: the attitude sensor's noise does not change it.
+    let mut quiet = cfg;
+    quiet.groups[2] = Channel::default();
+    let alone = seen(&quiet, 1e-3, 100, 1_000);
+    for k in (0..1_000).step_by(100) {
+        assert_eq!(alone[k].0.value, coarse[k].0.value, "step {k}");
+    }
+    // With the fix the only noisy group, nothing depends on the step any more.
+    assert!(!quiet.depends_on_step());
+}
+
+#[test]
+fn a_sample_and_hold_controller_reads_the_latest_sample_of_a_slower_group() {
+    // A 100 Hz controller (every 10 steps of 1 ms) and a 10 Hz noiseless position fix (every
+    // 100 steps, latency 0): at each controller sample the position is the fix's last sample
+    // (the true position at the last multiple of 100 steps), every other state the true one.
+    let mut cfg = SensorConfig {
+        rate_hz: Some(100.0),
+        ..Default::default()
+    };
+    cfg.clocks[0] = Some(GroupClock {
+        sample_hz: 10.0,
+        latency: 0,
+    });
+    let mut s = Sensors::new(&cfg, 1e-3, 0);
+    let mut env = Environment::default();
+    for k in 0..1_000u64 {
+        let x = [k as f64; 12];
+        let sampled = s.begin_step(k, &x, &mut env);
+        assert_eq!(sampled, k % 10 == 0, "step {k}");
+        // The controller's held measurement carries the fix: no separate override.
+        assert_eq!(env.groups, None);
+        let m = env.measured.expect("sampled at step 0");
+        let t_ctrl = (k - k % 10) as f64;
+        assert_eq!(m[idx::X], (k - k % 100) as f64, "step {k}");
+        assert_eq!(m[idx::VX], t_ctrl, "step {k}");
+    }
+}
+
+#[test]
+fn all_groups_on_the_section_clock_rate_fly_as_the_section_clock_with_its_latency() {
+    // Noiseless, the two descriptions are the same sensor: every state sampled at 1 kHz and
+    // seen one sample late, held in between (the section's `sample_hz` with `latency` ≥ 1
+    // holds the delayed measurement; a group on its own clock always holds its samples). So
+    // the closed loops must agree bit for bit, through the runner's measured state.
+    let section = s1_with("[sensors]\nsample_hz = 1000.0\nlatency = 1\n", None, 0.5).unwrap();
+    let g = "{ sample_hz = 1000.0, latency = 1 }";
+    let groups = s1_with(
+        &format!("[sensors]\nposition = {g}\nvelocity = {g}\nattitude = {g}\nrate = {g}\n"),
+        None,
+        0.5,
+    )
+    .unwrap();
+    let clean = s1_with("", None, 0.5).unwrap();
+    let (ra, ta) = traced(&section);
+    let (rb, tb) = traced(&groups);
+    let (_, tc) = traced(&clean);
+    assert!(
+        ra.status.is_ok() && rb.status.is_ok(),
+        "{} {}",
+        ra.status,
+        rb.status
+    );
+    assert_eq!(ta.u, tb.u);
+    // The delay does reach the controller.
+    assert_ne!(ta.u, tc.u);
 }

@@ -133,6 +133,7 @@ fn a_flight_whose_sensors_count_steps_is_not_compared_at_another_step() {
         rate_hz: None,
         latency: 0,
         sample_hz: None,
+        clocks: [None; 4],
     });
     let stop = rolled_stop();
     assert_not_flown(&c, &stop);
@@ -143,6 +144,7 @@ fn a_flight_whose_sensors_count_steps_is_not_compared_at_another_step() {
         rate_hz: None,
         latency: 2,
         sample_hz: None,
+        clocks: [None; 4],
     });
     assert_not_flown(&lag, &stop);
     // At a fixed controller rate the samples fall at the same times at every step (one
@@ -153,6 +155,7 @@ fn a_flight_whose_sensors_count_steps_is_not_compared_at_another_step() {
         rate_hz: Some(1e4),
         latency: 0,
         sample_hz: None,
+        clocks: [None; 4],
     });
     let flown = check_step(&held, &stop).unwrap();
     assert_ne!(flown.verdict, StepVerdict::NotComparable, "{flown:?}");
@@ -167,11 +170,36 @@ fn a_flight_whose_sensors_count_steps_is_not_compared_at_another_step() {
             rate_hz: None,
             latency,
             sample_hz: Some(1e4),
+            clocks: [None; 4],
         });
         let flown = check_step(&clocked, &stop).unwrap();
         assert_ne!(flown.verdict, StepVerdict::NotComparable, "{flown:?}");
         assert!(flown.status.is_some() && flown.horizon > 0.0, "{flown:?}");
     }
+    // And so does the noisy group on a clock of its own (`sensors.rate.sample_hz`), with no
+    // section clock: nothing else draws per step. A second noisy group left on the per-step
+    // model makes the flight another system again.
+    let mut own = [None; 4];
+    own[3] = Some(pmabc_sim::sensors::GroupClock {
+        sample_hz: 1e4,
+        latency: 1,
+    });
+    let mut group_clock = c.clone();
+    group_clock.sensors = Some(SensorConfig {
+        groups,
+        rate_hz: None,
+        latency: 0,
+        sample_hz: None,
+        clocks: own,
+    });
+    let flown = check_step(&group_clock, &stop).unwrap();
+    assert_ne!(flown.verdict, StepVerdict::NotComparable, "{flown:?}");
+    assert!(flown.status.is_some() && flown.horizon > 0.0, "{flown:?}");
+    let mut mixed = group_clock.clone();
+    if let Some(s) = mixed.sensors.as_mut() {
+        s.groups[2] = noisy_rates;
+    }
+    assert_not_flown(&mixed, &stop);
 }
 
 #[test]

@@ -27,13 +27,15 @@
 //! # sample_hz = 1000.0    # or (not both): the sensors' own clock, controller continuous [Hz]
 //! latency = 1             # [samples]
 //! attitude = { noise = 1e-3, bias_walk = 1e-4, bias = 0.0 }  # [rad], [rad/√s], [rad]
+//! # a group on its own clock [Hz], held between its samples, latency in its samples:
+//! position = { noise = 0.02, bias_walk = 0.0, bias = 0.0, sample_hz = 10.0, latency = 1 }
 //! ```
 
 use super::error::ScenarioError;
 use super::schema::Scenario;
 use super::tagged::{opt_tagged, tagged};
 use crate::config::ControllerConfig;
-use crate::sensors::{Channel, SensorConfig, GROUP_NAMES};
+use crate::sensors::{Channel, GroupClock, SensorConfig, GROUP_NAMES};
 use crate::wind::{Drag, Dryden, Gust, Wind, WindSine, DEFAULT_DRAG, FT};
 use pmabc_core::control::settings::{AccelSource, DiForm};
 use serde::{Deserialize, Serialize};
@@ -206,6 +208,16 @@ pub struct ChannelSpec {
     pub bias_walk: f64,
     /// Initial bias [unit] (default 0).
     pub bias: f64,
+    /// The group's own sample clock [Hz] (e.g. a 10 Hz position fix beside a 1 kHz IMU);
+    /// 1/(sample_hz·dt) must be a whole number. Its samples are held until the next one and
+    /// drawn from the group's own stream ([`crate::sensors`]). Absent: the group follows the
+    /// `[sensors]` clock (`sample_hz`, `rate_hz` or every step).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sample_hz: Option<f64>,
+    /// Latency of the group on its own clock [samples of that clock] (default 0; only with
+    /// the group's `sample_hz`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub latency: Option<u64>,
 }
 
 fn num(v: f64) -> String {
@@ -413,6 +425,7 @@ impl Scenario {
         let s = self.sensors.as_ref()?;
         let specs = [&s.position, &s.velocity, &s.attitude, &s.rate];
         let mut groups = [Channel::default(); 4];
+        let mut clocks = [None; 4];
         for (g, (name, c)) in GROUP_NAMES.iter().zip(specs).enumerate() {
             let q = format!("sensors.{name}");
             for (field, v) in [("noise", c.noise), ("bias_walk", c.bias_walk)] {
@@ -436,6 +449,27 @@ impl Scenario {
                 bias_walk: c.bias_walk,
                 bias: c.bias,
             };
+            if let Some(r) = c.sample_hz {
+                whole_rate(errs, &format!("{q}.sample_hz"), r, self.dt);
+            } else if let Some(n) = c.latency {
+                errs.push(ScenarioError::value(
+                    format!("{q}.latency"),
+                    n,
+                    format!("absent unless {q}.sample_hz is set: a group's own latency counts samples of its own clock (sensors.latency counts those of the others)"),
+                ));
+            }
+            let latency = c.latency.unwrap_or(0);
+            if latency > LATENCY_MAX {
+                errs.push(ScenarioError::value(
+                    format!("{q}.latency"),
+                    latency,
+                    format!("<= {LATENCY_MAX} samples"),
+                ));
+            }
+            clocks[g] = c.sample_hz.map(|sample_hz| GroupClock {
+                sample_hz,
+                latency: latency.min(LATENCY_MAX) as usize,
+            });
         }
         if let Some(r) = s.rate_hz {
             whole_rate(errs, "sensors.rate_hz", r, self.dt);
@@ -462,6 +496,7 @@ impl Scenario {
             rate_hz: s.rate_hz,
             latency: s.latency.min(LATENCY_MAX) as usize,
             sample_hz: s.sample_hz,
+            clocks,
         };
         if cfg.is_noisy() {
             if let ControllerConfig::Pmabc(p) = controller {
@@ -635,15 +670,24 @@ impl Scenario {
             ("attitude", &s.attitude, "rad"),
             ("rate", &s.rate, "rad/s"),
         ] {
+            // A group's own clock and latency are printed only where it has a clock: absent,
+            // the group follows the section's clock (above).
+            let clock = c.sample_hz.map_or_else(String::new, |r| {
+                format!(
+                    ", sample_hz = {}, latency = {}",
+                    fmt(r),
+                    c.latency.unwrap_or(0)
+                )
+            });
             o.kv(
                 name,
                 &format!(
-                    "{{ noise = {}, bias_walk = {}, bias = {} }}",
+                    "{{ noise = {}, bias_walk = {}, bias = {}{clock} }}",
                     fmt(c.noise),
                     fmt(c.bias_walk),
                     fmt(c.bias)
                 ),
-                &format!("noise [{unit}], bias_walk [{unit}/√s], bias [{unit}]."),
+                &format!("noise [{unit}], bias_walk [{unit}/√s], bias [{unit}]; optional sample_hz [Hz] (the group's own clock, its samples held) and latency [its samples]."),
             );
         }
         o.s
