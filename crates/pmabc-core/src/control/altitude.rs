@@ -29,7 +29,7 @@ pub const DELTA_Z_MIN: f64 = 0.0707;
 /// Measured and estimated quantities of the altitude loop at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AltitudeInput {
-    /// z = x₅ [m].
+    /// z = x₅ \[m\].
     pub z: f64,
     /// ż = x₆ [m/s].
     pub vz: f64,
@@ -37,18 +37,18 @@ pub struct AltitudeInput {
     pub r: Ref3,
     /// Δ_z = C_θC_φ (already guarded).
     pub delta_z: f64,
-    /// β̂_z2 [kg].
+    /// β̂_z2 \[kg\].
     pub beta_hat: f64,
     /// Filter state w (filtered ż) [m/s].
     pub w: f64,
-    /// Filter state y_f (filtered U₁Δ_z) [N].
+    /// Filter state y_f (filtered U₁Δ_z) \[N\].
     pub y_f: f64,
 }
 
 /// Output of the altitude control law.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AltitudeLaw {
-    /// U₁ = U_o + U_p [N].
+    /// U₁ = U_o + U_p \[N\].
     pub u1: f64,
     /// Errors z₇, α₄, z₈.
     pub e: Errors,
@@ -61,7 +61,7 @@ pub struct AltitudeLaw {
 pub struct Altitude {
     /// Table 2 "Z" gains.
     pub gains: AltitudeGains,
-    /// Known vehicle mass m_o [kg] (no hat in (39)).
+    /// Known vehicle mass m_o \[kg\] (no hat in (39)).
     pub m_o: f64,
     /// g [m/s²].
     pub g: f64,
@@ -123,7 +123,7 @@ impl Altitude {
         AltitudeLaw { u1, e, g_u: g_c }
     }
 
-    /// Estimated payload mass m̂_p [kg]: β̂_z2Δ_z for the split structures, m̂_p for `Unified`.
+    /// Estimated payload mass m̂_p \[kg\]: β̂_z2Δ_z for the split structures, m̂_p for `Unified`.
     pub fn payload_hat(&self, beta_hat: f64, delta_z: f64) -> f64 {
         match self.structure {
             AltitudeStructure::Unified => beta_hat,
@@ -131,7 +131,7 @@ impl Altitude {
         }
     }
 
-    /// Reported total mass estimate m̂ = m_o + m̂_p [kg] (spec §2.8).
+    /// Reported total mass estimate m̂ = m_o + m̂_p \[kg\] (spec §2.8).
     pub fn mass_hat(&self, beta_hat: f64, delta_z: f64) -> f64 {
         self.m_o + self.payload_hat(beta_hat, delta_z)
     }

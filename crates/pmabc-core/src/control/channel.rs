@@ -77,7 +77,7 @@ pub fn alpha_dot<T: Real>(form: AlphaDotForm, c1: f64, x_r: T, r: &Ref3<T>, in_u
 /// Measured and estimated quantities of one channel at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ChannelInput<const N: usize, T = f64> {
-    /// Angle x_a [rad].
+    /// Angle x_a \[rad\].
     pub x_a: T,
     /// Rate x_r [rad/s].
     pub x_r: T,
@@ -133,7 +133,7 @@ pub struct ChannelLaw<const N: usize, T = f64> {
 pub struct Channel<const N: usize> {
     /// Gains of Table 2.
     pub gains: AttitudeGains,
-    /// Recoil constant Q [m] (0 for yaw: no χ).
+    /// Recoil constant Q \[m\] (0 for yaw: no χ).
     pub q: f64,
     /// Whether the channel has a recoil estimator χ̂ (roll and pitch).
     pub has_chi: bool,

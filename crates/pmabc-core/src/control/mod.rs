@@ -64,15 +64,15 @@ impl Ref3 {
 /// References for one evaluation.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Reference {
-    /// Altitude z_d [m].
+    /// Altitude z_d \[m\].
     pub z: Ref3,
-    /// Roll φ_d [rad]; ignored when `xy` is set (the position loop supplies it).
+    /// Roll φ_d \[rad\]; ignored when `xy` is set (the position loop supplies it).
     pub phi: Ref3,
-    /// Pitch θ_d [rad]; ignored when `xy` is set.
+    /// Pitch θ_d \[rad\]; ignored when `xy` is set.
     pub theta: Ref3,
-    /// Yaw ψ_d [rad].
+    /// Yaw ψ_d \[rad\].
     pub psi: Ref3,
-    /// Position references (x_d, y_d) [m]; when present the position loop (44) computes the
+    /// Position references (x_d, y_d) \[m\]; when present the position loop (44) computes the
     /// roll and pitch references.
     pub xy: Option<[Ref3; 2]>,
 }
@@ -123,7 +123,7 @@ pub struct Truth {
     pub beta_theta: [f64; 3],
     /// β_ψ = [I_z, I_x − I_y] [kg·m²] (spec §2.7).
     pub beta_psi: [f64; 2],
-    /// Payload mass m_p [kg].
+    /// Payload mass m_p \[kg\].
     pub m_p: f64,
 }
 
@@ -142,7 +142,7 @@ impl Truth {
 /// Commands for the plant.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Command {
-    /// U₁ [N], U₂, U₃, U₄ [N·m].
+    /// U₁ \[N\], U₂, U₃, U₄ [N·m].
     pub u: [f64; 4],
     /// Ω_Φ [rad/s] as the controller evaluated it; the plant must use the same value
     /// (spec §1.5 gap 4).
@@ -271,11 +271,11 @@ pub struct Estimates {
     pub chi: [f64; 2],
     /// Lumped d̂_φ, d̂_θ, d̂_ψ [N·m].
     pub d: [f64; 3],
-    /// β̂_z2 [kg].
+    /// β̂_z2 \[kg\].
     pub beta_z2: f64,
-    /// m̂_p [kg].
+    /// m̂_p \[kg\].
     pub m_p: f64,
-    /// m̂ = m_o + m̂_p [kg].
+    /// m̂ = m_o + m̂_p \[kg\].
     pub mass: f64,
     /// Projection functions f(β̂) of roll, pitch, yaw (≤ 0 inside the set; spec §5 M8).
     pub f: [f64; 3],
@@ -297,7 +297,7 @@ pub trait ControlLaw {
         self.initial_state()
     }
 
-    /// The continuous-time law: commands and controller-state derivative at time `t` [s].
+    /// The continuous-time law: commands and controller-state derivative at time `t` \[s\].
     /// Never returns a non-finite command for finite inputs.
     fn rhs<P: Probe>(
         &self,
@@ -441,7 +441,7 @@ impl<C: ControlLaw> Discrete<C> {
         self.probe.hold_adaptation = hold;
     }
 
-    /// One control period of length `dt` [s]: evaluate the law at the current state, apply
+    /// One control period of length `dt` \[s\]: evaluate the law at the current state, apply
     /// forward Euler to the controller state, re-project. A non-finite new state is rejected
     /// (the old one is kept, `NONFINITE_OUTPUT` raised); `dt` must be finite and > 0, else the
     /// state is held (`NONFINITE_INPUT` raised) and the command of the current state is still

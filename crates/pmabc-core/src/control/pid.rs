@@ -66,7 +66,7 @@
 //! not transfer; the rate P gain is placed instead: with U = I·K_ω·e_ω the axis is
 //! η̈ = K_ω(K_att(η_sp − η) − η̇), s² + K_ωs + K_ωK_att, critically damped for
 //! K_ω = 4K_att: 26 [1/s] on roll/pitch, 11.2 [1/s] on yaw. The I and D gains keep PX4's
-//! ratios to P: MC_ROLLRATE_I/P = 0.2/0.15 = 4/3 [1/s], MC_ROLLRATE_D/P = 0.003/0.15 = 0.02 [s],
+//! ratios to P: MC_ROLLRATE_I/P = 0.2/0.15 = 4/3 [1/s], MC_ROLLRATE_D/P = 0.003/0.15 = 0.02 \[s\],
 //! MC_YAWRATE_I/P = 0.1/0.2 = 1/2 [1/s], MC_YAWRATE_D = 0. The integral limit keeps PX4's
 //! MC_RR_INT_LIM = 0.3 of the full torque: 0.3·l·k·Ω_max²/I [rad/s²]. The derivative cut-off
 //! is PX4's IMU_DGYRO_CUTOFF = 30 Hz, τ_d = 1/(2π·30) s. The thrust range is [0.1·m_o·g,
@@ -123,9 +123,9 @@ use super::{ControlLaw, Estimates, Measurement, Probe, Ref3, Reference, RhsOut, 
 use crate::math::{all_finite, asin_clipped, clamp, sincos};
 use crate::model::{idx, Mixer, OmegaPhiDef, VehicleParams};
 
-/// First of three velocity-integrator slots (x, y, z) [m].
+/// First of three velocity-integrator slots (x, y, z) \[m\].
 pub const VEL_INT: usize = 0;
-/// First of three rate-integrator slots (φ̇, θ̇, ψ̇) [rad].
+/// First of three rate-integrator slots (φ̇, θ̇, ψ̇) \[rad\].
 pub const RATE_INT: usize = 3;
 /// First of three rate low-pass slots (φ̇, θ̇, ψ̇) [rad/s].
 pub const RATE_FILT: usize = 6;
@@ -158,11 +158,11 @@ pub struct PidSettings {
     pub vel_i_z: f64,
     /// [m/s²] horizontal acceleration limit (PX4 MPC_ACC_HOR_MAX: 5).
     pub acc_xy_max: f64,
-    /// [rad] tilt limit θ_max, in (0, π/2) (PX4 MPC_TILTMAX_AIR: 45° = 0.7854).
+    /// \[rad\] tilt limit θ_max, in (0, π/2) (PX4 MPC_TILTMAX_AIR: 45° = 0.7854).
     pub tilt_max: f64,
-    /// [N] lowest collective thrust, > 0 (default 0.1·m_o·g; Remark 1 needs U₁ > 0).
+    /// \[N\] lowest collective thrust, > 0 (default 0.1·m_o·g; Remark 1 needs U₁ > 0).
     pub thrust_min: f64,
-    /// [N] highest collective thrust, > `thrust_min` (default 4kΩ_max², all rotors at Ω_max).
+    /// \[N\] highest collective thrust, > `thrust_min` (default 4kΩ_max², all rotors at Ω_max).
     pub thrust_max: f64,
     /// [1/s] roll/pitch attitude gain K_att (PX4 MC_ROLL_P = MC_PITCH_P: 6.5).
     pub att_p: f64,
@@ -176,13 +176,13 @@ pub struct PidSettings {
     pub rate_p: f64,
     /// [1/s²] roll/pitch rate I gain K_ωi (PX4 ratio I/P = 4/3 1/s: 34.667).
     pub rate_i: f64,
-    /// [1] roll/pitch rate D gain K_ωd (PX4 ratio D/P = 0.02 s: 0.52).
+    /// \[1\] roll/pitch rate D gain K_ωd (PX4 ratio D/P = 0.02 s: 0.52).
     pub rate_d: f64,
     /// [1/s] yaw rate P gain (pole placement, ζ = 1 with `att_p_yaw`: 4·2.8 = 11.2).
     pub rate_p_yaw: f64,
     /// [1/s²] yaw rate I gain (PX4 ratio I/P = 1/2 1/s: 5.6).
     pub rate_i_yaw: f64,
-    /// [1] yaw rate D gain (PX4 MC_YAWRATE_D: 0).
+    /// \[1\] yaw rate D gain (PX4 MC_YAWRATE_D: 0).
     pub rate_d_yaw: f64,
     /// [rad/s²] limit of the rate integral's contribution K_ωi·∫e_ω (PX4 MC_RR_INT_LIM = 0.3
     /// of full torque: 0.3·l·k·Ω_max²/I_x, 97.10 for Table 1).
@@ -195,7 +195,7 @@ pub struct PidSettings {
     /// at every step, and at an integrator's intermediate stages beyond it by at most a chord.
     /// With K_ωi = 0 the integrator is held at 0.
     pub rate_int_lim: f64,
-    /// [s] time constant τ_d of the derivative low-pass (PX4 IMU_DGYRO_CUTOFF 30 Hz:
+    /// \[s\] time constant τ_d of the derivative low-pass (PX4 IMU_DGYRO_CUTOFF 30 Hz:
     /// 1/(2π·30) = 0.0053052).
     pub tau_d: f64,
     /// The nominal model: mass m_o, inertias, mixer (for Ω_Φ).
@@ -366,7 +366,7 @@ impl Pid {
         &self.s
     }
 
-    /// Limits L of the velocity integrator *states* ∫e_v [m]: `acc_xy_max`/K_i,xy (x, y) and
+    /// Limits L of the velocity integrator *states* ∫e_v \[m\]: `acc_xy_max`/K_i,xy (x, y) and
     /// g/K_i,z (z, as PX4), so the contribution K_i∫e_v is within ±`acc_xy_max` (±g) at every
     /// step; 0 for a zero gain (the state held at 0).
     fn vel_int_lim(&self) -> [f64; 3] {
@@ -376,7 +376,7 @@ impl Pid {
         [xy, xy, l(s.model.g, s.vel_i_z)]
     }
 
-    /// Limits of the rate integrators [rad].
+    /// Limits of the rate integrators \[rad\].
     fn rate_int_lim(&self) -> [f64; 3] {
         let s = &self.s;
         let l = |k: f64| if k > 0.0 { s.rate_int_lim / k } else { 0.0 };

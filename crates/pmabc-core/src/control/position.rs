@@ -17,9 +17,9 @@ use crate::math::{asin_clipped, clamp, sincos};
 /// Output of the position law.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PositionOut {
-    /// Roll command φ_c [rad].
+    /// Roll command φ_c \[rad\].
     pub phi_c: f64,
-    /// Pitch command θ_c [rad].
+    /// Pitch command θ_c \[rad\].
     pub theta_c: f64,
     /// True when u_x, u_y or an asin argument was clipped.
     pub clipped: bool,

@@ -106,7 +106,7 @@ pub const CMD_PHI_F: usize = 0;
 /// Command-filter state (θ_c, θ̇_c).
 pub const CMD_THETA_F: usize = 2;
 
-/// Smallest ‖A‖ [N] divided by, as a fraction of m_o·g: below a hundredth of the weight the
+/// Smallest ‖A‖ \[N\] divided by, as a fraction of m_o·g: below a hundredth of the weight the
 /// thrust direction is undefined (free fall commanded); b₃d falls back to e₃.
 const A_MIN_FRAC: f64 = 0.01;
 
@@ -125,7 +125,7 @@ pub struct Se3Settings {
     pub k_omega: f64,
     /// [rad/s] natural frequency ω_n of the desired-attitude command filter (spec §2.9: 50).
     pub filter_wn: f64,
-    /// [1] damping ratio ζ of the command filter (spec §2.9: 1).
+    /// \[1\] damping ratio ζ of the command filter (spec §2.9: 1).
     pub filter_zeta: f64,
     /// The nominal model: mass m_o, inertias, mixer (for Ω_Φ).
     pub model: VehicleParams,

@@ -40,7 +40,7 @@ serde_enum! {
         LyapunovConsistent,
         /// β̂̇ⱼ = γⱼ(τⱼ − σDⱼ(β̂ⱼ − β_nom,ⱼ)), e-modification weighted by the DI magnitude.
         EModification {
-            /// Leakage gain σ [1].
+            /// Leakage gain σ \[1\].
             sigma: f64,
         },
     }
@@ -67,7 +67,7 @@ serde_enum! {
         Oracle,
         /// Dirty derivative s/(τs + 1) of the measured rates.
         DirtyDerivative {
-            /// Filter time constant τ_f [s] (spec: 5 ms).
+            /// Filter time constant τ_f \[s\] (spec: 5 ms).
             tau: f64,
         },
     }
@@ -112,7 +112,7 @@ serde_enum! {
         },
         /// Lavretsky–Gibson smooth operator (spec §6.4).
         Smooth {
-            /// Boundary-layer parameter ε [1] (spec: 0.1).
+            /// Boundary-layer parameter ε \[1\] (spec: 0.1).
             eps: f64,
         },
     }
@@ -121,18 +121,18 @@ serde_enum! {
 serde_enum! {
     /// The convex set of the attitude estimates (spec §2.4).
     pub enum ProjectionSet {
-        /// Ball ‖β̂‖ ≤ β_M with β_M = `radius_factor`·‖β_model‖ [A]: 1.5.
+        /// Ball ‖β̂‖ ≤ β_M with β_M = `radius_factor`·‖β_model‖ \[A\]: 1.5.
         Ball {
-            /// ρ_M [1].
+            /// ρ_M \[1\].
             radius_factor: f64,
         },
         /// Component-wise box: β₁ ∈ beta1·I, β₂ ∈ beta2·I, β₃ ∈ beta3·I_m (spec §2.4).
         Box {
-            /// Bounds of β₁ as multiples of the axis inertia [1] (spec: [0.5, 2]).
+            /// Bounds of β₁ as multiples of the axis inertia \[1\] (spec: [0.5, 2]).
             beta1: [f64; 2],
-            /// Bounds of β₂ as multiples of the axis inertia [1] (spec: [−1, 1]).
+            /// Bounds of β₂ as multiples of the axis inertia \[1\] (spec: [−1, 1]).
             beta2: [f64; 2],
-            /// Bounds of β₃ as multiples of I_m [1] (spec: [0, 5]).
+            /// Bounds of β₃ as multiples of I_m \[1\] (spec: [0, 5]).
             beta3: [f64; 2],
         },
     }
@@ -167,7 +167,7 @@ serde_enum! {
         Gradient,
         /// Composite adaptation (Slotine & Li 1989): adds −κφ_f ε to the gradient law.
         Composite {
-            /// Prediction-error weight κ [1] (spec: 1).
+            /// Prediction-error weight κ \[1\] (spec: 1).
             kappa: f64,
         },
     }
@@ -198,11 +198,11 @@ serde_enum! {
     pub enum MassBounds {
         /// No bounds (ABC).
         None,
-        /// β̂_z2 ∈ [lo, hi] [kg].
+        /// β̂_z2 ∈ [lo, hi] \[kg\].
         Interval {
-            /// Lower bound [kg] (spec: 0).
+            /// Lower bound \[kg\] (spec: 0).
             lo: f64,
-            /// Upper bound [kg] (spec: m_p,max = 2).
+            /// Upper bound \[kg\] (spec: m_p,max = 2).
             hi: f64,
         },
     }
@@ -277,7 +277,7 @@ pub struct AltitudeGains {
     pub kd_z1: f64,
     /// ki_z1: DI rate-error weight (Table 2: 1.1).
     pub ki_z1: f64,
-    /// τ_m: time constant of the mass-prediction filters [s] (spec §6.2: 0.05).
+    /// τ_m: time constant of the mass-prediction filters \[s\] (spec §6.2: 0.05).
     pub tau_m: f64,
 }
 
@@ -307,11 +307,11 @@ pub struct PositionGains {
     pub c_y1: f64,
     /// c_y2 (Table 2: 5).
     pub c_y2: f64,
-    /// Tilt limit θ_max [rad]; u_x, u_y are clipped to ±sin(θ_max) [A]: 0.5.
+    /// Tilt limit θ_max \[rad\]; u_x, u_y are clipped to ±sin(θ_max) \[A\]: 0.5.
     pub tilt_max: f64,
-    /// Command-filter natural frequency ω_n [rad/s] [A]: 50.
+    /// Command-filter natural frequency ω_n [rad/s] \[A\]: 50.
     pub filter_wn: f64,
-    /// Command-filter damping ratio ζ [1] [A]: 1.
+    /// Command-filter damping ratio ζ \[1\] \[A\]: 1.
     pub filter_zeta: f64,
 }
 
@@ -397,9 +397,9 @@ pub struct PmabcSettings {
     /// Sign convention of Ω_Φ; must match the plant's (spec §1.5 gap 3).
     pub omega_phi_def: OmegaPhiDef,
     /// Nominal prior β_nom = `prior_scale`·β_model for `SignSource::Nominal` and
-    /// e-modification [1] (spec §6.1; 0.95 in the practical preset).
+    /// e-modification \[1\] (spec §6.1; 0.95 in the practical preset).
     pub prior_scale: f64,
-    /// Upper bound m_p,max of the payload [kg] [A]: 2. The interval against which spec §5 M8
+    /// Upper bound m_p,max of the payload \[kg\] \[A\]: 2. The interval against which spec §5 M8
     /// reports an *unbounded* mass estimate (ABC); a projected estimate uses
     /// `switches.mass_bounds`, which the presets set to [0, 2].
     pub m_p_max: f64,

@@ -16,7 +16,7 @@
 //! | `BETA_Z2` | β̂_z2 (split) or m̂_p (unified) | kg |
 //! | `D_HAT..+3` | d̂_φ, d̂_θ, d̂_ψ (lumped, spec §6.5) | N·m |
 //! | `ACC_FILT..+4` | dirty-derivative states w for φ̇, θ̇, ψ̇, ż (spec §2.3) | rad/s, m/s |
-//! | `MASS_W`, `MASS_YF` | w (filtered ż) and y_f = F[U₁Δ_z] (spec §6.2) | m/s, N |
+//! | `MASS_W`, `MASS_YF` | w (filtered ż) and y_f = F\[U₁Δ_z\] (spec §6.2) | m/s, N |
 //! | `CMD_PHI`, `CMD_THETA` (+1 each) | command-filter states r, ṙ (spec §2.9) | rad, rad/s |
 //! | `AUX..` | free for baselines (integrators) | – |
 

@@ -235,14 +235,14 @@ pub enum ActuatorModel {
         /// How the limits are enforced (default `clamp`).
         #[cfg_attr(feature = "serde", serde(default))]
         allocation: Allocation,
-        /// Per-rotor efficiency ηᵢ ∈ (0, 1] [1] (default all 1: no fault).
+        /// Per-rotor efficiency ηᵢ ∈ (0, 1] \[1\] (default all 1: no fault).
         #[cfg_attr(feature = "serde", serde(default = "unit_efficiency"))]
         efficiency: [f64; 4],
     },
     /// First-order motor lag: rotor speeds are states, Ω̇ᵢ = (Ω_cmd,ᵢ − Ωᵢ)/τ_m,ᵢ, with Ω_cmd
     /// the allocated speeds; U and Ω_Φ come from the actual Ωᵢ.
     RotorDynamics {
-        /// Motor time constants τ_m,ᵢ [s], each > 0 (a scalar in a scenario file sets all four).
+        /// Motor time constants τ_m,ᵢ \[s\], each > 0 (a scalar in a scenario file sets all four).
         #[cfg_attr(
             feature = "serde",
             serde(deserialize_with = "scalar_or_four::deserialize")
@@ -251,7 +251,7 @@ pub enum ActuatorModel {
         /// How the limits are enforced on the command (default `clamp`).
         #[cfg_attr(feature = "serde", serde(default))]
         allocation: Allocation,
-        /// Per-rotor efficiency ηᵢ ∈ (0, 1] [1] (default all 1: no fault).
+        /// Per-rotor efficiency ηᵢ ∈ (0, 1] \[1\] (default all 1: no fault).
         #[cfg_attr(feature = "serde", serde(default = "unit_efficiency"))]
         efficiency: [f64; 4],
     },

@@ -40,7 +40,7 @@ pub enum OmegaPhiEval {
     /// Re-evaluate from all four U, `iters` times. Not recommended: discontinuous when a
     /// rotor command crosses a limit, which breaks RK4 (spec §1.5 gap 4).
     FixedPoint {
-        /// Number of fixed-point iterations [1].
+        /// Number of fixed-point iterations \[1\].
         iters: u32,
     },
     /// From the measured rotor speeds (`Measurement::omega`, ESC telemetry) when the
@@ -57,7 +57,7 @@ pub struct Mixer {
     pub k: f64,
     /// Drag coefficient b [N·m/(rad/s)²].
     pub b: f64,
-    /// Arm length l [m].
+    /// Arm length l \[m\].
     pub l: f64,
     /// Lowest rotor speed [rad/s].
     pub omega_min: f64,

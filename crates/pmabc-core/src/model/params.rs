@@ -51,7 +51,7 @@ pub struct VehicleParams {
     pub iy: f64,
     /// Yaw inertia I_z [kg·m²] (Table 1: 0.0085136).
     pub iz: f64,
-    /// Vehicle mass without payload m_o [kg] (Table 1: 1.5).
+    /// Vehicle mass without payload m_o \[kg\] (Table 1: 1.5).
     pub m_o: f64,
     /// Thrust coefficient k [N/(rad/s)²] (Table 1: 1.4865e-7; implausible, see spec §1.6).
     pub k: f64,
@@ -59,7 +59,7 @@ pub struct VehicleParams {
     pub b: f64,
     /// Rotor (motor + propeller) moment of inertia I_m [kg·m²] (Table 1: 8.5e-4).
     pub i_m: f64,
-    /// Arm length l [m] (missing from Table 1; 0.225, an F450-class frame, spec §1.5 gap 1).
+    /// Arm length l \[m\] (missing from Table 1; 0.225, an F450-class frame, spec §1.5 gap 1).
     pub l: f64,
     /// Lowest rotor speed Ω_min [rad/s] (missing from Table 1; 0, spec §1.5 gap 2).
     pub omega_min: f64,
@@ -68,11 +68,11 @@ pub struct VehicleParams {
     pub omega_max: f64,
     /// Gravitational acceleration g [m/s²] (paper: 9.8).
     pub g: f64,
-    /// Offset h_g of the weapon's centre of mass below its barrel axis [m] (Table 1: 0.12192).
+    /// Offset h_g of the weapon's centre of mass below its barrel axis \[m\] (Table 1: 0.12192).
     pub h_g: f64,
-    /// Bullet mass m_b [kg] (Table 1: 0.00635029, i.e. 98 grains).
+    /// Bullet mass m_b \[kg\] (Table 1: 0.00635029, i.e. 98 grains).
     pub m_b: f64,
-    /// Gun mass m_g [kg] (Table 1: 0.907185, i.e. 2 lb).
+    /// Gun mass m_g \[kg\] (Table 1: 0.907185, i.e. 2 lb).
     pub m_g: f64,
     /// Free-recoil velocity of the gun v_g [m/s] (Section IV: 1.88976, i.e. 6.2 ft/s).
     pub v_g: f64,
@@ -87,15 +87,15 @@ impl Default for VehicleParams {
 /// The coefficients a₁…a₅, b₁…b₃ of eq. (3).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Coeffs {
-    /// a₁ = (I_y − I_z)/I_x [1].
+    /// a₁ = (I_y − I_z)/I_x \[1\].
     pub a1: f64,
-    /// a₂ = I_m/I_x [1].
+    /// a₂ = I_m/I_x \[1\].
     pub a2: f64,
-    /// a₃ = (I_z − I_x)/I_y [1].
+    /// a₃ = (I_z − I_x)/I_y \[1\].
     pub a3: f64,
-    /// a₄ = I_m/I_y [1].
+    /// a₄ = I_m/I_y \[1\].
     pub a4: f64,
-    /// a₅ = (I_x − I_y)/I_z [1].
+    /// a₅ = (I_x − I_y)/I_z \[1\].
     pub a5: f64,
     /// b₁ = 1/I_x [1/(kg·m²)].
     pub b1: f64,
@@ -178,7 +178,7 @@ impl VehicleParams {
         }
     }
 
-    /// The recoil constant Q [m] under a definition (spec §1.5 gap 5).
+    /// The recoil constant Q \[m\] under a definition (spec §1.5 gap 5).
     pub fn q(&self, def: QDef) -> f64 {
         match def {
             QDef::Eq3 => self.h_g * self.m_b / self.m_g,
@@ -264,7 +264,7 @@ impl VehicleParams {
         Ok(())
     }
 
-    /// Hover rotor speed √(m g/(4k)) [rad/s] at total mass `mass` [kg].
+    /// Hover rotor speed √(m g/(4k)) [rad/s] at total mass `mass` \[kg\].
     pub fn hover_rotor_speed(&self, mass: f64) -> f64 {
         crate::math::sqrt(mass * self.g / (4.0 * self.k))
     }

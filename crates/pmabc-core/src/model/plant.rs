@@ -23,27 +23,27 @@ pub type PlantState = [f64; NX];
 
 /// Named indices into [`PlantState`] (0-based; the paper's x₁ is `X`).
 pub mod idx {
-    /// x₁ = x [m].
+    /// x₁ = x \[m\].
     pub const X: usize = 0;
     /// x₂ = ẋ [m/s].
     pub const VX: usize = 1;
-    /// x₃ = y [m].
+    /// x₃ = y \[m\].
     pub const Y: usize = 2;
     /// x₄ = ẏ [m/s].
     pub const VY: usize = 3;
-    /// x₅ = z [m].
+    /// x₅ = z \[m\].
     pub const Z: usize = 4;
     /// x₆ = ż [m/s].
     pub const VZ: usize = 5;
-    /// x₇ = φ [rad].
+    /// x₇ = φ \[rad\].
     pub const PHI: usize = 6;
     /// x₈ = φ̇ [rad/s].
     pub const DPHI: usize = 7;
-    /// x₉ = θ [rad].
+    /// x₉ = θ \[rad\].
     pub const THETA: usize = 8;
     /// x₁₀ = θ̇ [rad/s].
     pub const DTHETA: usize = 9;
-    /// x₁₁ = ψ [rad].
+    /// x₁₁ = ψ \[rad\].
     pub const PSI: usize = 10;
     /// x₁₂ = ψ̇ [rad/s].
     pub const DPSI: usize = 11;
@@ -79,7 +79,7 @@ pub struct ExternalInputs {
     pub rho: [f64; 3],
     /// d_φ = Qχ_φ, d_θ = Qχ_θ: recoil angular decelerations [rad/s²], subtracted from φ̈, θ̈.
     pub recoil: [f64; 2],
-    /// External force in the inertial frame [N] (wind, recoil kick, tethers…), divided by m(t).
+    /// External force in the inertial frame \[N\] (wind, recoil kick, tethers…), divided by m(t).
     pub force: [f64; 3],
     /// External torque about the body axes [N·m], divided by the axis inertia.
     pub torque: [f64; 3],
