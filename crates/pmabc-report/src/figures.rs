@@ -25,7 +25,7 @@ pub const EXTRA_COLORS: [RGBColor; 3] = [
 ];
 const TRUTH: RGBColor = BLACK;
 
-/// Size of the figures [px] (1000×600 keeps the README's PNGs small).
+/// Size of the figures \[px\] (1000×600 keeps the README's PNGs small).
 pub const SIZE: (u32, u32) = (1000, 600);
 
 /// The figure stems, in the paper's order.
@@ -41,17 +41,17 @@ pub const NAMES: [&str; 9] = [
     "fig11_yaw_tracking",
 ];
 
-/// The S1 event times shown as markers: recoil, payload pick-up, drop [s] (spec §4.1), read
+/// The S1 event times shown as markers: recoil, payload pick-up, drop \[s\] (spec §4.1), read
 /// from the built-in S1 scenario.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Events {
-    /// Recoil pulse start times [s].
+    /// Recoil pulse start times \[s\].
     pub recoil: Vec<f64>,
-    /// Payload events (time [s], new payload mass [kg]).
+    /// Payload events (time \[s\], new payload mass \[kg\]).
     pub payload: Vec<(f64, f64)>,
-    /// Recoil pulse widths [s].
+    /// Recoil pulse widths \[s\].
     pub recoil_width: Vec<f64>,
-    /// End of the run [s].
+    /// End of the run \[s\].
     pub t_end: f64,
 }
 
@@ -392,7 +392,7 @@ const YAW: [Param; 2] = [
 /// Parameters are plotted in 10⁻³ kg·m².
 const PARAM_SCALE: f64 = 1e3;
 const PARAM_UNIT: &str = "(10⁻³ kg·m²)";
-/// Zoom window on the initial convergence [s] (claim M3 is measured at its end, 0.1 s).
+/// Zoom window on the initial convergence \[s\] (claim M3 is measured at its end, 0.1 s).
 const CONVERGENCE_ZOOM: f64 = 0.1;
 
 fn parameter_figure(

@@ -47,7 +47,7 @@ pub struct Line {
     pub ys: Vec<f64>,
     /// Colour.
     pub color: RGBColor,
-    /// Stroke width [px].
+    /// Stroke width \[px\].
     pub width: u32,
     /// Solid or dashed.
     pub dash: Dash,
@@ -217,7 +217,7 @@ pub struct Figure {
     pub name: String,
     /// Title at the top.
     pub title: String,
-    /// Size [px].
+    /// Size \[px\].
     pub size: (u32, u32),
     /// Rows, top to bottom.
     pub rows: Vec<Row>,

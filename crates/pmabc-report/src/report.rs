@@ -22,20 +22,20 @@ use std::path::{Path, PathBuf};
 pub struct Meta {
     /// The command line that produced it.
     pub command: String,
-    /// Integration step of the paper's study [s].
+    /// Integration step of the paper's study \[s\].
     pub dt: f64,
-    /// Log decimation of the study's traces [steps].
+    /// Log decimation of the study's traces \[steps\].
     pub log_every: u64,
     /// Integration step of the comparison beyond the paper (its scenarios' own, which `--dt`
-    /// does not change) [s]; `None` when it was not run.
+    /// does not change) \[s\]; `None` when it was not run.
     pub comparison_dt: Option<f64>,
     /// The PMABC presets, the gated one first (ABC is always run beside them).
     pub presets: Vec<String>,
     /// `--quick`.
     pub quick: bool,
-    /// Wall time of the study (all runs) [s].
+    /// Wall time of the study (all runs) \[s\].
     pub study_wall_s: f64,
-    /// Wall time of the figures [s].
+    /// Wall time of the figures \[s\].
     pub figures_wall_s: f64,
     /// Cores of the machine.
     pub cores: usize,
@@ -135,7 +135,7 @@ fn join_nums(v: &Value, unit: &str) -> String {
     }
 }
 
-/// A step or interval [s] without round-off digits (10 × 1e-4 → 0.001).
+/// A step or interval \[s\] without round-off digits (10 × 1e-4 → 0.001).
 fn short(x: f64) -> String {
     format!("{}", (x * 1e9).round() / 1e9)
 }
@@ -669,7 +669,7 @@ fn abc_recoil(claims: &[Claim], gated: &str) -> String {
     )
 }
 
-/// The disturbance estimators' time constants 2c₂/(γ_ϱ·I) [s] (roll, pitch, yaw) of `preset`
+/// The disturbance estimators' time constants 2c₂/(γ_ϱ·I) \[s\] (roll, pitch, yaw) of `preset`
 /// on S1: with z_r ≈ 0 the estimate follows ϱ̂̇ ≈ −(γ_ϱ·I/(2c₂))·ϱ̃ (spec §2.2); NaN when the
 /// preset has no disturbance estimator.
 pub fn rho_time_constants(preset: &str) -> [f64; 3] {
@@ -915,7 +915,7 @@ fn file_name(p: &Path) -> String {
         .unwrap_or_default()
 }
 
-/// The files written by [`write`].
+/// The files written by [`write()`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct Written {
     /// claims.json.
