@@ -8,27 +8,27 @@ use crate::runner::ExitStatus;
 use serde::Serialize;
 use serde_json::{json, Value};
 
-/// M2 threshold for PMABC [rad].
+/// M2 threshold for PMABC \[rad\].
 pub const M2_PMABC: f64 = 5e-4;
-/// M2 threshold for ABC [rad].
+/// M2 threshold for ABC \[rad\].
 pub const M2_ABC: f64 = 1e-2;
 /// M3: parameters converged at 0.1 s, at least (of 8).
 pub const M3_MIN: u32 = 7;
 /// M4 threshold.
 pub const M4_MAX: f64 = 0.25;
-/// M5: t90 at most [s].
+/// M5: t90 at most \[s\].
 pub const M5_T90: f64 = 0.2;
 /// M5: t90 at most this fraction of ABC's.
 pub const M5_RATIO: f64 = 0.75;
 /// M5: overshoot at most.
 pub const M5_OVERSHOOT: f64 = 0.15;
-/// M6: altitude deviation at most [m].
+/// M6: altitude deviation at most \[m\].
 pub const M6_MAX: f64 = 0.05;
 /// M6: at most this fraction of ABC's.
 pub const M6_RATIO: f64 = 0.5;
-/// M7: recoil peak at most [rad].
+/// M7: recoil peak at most \[rad\].
 pub const M7_PEAK: f64 = 0.1;
-/// M7: settle time at most [s].
+/// M7: settle time at most \[s\].
 pub const M7_SETTLE: f64 = 0.3;
 /// M8: max f(β̂) at most.
 pub const M8_MAX: f64 = 1e-12;
@@ -38,11 +38,11 @@ pub const M9_MAX: f64 = 0.3;
 pub const M10_MAX: f64 = 1e-9;
 /// M11: relative change of every metric when dt halves, below.
 pub const M11_MAX: f64 = 0.05;
-/// M13: position error below [m].
+/// M13: position error below \[m\].
 pub const M13_MAX: f64 = 0.05;
 /// M1 bounds: |φ|, |θ| < 0.5 rad and |z − z_d| < 0.5 m.
 pub const M1_ANGLE: f64 = 0.5;
-/// M1 altitude-error bound [m].
+/// M1 altitude-error bound \[m\].
 pub const M1_EZ: f64 = 0.5;
 
 /// One measured claim.

@@ -285,7 +285,7 @@ pub struct ClosedLoop<'a, C: ControlLaw> {
     /// terms take Ω_Φ of the vehicle's rotors for the same (U₁, U₄) (audit of 15 December:
     /// with `controller.model.k = 2e-7` the plant flew Ω_Φ = 13 746 instead of 14 260 rad/s).
     plant_omega_phi: bool,
-    /// Payload mass held over the current step [kg] (set by the runner at each step start).
+    /// Payload mass held over the current step \[kg\] (set by the runner at each step start).
     pub m_p: f64,
     /// Whether the fire control asks to hold the estimates over the current step (set by the
     /// runner at each step start, like `m_p`).

@@ -3,20 +3,20 @@
 //! [`compare`] runs every (scenario, [`Contender`]) pair in parallel (rayon) and measures, per
 //! run, at every integration step:
 //!
-//! * **position RMS** [m]: √(mean ‖e_p‖²) over the whole run, with e_p = p − p_d in 3-D when
+//! * **position RMS** \[m\]: √(mean ‖e_p‖²) over the whole run, with e_p = p − p_d in 3-D when
 //!   the scenario has position references, else e_p = z − z_d only (with the attitude
 //!   commanded directly, x and y drift by design, spec §4.1);
-//! * **attitude RMS** [rad]: √(mean (e_φ² + e_θ² + e_ψ²)) against the attitude references
+//! * **attitude RMS** \[rad\]: √(mean (e_φ² + e_θ² + e_ψ²)) against the attitude references
 //!   each law tracks (the references themselves, or the law's own command from the position
 //!   loop), ψ error wrapped to (−π, π];
-//! * **max position error within 1 s after each payload event** [m]
+//! * **max position error within 1 s after each payload event** \[m\]
 //!   ([`PAYLOAD_WINDOW`]; an event less than 1 s before the end gets the part that was flown,
 //!   an event after a failure none);
 //! * **success**: the run completed (exit status `ok`) and ‖e_p‖ stayed below
 //!   [`SUCCESS_ERROR`] = 1 m at every step. 1 m is a tenth of the default fly-away limit
 //!   (100 m) and about twice the F450-class frame's diameter: beyond it a real flight would
 //!   be called lost even though the simulation carries on;
-//! * **control effort**: RMS of the applied U₁ [N] and of the applied ‖(U₂, U₃, U₄)‖ [N·m] (after
+//! * **control effort**: RMS of the applied U₁ \[N\] and of the applied ‖(U₂, U₃, U₄)‖ [N·m] (after
 //!   allocation and rotor limits; two numbers, since
 //!   thrust and torques have different units; ∫ΣUᵢ²dt would add newtons to newton-metres).
 //!
@@ -32,13 +32,13 @@ use pmabc_core::control::settings::SettingsError;
 use pmabc_core::control::Preset;
 use rayon::prelude::*;
 
-/// Window after a payload event in which the maximum position error is taken [s].
+/// Window after a payload event in which the maximum position error is taken \[s\].
 pub const PAYLOAD_WINDOW: f64 = 1.0;
-/// Interval of the kept trace [s]: 50 Hz shows every transient of these scenarios (the
+/// Interval of the kept trace \[s\]: 50 Hz shows every transient of these scenarios (the
 /// fastest, a recoil, settles in ≈ 0.2 s) and keeps a 20 s flight at 1,001 points, few enough
 /// to draw a path plot point by point.
 pub const TRACE_INTERVAL: f64 = 0.02;
-/// Largest position error of a successful run [m] (see the module docs).
+/// Largest position error of a successful run \[m\] (see the module docs).
 pub const SUCCESS_ERROR: f64 = 1.0;
 
 /// A controller in the comparison.
@@ -92,9 +92,9 @@ impl Contender {
 /// The maximum position error after one payload event.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PayloadResponse {
-    /// Event time [s].
+    /// Event time \[s\].
     pub t: f64,
-    /// Largest ‖e_p‖ on [t, t + 1 s] [m].
+    /// Largest ‖e_p‖ on [t, t + 1 s] \[m\].
     pub max_error: f64,
 }
 
@@ -110,17 +110,17 @@ pub struct ComparisonRow {
     /// For a stopped RK4 run: what flying it at a quarter of the step showed
     /// ([`crate::step_check`]), so that a stop the step caused is not read as the controller's.
     pub step_check: Option<StepCheck>,
-    /// Position RMS [m].
+    /// Position RMS \[m\].
     pub pos_rms: f64,
-    /// Largest position error over the run [m].
+    /// Largest position error over the run \[m\].
     pub pos_max: f64,
-    /// Attitude RMS [rad].
+    /// Attitude RMS \[rad\].
     pub att_rms: f64,
     /// One entry per payload event the run reached.
     pub payload: Vec<PayloadResponse>,
     /// Completed, and ‖e_p‖ < [`SUCCESS_ERROR`] throughout.
     pub success: bool,
-    /// RMS of U₁ [N].
+    /// RMS of U₁ \[N\].
     pub thrust_rms: f64,
     /// RMS of ‖(U₂, U₃, U₄)‖ [N·m].
     pub torque_rms: f64,
@@ -139,17 +139,17 @@ pub struct Summary {
     pub contender: Contender,
     /// Number of runs (seeds).
     pub runs: usize,
-    /// Fraction of successful runs [1].
+    /// Fraction of successful runs \[1\].
     pub success_rate: f64,
-    /// Mean over the runs of the position RMS [m].
+    /// Mean over the runs of the position RMS \[m\].
     pub pos_rms: f64,
-    /// Largest position error of any run [m].
+    /// Largest position error of any run \[m\].
     pub pos_max: f64,
-    /// Mean over the runs of the attitude RMS [rad].
+    /// Mean over the runs of the attitude RMS \[rad\].
     pub att_rms: f64,
-    /// Largest error 1 s after any payload event of any run [m] (None: no event reached).
+    /// Largest error 1 s after any payload event of any run \[m\] (None: no event reached).
     pub payload_max: Option<f64>,
-    /// Mean RMS of U₁ [N].
+    /// Mean RMS of U₁ \[N\].
     pub thrust_rms: f64,
     /// Mean RMS of ‖(U₂, U₃, U₄)‖ [N·m].
     pub torque_rms: f64,
@@ -193,13 +193,13 @@ pub fn seeded(scenario: &Scenario, n: u64) -> Vec<Scenario> {
 /// One sample of a compared flight.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TracePoint {
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
-    /// Position (x, y, z) [m].
+    /// Position (x, y, z) \[m\].
     pub pos: [f64; 3],
-    /// Reference (x_d, y_d, z_d) [m] (x_d = x, y_d = y without position references).
+    /// Reference (x_d, y_d, z_d) \[m\] (x_d = x, y_d = y without position references).
     pub pos_ref: [f64; 3],
-    /// ‖e_p‖ as in the position RMS [m].
+    /// ‖e_p‖ as in the position RMS \[m\].
     pub err: f64,
 }
 
@@ -510,7 +510,7 @@ impl ComparisonTable {
         s
     }
 
-    /// Fraction of successful runs of a contender [1] (0 when it has no runs).
+    /// Fraction of successful runs of a contender \[1\] (0 when it has no runs).
     pub fn success_rate(&self, who: Contender) -> f64 {
         let runs: Vec<&ComparisonRow> = self.rows.iter().filter(|r| r.contender == who).collect();
         if runs.is_empty() {

@@ -14,7 +14,7 @@ pub struct Sinusoid {
     pub amplitude: [f64; 3],
     /// Angular frequency ω [rad/s] (paper: 8π/25).
     pub omega: f64,
-    /// Phase [rad] (paper: 0).
+    /// Phase \[rad\] (paper: 0).
     pub phase: f64,
 }
 
@@ -23,9 +23,9 @@ pub struct Sinusoid {
 pub enum RecoilAxes {
     /// w_φ = w_θ = 1: both axes get the full impulse, as printed in (1).
     Both,
-    /// One barrel at an azimuth [rad]: w_φ = sin(az), w_θ = cos(az).
+    /// One barrel at an azimuth \[rad\]: w_φ = sin(az), w_θ = cos(az).
     SingleGun {
-        /// Barrel azimuth [rad], from +x_b toward −y_b (so that the kick and w_φ = sin az,
+        /// Barrel azimuth \[rad\], from +x_b toward −y_b (so that the kick and w_φ = sin az,
         /// w_θ = cos az belong to one barrel; see `Recoil::force`).
         azimuth: f64,
     },
@@ -37,11 +37,11 @@ pub enum RecoilAxes {
 /// with `Δω_axis = h_g·m_g·v_g/I_axis` from the true vehicle, so `∫d dt = s_r·w_axis·Δω`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Recoil {
-    /// Firing time t_r [s] (paper: 0.4).
+    /// Firing time t_r \[s\] (paper: 0.4).
     pub t0: f64,
-    /// Pulse width T_r [s] (spec [A]: 0.01).
+    /// Pulse width T_r \[s\] (spec \[A\]: 0.01).
     pub width: f64,
-    /// Severity s_r [1] (spec [C]: 1).
+    /// Severity s_r \[1\] (spec \[C\]: 1).
     pub severity: f64,
     /// Axis weights.
     pub axes: RecoilAxes,
@@ -53,9 +53,9 @@ pub struct Recoil {
 /// mass is `mass` (spec §4.4).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PayloadEvent {
-    /// Event time [s]; applied at the step boundary k = ceil(t/dt) (`disturbance::event_step`).
+    /// Event time \[s\]; applied at the step boundary k = ceil(t/dt) (`disturbance::event_step`).
     pub t: f64,
-    /// Payload mass from then on [kg] (0 = dropped).
+    /// Payload mass from then on \[kg\] (0 = dropped).
     pub mass: f64,
 }
 
@@ -63,11 +63,11 @@ pub struct PayloadEvent {
 /// disturbances).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Injection {
-    /// Start time [s].
+    /// Start time \[s\].
     pub t_start: f64,
-    /// End time [s] (exclusive; `f64::INFINITY` for "until the end").
+    /// End time \[s\] (exclusive; `f64::INFINITY` for "until the end").
     pub t_end: f64,
-    /// Force in the inertial frame [N].
+    /// Force in the inertial frame \[N\].
     pub force: [f64; 3],
     /// Torque about the body axes [N·m].
     pub torque: [f64; 3],
@@ -93,7 +93,7 @@ pub struct Injection {
 /// assert_eq!(Drag(0.5).external(0.0, &x).force[0], -1.0);
 /// ```
 pub trait ExternalDisturbance: Send + Sync + std::fmt::Debug {
-    /// What acts on the plant at stage time `t` [s] and plant state `x`.
+    /// What acts on the plant at stage time `t` \[s\] and plant state `x`.
     fn external(&self, t: f64, x: &PlantState) -> pmabc_core::model::ExternalInputs;
 }
 
@@ -122,11 +122,11 @@ pub struct Disturbances {
     pub recoil: Vec<Recoil>,
     /// Payload schedule, sorted by time.
     pub payload: Vec<PayloadEvent>,
-    /// Initial payload mass [kg].
+    /// Initial payload mass \[kg\].
     pub payload_initial: f64,
     /// User force/torque injections.
     pub injections: Vec<Injection>,
-    /// Fire-control hold [s]: when given, the flight stack, which fires the gun itself, asks
+    /// Fire-control hold \[s\]: when given, the flight stack, which fires the gun itself, asks
     /// the controller to hold its parameter estimates from each shot's start until this long
     /// after the pulse ends ([`pmabc_core::control::Probe::hold_adaptation`]; docs/errata.md
     /// N6). Absent: no hold (the paper).
@@ -143,9 +143,9 @@ pub struct QuinticStep {
     pub from: f64,
     /// Value after the move.
     pub to: f64,
-    /// Start time [s].
+    /// Start time \[s\].
     pub t0: f64,
-    /// Duration T [s] (> 0).
+    /// Duration T \[s\] (> 0).
     pub duration: f64,
 }
 
@@ -160,7 +160,7 @@ pub enum Signal {
         amplitude: f64,
         /// ω [rad/s].
         omega: f64,
-        /// Phase [rad].
+        /// Phase \[rad\].
         phase: f64,
         /// Offset.
         offset: f64,
@@ -172,15 +172,15 @@ pub enum Signal {
 /// References of a run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct References {
-    /// z_d [m].
+    /// z_d \[m\].
     pub z: Signal,
-    /// φ_d [rad] (ignored when `position` is set).
+    /// φ_d \[rad\] (ignored when `position` is set).
     pub phi: Signal,
-    /// θ_d [rad] (ignored when `position` is set).
+    /// θ_d \[rad\] (ignored when `position` is set).
     pub theta: Signal,
-    /// ψ_d [rad].
+    /// ψ_d \[rad\].
     pub psi: Signal,
-    /// (x_d, y_d) [m]: when set, the position loop (44) supplies φ_d, θ_d (scenario S2).
+    /// (x_d, y_d) \[m\]: when set, the position loop (44) supplies φ_d, θ_d (scenario S2).
     pub position: Option<[Signal; 2]>,
     /// A trajectory: when set it supplies x_d, y_d, z_d and ψ_d (the fields above are then
     /// ignored; scenario files reject them next to it).
@@ -228,12 +228,12 @@ pub enum IntegratorConfig {
     },
 }
 
-/// Default attitude limit [rad]: Remark 2 requires |φ|, |θ| < π/2; the Euler-rate model and
+/// Default attitude limit \[rad\]: Remark 2 requires |φ|, |θ| < π/2; the Euler-rate model and
 /// Δ_z = C_θC_φ lose meaning well before, so 1.5 rad (86°) is where the spec stops.
 pub const ATTITUDE_LIMIT: f64 = 1.5;
 /// Default body-rate limit [rad/s] (RotorPy's over-spin limit).
 pub const RATE_LIMIT: f64 = 100.0;
-/// Default fly-away distance [m]: the tracking error beyond which a run counts as lost.
+/// Default fly-away distance \[m\]: the tracking error beyond which a run counts as lost.
 pub const FLY_AWAY: f64 = 100.0;
 
 /// The health checks that stop a run (spec §2.10 step 11; the scenario's `[limits]`).
@@ -243,13 +243,13 @@ pub const FLY_AWAY: f64 = 100.0;
 /// [`ExitStatus`](crate::runner::ExitStatus).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Limits {
-    /// Stop when |φ| or |θ| reaches this [rad]; in (0, π/2) (Remark 2). Default
+    /// Stop when |φ| or |θ| reaches this \[rad\]; in (0, π/2) (Remark 2). Default
     /// [`ATTITUDE_LIMIT`].
     pub attitude: f64,
     /// Stop when |φ̇|, |θ̇| or |ψ̇| exceeds this [rad/s]; > 0. Default [`RATE_LIMIT`].
     pub rate: f64,
     /// Stop when the distance from the reference (from the start, horizontally, when the
-    /// attitude is commanded directly) exceeds this [m]; > 0. Default [`FLY_AWAY`].
+    /// attitude is commanded directly) exceeds this \[m\]; > 0. Default [`FLY_AWAY`].
     pub fly_away: f64,
     /// Stop when the commanded U₁ ≤ 0 (Remark 1). Off only for pure mathematical checks with
     /// ideal actuators (the M10 altitude set-up commands U₁ < 0 for a few ms). Default true.
@@ -293,9 +293,9 @@ pub struct SimConfig {
     pub controller: ControllerConfig,
     /// Integrator.
     pub integrator: IntegratorConfig,
-    /// Step [s] (spec: 1e-4).
+    /// Step \[s\] (spec: 1e-4).
     pub dt: f64,
-    /// Duration [s] (spec: 10).
+    /// Duration \[s\] (spec: 10).
     pub duration: f64,
     /// Log every N steps (spec: 10).
     pub log_every: u64,
@@ -313,7 +313,7 @@ pub struct SimConfig {
 }
 
 impl SimConfig {
-    /// The recoil constant Q [m] of the configuration's controller (for reporting χ = d/Q).
+    /// The recoil constant Q \[m\] of the configuration's controller (for reporting χ = d/Q).
     pub fn controller_q(&self) -> f64 {
         match &self.controller {
             ControllerConfig::Pmabc(s) => s.model.q(s.q_def),

@@ -9,7 +9,7 @@
 //! but for exact ties: when the value lies exactly halfway between two equally short
 //! candidates (e.g. −1973730641628616.25, 17 digits either way), zmij rounds the last digit
 //! to even and `core::fmt` rounds it up. A tie needs the value's exact decimal expansion to
-//! end one digit after the candidates', so at most ~19 significant digits: [`tie_possible`]
+//! end one digit after the candidates', so at most ~19 significant digits: `tie_possible`
 //! flags the few doubles for which that can hold, and those go through `core::fmt`. `tests`
 //! checks the output against `format!("{v}")` on random bit patterns and on the edge cases,
 //! so logs stay byte-identical to what they were and a CSV re-read still gives the same `f64`

@@ -52,7 +52,7 @@ impl Recoil {
     }
 
     /// Translational kick −s_r·J·p(t) along the barrel (J = m_g·v_g) in the inertial frame,
-    /// with the barrel along body x rotated by the azimuth and the current yaw ψ [N].
+    /// with the barrel along body x rotated by the azimuth and the current yaw ψ \[N\].
     ///
     /// The azimuth is measured from +x_b toward −y_b: a barrel along (cos az, −sin az, 0)_b at
     /// height h_g above the centre of mass, pushed back by −J, takes the angular impulse
@@ -104,7 +104,7 @@ pub fn event_step(t_e: f64, dt: f64) -> u64 {
 }
 
 impl PayloadSchedule {
-    /// Build from the events (any order) and the step dt [s].
+    /// Build from the events (any order) and the step dt \[s\].
     pub fn new(initial: f64, events: &[PayloadEvent], dt: f64) -> Self {
         let mut steps: Vec<(u64, f64)> = events
             .iter()
@@ -114,7 +114,7 @@ impl PayloadSchedule {
         Self { initial, steps }
     }
 
-    /// Payload mass m_p during step k (from t_k to t_{k+1}) [kg].
+    /// Payload mass m_p during step k (from t_k to t_{k+1}) \[kg\].
     pub fn mass_at_step(&self, k: u64) -> f64 {
         self.steps
             .iter()
@@ -159,7 +159,7 @@ impl HoldSchedule {
         Self { windows, next: 0 }
     }
 
-    /// Whether the estimates are held during the step starting at `t` [s]; `t` must not
+    /// Whether the estimates are held during the step starting at `t` \[s\]; `t` must not
     /// decrease from one call to the next.
     pub fn held_at(&mut self, t: f64) -> bool {
         while self.next < self.windows.len() && self.windows[self.next].1 < t {
@@ -172,7 +172,7 @@ impl HoldSchedule {
 }
 
 impl Disturbances {
-    /// Everything acting on the plant at stage time `t` [s] in plant state `x`.
+    /// Everything acting on the plant at stage time `t` \[s\] in plant state `x`.
     pub fn external(&self, v: &VehicleParams, x: &PlantState, t: f64) -> ExternalInputs {
         self.external_with_sinusoid(v, x, t, self.sinusoid.as_ref().map(|s| s.eval(t)))
     }

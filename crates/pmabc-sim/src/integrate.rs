@@ -220,11 +220,11 @@ pub struct Dopri5 {
     pub rtol: f64,
     /// Absolute tolerance.
     pub atol: f64,
-    /// Current step-size guess [s]: the next trial step is min(h, t₁ − t); kept between
+    /// Current step-size guess \[s\]: the next trial step is min(h, t₁ − t); kept between
     /// steps and between calls, updated to h·fac after every rejected step and every accepted
     /// step except a call's last (module docs).
     pub h: f64,
-    /// Smallest step guess after a rejection before giving up [s] (default 1e-14 s from
+    /// Smallest step guess after a rejection before giving up \[s\] (default 1e-14 s from
     /// [`Dopri5::new`]; the runner sets 1e-4·dt).
     pub h_min: f64,
     /// Accepted trial steps so far.
@@ -236,15 +236,15 @@ pub struct Dopri5 {
 /// Dormand–Prince failed to reach the end of an interval.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DopriError {
-    /// Time reached [s].
+    /// Time reached \[s\].
     pub t: f64,
-    /// Step size at failure [s].
+    /// Step size at failure \[s\].
     pub h: f64,
 }
 
 impl Dopri5 {
-    /// New integrator with tolerances rtol [1] and atol [state units] and an initial step
-    /// guess h0 [s] (> 0, or `integrate` fails at once; rtol and atol are not validated
+    /// New integrator with tolerances rtol \[1\] and atol [state units] and an initial step
+    /// guess h0 \[s\] (> 0, or `integrate` fails at once; rtol and atol are not validated
     /// here: the scenario checks rtol ∈ (0, 1), atol > 0, and the runner passes h0 = dt > 0);
     /// `h_min` = 1e-14 s, counters at 0.
     pub fn new(rtol: f64, atol: f64, h0: f64) -> Self {

@@ -104,7 +104,7 @@ pub const COLUMNS: &[&str] = &[
 ];
 
 /// One log row (the values of [`COLUMNS`], in order) for an observed step; `q` is the
-/// controller's recoil constant Q [m], used to report the true χ = d/Q beside χ̂.
+/// controller's recoil constant Q \[m\], used to report the true χ = d/Q beside χ̂.
 pub fn fill_row(r: &mut Vec<f64>, v: &StepView<'_>, q: f64) {
     r.clear();
     push_row(r, v, q);
@@ -201,7 +201,7 @@ pub struct CsvLog<W: Write> {
 }
 
 impl<W: Write> CsvLog<W> {
-    /// A log writing every `every` steps; `q` is the controller's recoil constant Q [m], used
+    /// A log writing every `every` steps; `q` is the controller's recoil constant Q \[m\], used
     /// to report the true χ = d/Q beside χ̂.
     pub fn new(mut out: W, every: u64, q: f64) -> Self {
         let error = write_header(&mut out).err();

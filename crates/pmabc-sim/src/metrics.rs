@@ -10,23 +10,23 @@ use crate::runner::{Observer, RunResult, StepView};
 use pmabc_core::model::idx;
 use serde::Serialize;
 
-/// Threshold of the recoil settle time [rad] (spec §5 M7).
+/// Threshold of the recoil settle time \[rad\] (spec §5 M7).
 pub const SETTLE_TOL: f64 = 1e-3;
-/// Time after which M3 counts converged parameters [s] (spec §5 M3).
+/// Time after which M3 counts converged parameters \[s\] (spec §5 M3).
 pub const M3_TIME: f64 = 0.1;
 
 /// M1: bounded signals.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Bounded {
-    /// max |φ| [rad].
+    /// max |φ| \[rad\].
     pub max_abs_phi: f64,
-    /// max |θ| [rad].
+    /// max |θ| \[rad\].
     pub max_abs_theta: f64,
-    /// max |z − z_d| [m].
+    /// max |z − z_d| \[m\].
     pub max_abs_ez: f64,
-    /// min U₁ [N].
+    /// min U₁ \[N\].
     pub min_u1: f64,
-    /// max U₁ [N].
+    /// max U₁ \[N\].
     pub max_u1: f64,
     /// max |U₂|, |U₃|, |U₄| (commanded) [N·m].
     pub max_abs_torque: [f64; 3],
@@ -35,36 +35,36 @@ pub struct Bounded {
 /// One payload event (M5, M6).
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct MassEvent {
-    /// Event time [s].
+    /// Event time \[s\].
     pub t: f64,
-    /// Payload before [kg].
+    /// Payload before \[kg\].
     pub from: f64,
-    /// Payload after [kg].
+    /// Payload after \[kg\].
     pub to: f64,
-    /// Time after the event at which the mass estimate first covers 90 % of the step [s];
+    /// Time after the event at which the mass estimate first covers 90 % of the step \[s\];
     /// `None` if never. The estimate is the estimator state β̂_z2 (≈ m_p/Δ_z; m̂_p for the
     /// unified structure), the quantity of the paper's Fig. 4 and of the spec's §7 numbers.
     pub t90: Option<f64>,
     /// Overshoot of β̂_z2 beyond the new value until the next event, as a fraction of the step.
     pub overshoot: f64,
-    /// max |z − z_d| on [t, t + 1] [m] (M6).
+    /// max |z − z_d| on [t, t + 1] \[m\] (M6).
     pub max_abs_ez: f64,
 }
 
 /// One shot (M7).
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct RecoilEvent {
-    /// Firing time [s].
+    /// Firing time \[s\].
     pub t: f64,
-    /// Peak |e_φ| on [t, t + 0.5] [rad].
+    /// Peak |e_φ| on [t, t + 0.5] \[rad\].
     pub peak_phi: f64,
-    /// Peak |e_θ| on [t, t + 0.5] [rad].
+    /// Peak |e_θ| on [t, t + 0.5] \[rad\].
     pub peak_theta: f64,
-    /// Last time on [t, t + 1.6] with max(|e_φ|, |e_θ|) > 1e-3 rad, minus t [s]; 0 when the
+    /// Last time on [t, t + 1.6] with max(|e_φ|, |e_θ|) > 1e-3 rad, minus t \[s\]; 0 when the
     /// error never exceeds the tolerance after the shot; `None` ("never") when it still
     /// exceeds it at the end of the window or the run ends inside the window.
     pub settle: Option<f64>,
-    /// max(|e_φ|, |e_θ|) at the end of the window [rad].
+    /// max(|e_φ|, |e_θ|) at the end of the window \[rad\].
     pub residual: f64,
 }
 
@@ -73,9 +73,9 @@ pub struct RecoilEvent {
 pub struct RunMetrics {
     /// M1.
     pub bounded: Bounded,
-    /// M2: RMS of e_φ, e_θ, e_ψ on [T − 2, T] [rad].
+    /// M2: RMS of e_φ, e_θ, e_ψ on [T − 2, T] \[rad\].
     pub rms_att: [f64; 3],
-    /// M2 window [s].
+    /// M2 window \[s\].
     pub rms_window: [f64; 2],
     /// M3: number of the 8 attitude parameters within tolerance at t = 0.1 s.
     pub params_converged: u32,
@@ -93,13 +93,13 @@ pub struct RunMetrics {
     pub max_f_mass: f64,
     /// M9: RMS(ϱ̂_φ − ϱ_φ) on [T/2, T] [rad/s²].
     pub rho_rms: f64,
-    /// M13: max |x − x_d|, |y − y_d| [m] (position scenarios only).
+    /// M13: max |x − x_d|, |y − y_d| \[m\] (position scenarios only).
     pub max_abs_exy: Option<[f64; 2]>,
     /// Final estimates β̂ (8 attitude parameters) and m̂_p.
     pub final_beta: [f64; 8],
-    /// Final m̂_p [kg].
+    /// Final m̂_p \[kg\].
     pub final_m_p: f64,
-    /// Time reached [s].
+    /// Time reached \[s\].
     pub t_end: f64,
     /// Which windows and events the run reached (not serialised: [`RunMetrics::to_json`]
     /// writes what the run did not reach as `null`).
@@ -194,7 +194,7 @@ pub struct Metrics {
     m3_step: u64,
     mass_windows: Vec<(f64, f64)>,
     mass_ext: Vec<f64>,
-    /// Half a step [s]: a completed run's last step is within dt/2 of its duration.
+    /// Half a step \[s\]: a completed run's last step is within dt/2 of its duration.
     tol: f64,
 }
 

@@ -41,9 +41,9 @@ pub struct RunSummary {
     pub result: RunResult,
     /// Metrics of spec §5.
     pub metrics: RunMetrics,
-    /// Step [s].
+    /// Step \[s\].
     pub dt: f64,
-    /// Requested duration [s].
+    /// Requested duration \[s\].
     pub duration: f64,
     /// For a stopped fixed-step run: the same flight at a quarter of the step, and whether
     /// the stop was the step's ([`crate::step_check`]).

@@ -29,7 +29,7 @@ fn quintic_step(q: &QuinticStep, t: f64) -> Ref3 {
 }
 
 impl Signal {
-    /// Value and derivatives at time `t` [s].
+    /// Value and derivatives at time `t` \[s\].
     #[inline(always)]
     pub fn eval(&self, t: f64) -> Ref3 {
         match self {
@@ -61,7 +61,7 @@ impl References {
         self.position.is_some() || self.trajectory.is_some()
     }
 
-    /// Only the position references z_d and (x_d, y_d) at time `t` [s] (the attitude fields
+    /// Only the position references z_d and (x_d, y_d) at time `t` \[s\] (the attitude fields
     /// are left at 0): what the runner's fly-away check needs, without the attitude sines.
     pub fn eval_position(&self, t: f64) -> Reference {
         if let Some(tr) = &self.trajectory {
@@ -74,7 +74,7 @@ impl References {
         }
     }
 
-    /// The controller's reference at time `t` [s].
+    /// The controller's reference at time `t` \[s\].
     pub fn eval(&self, t: f64) -> Reference {
         if let Some(tr) = &self.trajectory {
             return tr.eval(t);

@@ -41,25 +41,25 @@ pub enum ExitStatus {
     NonFinite {
         /// Offending variable.
         var: String,
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
     },
     /// |φ| or |θ| reached [`Limits::attitude`] (Remark 2).
     AttitudeLimit {
         /// `phi` or `theta`.
         var: &'static str,
-        /// Value [rad].
+        /// Value \[rad\].
         value: f64,
-        /// The limit [rad].
+        /// The limit \[rad\].
         limit: f64,
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
     },
     /// The commanded thrust U₁ was ≤ 0 (Remark 1).
     ThrustNonPositive {
-        /// U₁ [N].
+        /// U₁ \[N\].
         u1: f64,
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
     },
     /// A body rate exceeded [`Limits::rate`].
@@ -70,7 +70,7 @@ pub enum ExitStatus {
         value: f64,
         /// The limit [rad/s].
         limit: f64,
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
     },
     /// A commanded rotor speed (a rotor-speed state, under rotor dynamics) exceeded
@@ -82,21 +82,21 @@ pub enum ExitStatus {
         omega: f64,
         /// The limit [rad/s].
         limit: f64,
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
     },
     /// The tracking error exceeded [`Limits::fly_away`].
     FlyAway {
-        /// Distance [m].
+        /// Distance \[m\].
         distance: f64,
-        /// The limit [m].
+        /// The limit \[m\].
         limit: f64,
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
     },
     /// The adaptive integrator could not proceed.
     IntegratorFailure {
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
     },
 }
@@ -122,7 +122,7 @@ impl ExitStatus {
         }
     }
 
-    /// Time at which the run stopped, if it did not complete [s].
+    /// Time at which the run stopped, if it did not complete \[s\].
     pub fn time(&self) -> Option<f64> {
         match *self {
             ExitStatus::Ok => None,
@@ -207,9 +207,9 @@ pub struct RunResult {
     pub status: ExitStatus,
     /// Steps taken.
     pub steps: u64,
-    /// Last time reached [s].
+    /// Last time reached \[s\].
     pub t_end: f64,
-    /// Wall time [s].
+    /// Wall time \[s\].
     pub wall_s: f64,
     /// Union of every controller flag raised during the run.
     pub flags: StatusFlags,
@@ -219,7 +219,7 @@ pub struct RunResult {
 pub struct StepView<'a> {
     /// Step index k.
     pub k: u64,
-    /// t_k = k·dt [s].
+    /// t_k = k·dt \[s\].
     pub t: f64,
     /// Plant state.
     pub x: &'a PlantState,
@@ -231,7 +231,7 @@ pub struct StepView<'a> {
     pub est: &'a Estimates,
     /// Their true values.
     pub truth: &'a Estimates,
-    /// Payload mass during the step [kg].
+    /// Payload mass during the step \[kg\].
     pub m_p: f64,
     /// The run's configuration.
     pub cfg: &'a SimConfig,

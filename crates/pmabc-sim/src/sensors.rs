@@ -76,13 +76,13 @@ impl Channel {
 pub struct SensorConfig {
     /// Position, velocity, attitude, rate channels ([`GROUP_NAMES`] order).
     pub groups: [Channel; 4],
-    /// Controller rate [Hz] for sample-and-hold; `None`: the controller runs in continuous
+    /// Controller rate \[Hz\] for sample-and-hold; `None`: the controller runs in continuous
     /// time (evaluated at every RK stage).
     pub rate_hz: Option<f64>,
     /// Latency N in controller samples (in sensor samples with `sample_hz`, in steps
     /// without either).
     pub latency: usize,
-    /// The sensors' own sample clock [Hz] with a continuous-time controller; `None`: a sample
+    /// The sensors' own sample clock \[Hz\] with a continuous-time controller; `None`: a sample
     /// every step (or every controller sample with `rate_hz`; the two are exclusive).
     pub sample_hz: Option<f64>,
 }
@@ -114,7 +114,7 @@ impl SensorConfig {
     }
 }
 
-/// Steps of `dt` [s] per tick of a clock at `rate_hz` [Hz], M = round(1/(rate_hz·dt)) ≥ 1 (1
+/// Steps of `dt` \[s\] per tick of a clock at `rate_hz` \[Hz\], M = round(1/(rate_hz·dt)) ≥ 1 (1
 /// without a clock): the sensors' and the turbulence's clocks, whose periods the scenario
 /// validation makes whole multiples of dt.
 pub fn steps_per_tick(rate_hz: Option<f64>, dt: f64) -> u64 {
@@ -140,7 +140,7 @@ pub struct Sensors {
 }
 
 impl Sensors {
-    /// A sensor model for a run with step `dt` [s] (sampling every
+    /// A sensor model for a run with step `dt` \[s\] (sampling every
     /// [`SensorConfig::steps_per_sample`] steps), seeded from the master `seed`.
     pub fn new(cfg: &SensorConfig, dt: f64, seed: u64) -> Self {
         let every = cfg.steps_per_sample(dt);

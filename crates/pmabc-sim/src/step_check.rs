@@ -26,7 +26,7 @@ use serde_json::json;
 /// times the flown part.
 pub const DIVISOR: f64 = 4.0;
 
-/// How far past the stop the check flies: `max(MARGIN_STEPS·dt, MARGIN_FRACTION·t)` [s],
+/// How far past the stop the check flies: `max(MARGIN_STEPS·dt, MARGIN_FRACTION·t)` \[s\],
 /// clipped at the run's duration. Twenty steps: an RK4 instability at dt grows by orders of
 /// magnitude within a few steps (the S1 case above: from 0.1 rad to 1e6 rad/s in 9 steps),
 /// so a run that survives twenty of the run's steps past it at dt/4 has left it behind.
@@ -88,9 +88,9 @@ impl StepVerdict {
 /// The check of one stopped run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StepCheck {
-    /// The run's step [s].
+    /// The run's step \[s\].
     pub dt_run: f64,
-    /// The time the check flew to [s] (0 when it was not flown).
+    /// The time the check flew to \[s\] (0 when it was not flown).
     pub horizon: f64,
     /// How the check's flight ended (`None` when it was not flown:
     /// [`StepVerdict::NotComparable`]).
@@ -100,7 +100,7 @@ pub struct StepCheck {
 }
 
 impl StepCheck {
-    /// The check's step, dt/[`DIVISOR`] [s].
+    /// The check's step, dt/[`DIVISOR`] \[s\].
     pub fn dt(&self) -> f64 {
         self.dt_run / DIVISOR
     }

@@ -21,7 +21,7 @@ pub struct StudyOptions {
     /// PMABC presets shown beside ABC (ABC is always run). The first one is the one whose
     /// claims are gated (spec: `corrected`).
     pub presets: Vec<Preset>,
-    /// Integration step [s] (spec: 1e-4).
+    /// Integration step \[s\] (spec: 1e-4).
     pub dt: f64,
     /// Log decimation of the traces kept for figures (steps).
     pub log_every: u64,
@@ -54,7 +54,7 @@ pub struct StudyRun {
     pub step_check: Option<crate::step_check::StepCheck>,
     /// The logged trace (S1 and S2 runs only).
     pub trace: Option<Trace>,
-    /// Wall time [s].
+    /// Wall time \[s\].
     pub wall_s: f64,
     /// Steps.
     pub steps: u64,

@@ -145,7 +145,7 @@ pub struct SweepFile {
     /// Randomised fields.
     #[serde(default)]
     pub param: Vec<ParamSpec>,
-    /// Step refinements [1] (default 0, at most [`MAX_REFINE`]): a run whose stop the step
+    /// Step refinements \[1\] (default 0, at most [`MAX_REFINE`]): a run whose stop the step
     /// caused (step check `step_size`) is flown again at a quarter of its step, up to this
     /// many times. Left out of the file's serialised form at 0, so sweeps without it keep
     /// their fingerprint.
@@ -212,7 +212,7 @@ pub enum SweepError {
     /// The sweep file is invalid.
     #[error("{origin}: {message}")]
     Invalid {
-        /// File or "<string>".
+        /// File or `"<string>"`.
         origin: String,
         /// What is wrong, naming the key.
         message: String,
@@ -730,7 +730,7 @@ pub struct Flight {
     pub check: Option<StepCheck>,
     /// How many times the run was flown again at a quarter of its step.
     pub refinements: u32,
-    /// The step of that flight [s].
+    /// The step of that flight \[s\].
     pub dt: f64,
 }
 
@@ -897,7 +897,7 @@ pub struct SweepSummary {
     /// round(p·(n − 1)), over the runs with status `ok` whose cell is not empty (so `t90_0`
     /// only over the runs whose mass estimate reached 90 %: compare its n with `status`).
     pub percentiles: std::collections::BTreeMap<String, [f64; 4]>,
-    /// Wall time of this invocation [s].
+    /// Wall time of this invocation \[s\].
     pub wall_s: f64,
 }
 

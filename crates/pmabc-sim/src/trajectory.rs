@@ -66,11 +66,11 @@ use std::f64::consts::{PI, TAU};
 /// atan2 of a vector of 1 mm/s is no longer a meaningful heading, and ψ̇ = (v×a)/|v|² would
 /// grow without bound as |v| → 0.
 pub const HEADING_MIN_SPEED: f64 = 1e-3;
-/// Samples per segment of the unwrapped heading table of a min-jerk spline [1]: the heading
+/// Samples per segment of the unwrapped heading table of a min-jerk spline \[1\]: the heading
 /// changes by far less than π between samples for any spline whose speed stays above
 /// [`HEADING_MIN_SPEED`] and whose curvature is moderate, so the nearest branch is the right one.
 pub const HEADING_SAMPLES: usize = 256;
-/// Most waypoints of a min-jerk spline [1]: the dense 6(N − 1)-square system stays below
+/// Most waypoints of a min-jerk spline \[1\]: the dense 6(N − 1)-square system stays below
 /// 3 MB and its solution well below a second.
 pub const MAX_WAYPOINTS: usize = 100;
 
@@ -101,7 +101,7 @@ impl std::error::Error for TrajectoryError {}
 /// How ψ_d is given.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Yaw {
-    /// A constant ψ_d [rad].
+    /// A constant ψ_d \[rad\].
     Constant(f64),
     /// Along the horizontal velocity, unwrapped continuously (see the module docs).
     Velocity,
@@ -118,12 +118,12 @@ impl Default for Yaw {
 pub struct Phase {
     /// ω = 2π/period [rad/s].
     pub omega: f64,
-    /// Ramp duration T_r [s] (0: none).
+    /// Ramp duration T_r \[s\] (0: none).
     pub ramp: f64,
 }
 
 impl Phase {
-    /// Θ, Θ̇, Θ̈ at `t` [s].
+    /// Θ, Θ̇, Θ̈ at `t` \[s\].
     pub fn eval(&self, t: f64) -> (f64, f64, f64) {
         let (w, tr) = (self.omega, self.ramp);
         if tr <= 0.0 {
@@ -159,7 +159,7 @@ pub struct MinJerk {
 }
 
 impl MinJerk {
-    /// Build the spline through `waypoints` [m] at `times` [s]: at least 2 waypoints (at most
+    /// Build the spline through `waypoints` \[m\] at `times` \[s\]: at least 2 waypoints (at most
     /// [`MAX_WAYPOINTS`]), as many times, strictly increasing, the first ≥ 0, all finite.
     pub fn new(waypoints: &[[f64; 3]], times: &[f64]) -> Result<Self, TrajectoryError> {
         let n = waypoints.len();
@@ -225,13 +225,13 @@ impl MinJerk {
         })
     }
 
-    /// The knot times [s].
+    /// The knot times \[s\].
     pub fn times(&self) -> &[f64] {
         &self.times
     }
 
     /// Position and its first five time derivatives per axis of segment `seg`'s polynomial at
-    /// time `t` [s], also outside the segment (extrapolated), which gives the left and right
+    /// time `t` \[s\], also outside the segment (extrapolated), which gives the left and right
     /// limits at a knot.
     pub fn segment_derivatives(&self, seg: usize, t: f64) -> [[f64; 6]; 3] {
         let seg = seg.min(self.times.len() - 2);
@@ -254,7 +254,7 @@ impl MinJerk {
         out
     }
 
-    /// Position, velocity, acceleration and jerk per axis at `t` [s] (rest outside the knots).
+    /// Position, velocity, acceleration and jerk per axis at `t` \[s\] (rest outside the knots).
     fn eval(&self, t: f64) -> [[f64; 4]; 3] {
         let (t0, tn) = (self.times[0], self.times[self.times.len() - 1]);
         let mut out = [[0.0; 4]; 3];
@@ -392,35 +392,35 @@ fn gauss(mut a: Vec<f64>, mut b: Vec<f64>, n: usize) -> Vec<f64> {
 /// The geometric shape of a trajectory, with its timing.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
-    /// A constant position [m].
+    /// A constant position \[m\].
     Hover {
-        /// Position [m].
+        /// Position \[m\].
         position: [f64; 3],
     },
-    /// Piecewise-constant set-points: from `steps[i].0` [s] on, `steps[i].1` [m]; before the
+    /// Piecewise-constant set-points: from `steps[i].0` \[s\] on, `steps[i].1` \[m\]; before the
     /// first time, the first position.
     Steps {
-        /// (time [s], position [m]), strictly increasing times ≥ 0.
+        /// (time \[s\], position \[m\]), strictly increasing times ≥ 0.
         steps: Vec<(f64, [f64; 3])>,
     },
     /// Rest-to-rest quintic move per axis.
     Quintic {
-        /// Start position [m].
+        /// Start position \[m\].
         from: [f64; 3],
-        /// End position [m].
+        /// End position \[m\].
         to: [f64; 3],
-        /// Start time [s].
+        /// Start time \[s\].
         t0: f64,
-        /// Duration [s] (> 0).
+        /// Duration \[s\] (> 0).
         duration: f64,
     },
     /// A horizontal circle.
     Circle {
-        /// Centre [m].
+        /// Centre \[m\].
         center: [f64; 3],
-        /// Radius R [m] (> 0).
+        /// Radius R \[m\] (> 0).
         radius: f64,
-        /// Angle of the start point from the centre [rad].
+        /// Angle of the start point from the centre \[rad\].
         phase: f64,
         /// Clockwise seen from +z (σ = −1) instead of counter-clockwise.
         clockwise: bool,
@@ -429,11 +429,11 @@ pub enum Shape {
     },
     /// The 1:2 Lissajous figure-eight `x = cx + a·sin Θ`, `y = cy + (b/2)·sin 2Θ`.
     FigureEight {
-        /// Centre [m].
+        /// Centre \[m\].
         center: [f64; 3],
-        /// Half-width along x [m] (> 0).
+        /// Half-width along x \[m\] (> 0).
         a: f64,
-        /// Half-height along y is b/2 [m] (b > 0).
+        /// Half-height along y is b/2 \[m\] (b > 0).
         b: f64,
         /// The ramped phase angle (period, ramp).
         timing: Phase,
@@ -478,7 +478,7 @@ fn positive(field: &str, v: f64) -> Result<(), TrajectoryError> {
     }
 }
 
-/// The ramped phase angle of a period [s] (ω = 2π/period) and ramp [s], validated.
+/// The ramped phase angle of a period \[s\] (ω = 2π/period) and ramp \[s\], validated.
 fn phase(period: f64, ramp: f64) -> Result<Phase, TrajectoryError> {
     positive("period", period)?;
     if !(ramp.is_finite() && ramp >= 0.0) {
@@ -597,12 +597,12 @@ impl Trajectory {
         })
     }
 
-    /// A hover at `position` [m] with constant yaw ψ_d [rad].
+    /// A hover at `position` \[m\] with constant yaw ψ_d \[rad\].
     pub fn hover(position: [f64; 3], yaw: f64) -> Result<Self, TrajectoryError> {
         Self::new(Shape::Hover { position }, Yaw::Constant(yaw))
     }
 
-    /// A circle: centre [m], radius [m], period [s], start angle [rad], direction, ramp [s].
+    /// A circle: centre \[m\], radius \[m\], period \[s\], start angle \[rad\], direction, ramp \[s\].
     pub fn circle(
         center: [f64; 3],
         radius: f64,
@@ -625,7 +625,7 @@ impl Trajectory {
         )
     }
 
-    /// A figure-eight: centre [m], a [m], b [m], period [s], ramp [s].
+    /// A figure-eight: centre \[m\], a \[m\], b \[m\], period \[s\], ramp \[s\].
     pub fn figure_eight(
         center: [f64; 3],
         a: f64,
@@ -646,7 +646,7 @@ impl Trajectory {
         )
     }
 
-    /// The minimum-jerk spline through `waypoints` [m] at `times` [s].
+    /// The minimum-jerk spline through `waypoints` \[m\] at `times` \[s\].
     pub fn min_jerk(
         waypoints: &[[f64; 3]],
         times: &[f64],
@@ -665,7 +665,7 @@ impl Trajectory {
         self.yaw
     }
 
-    /// Position, velocity and acceleration per axis at `t` [s].
+    /// Position, velocity and acceleration per axis at `t` \[s\].
     pub fn position(&self, t: f64) -> [Ref3; 3] {
         match &self.shape {
             Shape::Hover { position } => position.map(Ref3::hold),
@@ -751,7 +751,7 @@ impl Trajectory {
         }
     }
 
-    /// ψ_d and its first two derivatives at `t` [s].
+    /// ψ_d and its first two derivatives at `t` \[s\].
     pub fn yaw_at(&self, t: f64) -> Ref3 {
         match self.yaw {
             Yaw::Constant(v) => Ref3::hold(v),
@@ -815,7 +815,7 @@ impl Trajectory {
         }
     }
 
-    /// The controller's reference at `t` [s]: x, y (`xy`), z and ψ; φ_d = θ_d = 0 (the
+    /// The controller's reference at `t` \[s\]: x, y (`xy`), z and ψ; φ_d = θ_d = 0 (the
     /// position loop supplies them).
     pub fn eval(&self, t: f64) -> Reference {
         let [x, y, z] = self.position(t);

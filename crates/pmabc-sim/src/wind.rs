@@ -62,7 +62,7 @@
 //! `F = −D ⊙ v_r` (linear, per-axis coefficients D [N·s/m]) or `F = −C ⊙ |v_r| v_r`
 //! (quadratic, as RotorPy's parasitic drag, C [N·s²/m²]); the optional torque about the body
 //! axes is `r_cp × F_body` with `F_body = Rᵀ F` (ZYX Euler angles) and the centre-of-pressure
-//! offset r_cp [m] in body axes (default 0: no torque). Both go to the plant through
+//! offset r_cp \[m\] in body axes (default 0: no torque). Both go to the plant through
 //! `ExternalInputs::force` / `torque`. The drag uses the stage's velocity, so only w is held.
 //!
 //! Default drag: D = (0.3, 0.3, 0.5) N·s/m. A 10 m/s relative wind then pushes 3 N sideways,
@@ -101,16 +101,16 @@ pub struct WindSine {
     pub amplitude: [f64; 3],
     /// Angular frequency ω [rad/s].
     pub omega: f64,
-    /// Phase [rad].
+    /// Phase \[rad\].
     pub phase: f64,
 }
 
 /// A discrete "1 − cosine" gust (MIL-F-8785C / MIL-HDBK-1797 discrete gust).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gust {
-    /// Start time [s].
+    /// Start time \[s\].
     pub t_start: f64,
-    /// Duration T [s] (> 0).
+    /// Duration T \[s\] (> 0).
     pub duration: f64,
     /// Peak wind velocity A per inertial axis [m/s].
     pub amplitude: [f64; 3],
@@ -133,11 +133,11 @@ impl Gust {
 pub struct Dryden {
     /// σ_u, σ_v, σ_w [m/s] (≥ 0).
     pub sigma: [f64; 3],
-    /// L_u, L_v, L_w [m] (> 0).
+    /// L_u, L_v, L_w \[m\] (> 0).
     pub length: [f64; 3],
     /// Airspeed V [m/s] (> 0) that converts the spatial spectra to time.
     pub airspeed: f64,
-    /// Turbulence clock [Hz]: the generator advances every 1/`rate_hz` s, a whole multiple of
+    /// Turbulence clock \[Hz\]: the generator advances every 1/`rate_hz` s, a whole multiple of
     /// the step, so the gust history depends on (seed, rate_hz) alone and not on dt (see
     /// "Discretisation" in the module docs). `None`: once per integration step.
     pub rate_hz: Option<f64>,
@@ -145,7 +145,7 @@ pub struct Dryden {
 
 impl Dryden {
     /// MIL-F-8785C low-altitude model (h < 1000 ft): W₂₀ [m/s] the wind speed at 20 ft,
-    /// `altitude` [m], `airspeed` [m/s]. σ_w = 0.1 W₂₀; σ_u = σ_v = σ_w/(0.177 + 0.000823 h)^0.4;
+    /// `altitude` \[m\], `airspeed` [m/s]. σ_w = 0.1 W₂₀; σ_u = σ_v = σ_w/(0.177 + 0.000823 h)^0.4;
     /// L_w = h; L_u = L_v = h/(0.177 + 0.000823 h)^1.2 (h in ft inside the brackets).
     pub fn low_altitude(w20: f64, altitude: f64, airspeed: f64) -> Self {
         let h_ft = altitude / FT;
@@ -167,7 +167,7 @@ impl Dryden {
         crate::sensors::steps_per_tick(self.rate_hz, dt)
     }
 
-    /// The generator's step Δt_w [s]: 1/rate_hz with a clock (exactly the same number at
+    /// The generator's step Δt_w \[s\]: 1/rate_hz with a clock (exactly the same number at
     /// every dt, so a flight at dt/4 draws the same history), else the integration step.
     pub fn sample_period(&self, dt: f64) -> f64 {
         self.rate_hz.map_or(dt, |r| 1.0 / r)
@@ -222,7 +222,7 @@ pub struct Wind {
     pub dryden: Option<Dryden>,
     /// Drag law.
     pub drag: Drag,
-    /// Centre-of-pressure offset in body axes [m] (torque = r_cp × F_body; 0: no torque).
+    /// Centre-of-pressure offset in body axes \[m\] (torque = r_cp × F_body; 0: no torque).
     pub r_cp: [f64; 3],
 }
 
@@ -245,7 +245,7 @@ impl Wind {
         w
     }
 
-    /// Drag force (inertial) [N] and torque about the body axes [N·m] on a vehicle in plant
+    /// Drag force (inertial) \[N\] and torque about the body axes [N·m] on a vehicle in plant
     /// state `x` in wind `w` [m/s].
     pub fn force_torque(&self, x: &PlantState, w: &[f64; 3]) -> ([f64; 3], [f64; 3]) {
         let vr = [x[idx::VX] - w[0], x[idx::VY] - w[1], x[idx::VZ] - w[2]];
@@ -381,7 +381,7 @@ pub struct DrydenState {
 }
 
 impl DrydenState {
-    /// A generator with step `dt` [s] (its own Δt_w, see [`Dryden::sample_period`]) seeded
+    /// A generator with step `dt` \[s\] (its own Δt_w, see [`Dryden::sample_period`]) seeded
     /// with `seed`, started from its stationary distribution. `d` must be valid (σ ≥ 0, L > 0, V > 0, as the scenario validation
     /// ensures); zero intensities give zero turbulence.
     pub fn new(d: &Dryden, dt: f64, seed: u64) -> Self {
@@ -455,7 +455,7 @@ fn mean_heading(mean: &[f64; 3]) -> Option<(f64, f64)> {
 }
 
 impl<'a> WindState<'a> {
-    /// Start a wind model for a run with step `dt` [s] and master seed `seed` (the turbulence
+    /// Start a wind model for a run with step `dt` \[s\] and master seed `seed` (the turbulence
     /// uses the stream [`stream_seed`]`(seed, WIND_STREAM)`).
     pub fn new(wind: &'a Wind, dt: f64, seed: u64) -> Self {
         Self {
@@ -470,7 +470,7 @@ impl<'a> WindState<'a> {
         }
     }
 
-    /// The wind velocity at the start of the next step, at time t_k [s]: the turbulence is
+    /// The wind velocity at the start of the next step, at time t_k \[s\]: the turbulence is
     /// advanced by one Δt_w on the calls where its clock ticks, every M-th but the first
     /// (step 0 uses the initial state; M = 1 without a clock).
     pub fn advance(&mut self, t: f64) -> [f64; 3] {

@@ -122,7 +122,7 @@ fn write_batches<W: Write>(mut out: W, rx: Receiver<Vec<f64>>, back: Sender<Vec<
 }
 
 impl<W: Write + Send + 'static> ThreadedCsvLog<W> {
-    /// A log writing every `every` steps; `q` is the controller's recoil constant Q [m], used
+    /// A log writing every `every` steps; `q` is the controller's recoil constant Q \[m\], used
     /// to report the true χ = d/Q beside χ̂.
     pub fn new(out: W, every: u64, q: f64) -> Self {
         Self::with_batch(out, every, q, BATCH_ROWS, QUEUE)

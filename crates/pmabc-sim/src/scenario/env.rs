@@ -38,9 +38,9 @@ use crate::wind::{Drag, Dryden, Gust, Wind, WindSine, DEFAULT_DRAG, FT};
 use pmabc_core::control::settings::{AccelSource, DiForm};
 use serde::{Deserialize, Serialize};
 
-/// Highest altitude of the MIL-F-8785C low-altitude model [m] (1000 ft).
+/// Highest altitude of the MIL-F-8785C low-altitude model \[m\] (1000 ft).
 pub const LOW_ALTITUDE_MAX: f64 = 1000.0 * FT;
-/// Largest sensor latency [samples]: the ring buffer is allocated once per run.
+/// Largest sensor latency \[samples\]: the ring buffer is allocated once per run.
 pub const LATENCY_MAX: u64 = 100_000;
 
 /// `[disturbances.wind]`: the wind velocity and the drag it causes (absent: still air).
@@ -53,7 +53,7 @@ pub struct WindSpec {
     /// | { kind = "quadratic", coefficient = [N·s²/m²; 3] }.
     #[serde(deserialize_with = "tagged")]
     pub drag: DragSpec,
-    /// Centre-of-pressure offset in body axes [m] (default 0: no torque).
+    /// Centre-of-pressure offset in body axes \[m\] (default 0: no torque).
     pub r_cp: [f64; 3],
     /// Sinusoidal component; absent: none.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -119,7 +119,7 @@ pub struct WindSineSpec {
     pub amplitude: [f64; 3],
     /// Angular frequency [rad/s] (>= 0; default 0).
     pub omega: f64,
-    /// Phase [rad] (default 0).
+    /// Phase \[rad\] (default 0).
     pub phase: f64,
 }
 
@@ -127,9 +127,9 @@ pub struct WindSineSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GustSpec {
-    /// Start time [s] (required; in [0, duration of the run]).
+    /// Start time \[s\] (required; in [0, duration of the run]).
     pub t_start: f64,
-    /// Gust duration T [s] (required; > 0).
+    /// Gust duration T \[s\] (required; > 0).
     pub duration: f64,
     /// Peak wind velocity per inertial axis [m/s] (required).
     pub amplitude: [f64; 3],
@@ -143,11 +143,11 @@ pub enum DrydenSpec {
     LowAltitude {
         /// Wind speed at 20 ft W₂₀ [m/s] (>= 0; MIL-F-8785C: 15 kn light, 30 kn moderate).
         w20: f64,
-        /// Altitude h [m] (in (0, 304.8], i.e. below 1000 ft).
+        /// Altitude h \[m\] (in (0, 304.8], i.e. below 1000 ft).
         altitude: f64,
         /// Airspeed V [m/s] (> 0) that converts the spatial spectra to time.
         airspeed: f64,
-        /// Turbulence clock [Hz]: the generator advances every 1/rate_hz s, a whole multiple
+        /// Turbulence clock \[Hz\]: the generator advances every 1/rate_hz s, a whole multiple
         /// of dt, so the gusts do not depend on the step (the step check and `refine` then
         /// apply). Absent: once per integration step.
         #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -157,11 +157,11 @@ pub enum DrydenSpec {
     Explicit {
         /// σ_u, σ_v, σ_w [m/s] (>= 0).
         sigma: [f64; 3],
-        /// L_u, L_v, L_w [m] (> 0).
+        /// L_u, L_v, L_w \[m\] (> 0).
         length: [f64; 3],
         /// Airspeed V [m/s] (> 0).
         airspeed: f64,
-        /// Turbulence clock [Hz]: the generator advances every 1/rate_hz s, a whole multiple
+        /// Turbulence clock \[Hz\]: the generator advances every 1/rate_hz s, a whole multiple
         /// of dt, so the gusts do not depend on the step (the step check and `refine` then
         /// apply). Absent: once per integration step.
         #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -173,19 +173,19 @@ pub enum DrydenSpec {
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensorSpec {
-    /// Position x, y, z: noise [m], bias_walk [m/√s], bias [m].
+    /// Position x, y, z: noise \[m\], bias_walk [m/√s], bias \[m\].
     pub position: ChannelSpec,
     /// Velocity ẋ, ẏ, ż: noise [m/s], bias_walk [m/s/√s], bias [m/s].
     pub velocity: ChannelSpec,
-    /// Attitude φ, θ, ψ: noise [rad], bias_walk [rad/√s], bias [rad].
+    /// Attitude φ, θ, ψ: noise \[rad\], bias_walk [rad/√s], bias \[rad\].
     pub attitude: ChannelSpec,
     /// Rates φ̇, θ̇, ψ̇ (gyro): noise [rad/s], bias_walk [rad/s/√s], bias [rad/s].
     pub rate: ChannelSpec,
-    /// Sample-and-hold controller rate [Hz]; 1/(rate_hz·dt) must be a whole number. Absent:
+    /// Sample-and-hold controller rate \[Hz\]; 1/(rate_hz·dt) must be a whole number. Absent:
     /// the controller runs in continuous time.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rate_hz: Option<f64>,
-    /// The sensors' sample clock [Hz] with a continuous-time controller; 1/(sample_hz·dt)
+    /// The sensors' sample clock \[Hz\] with a continuous-time controller; 1/(sample_hz·dt)
     /// must be a whole number, and it excludes `rate_hz` (which sets the samples itself).
     /// Noise, bias walk and latency are then counted in its samples and do not depend on dt.
     /// Absent: a sample every step.
@@ -250,7 +250,7 @@ fn pos(errs: &mut Vec<ScenarioError>, key: &str, v: f64, unit: &str) {
     );
 }
 
-/// A clock rate [Hz] whose period 1/rate is a whole multiple of the step `dt` [s] (the sensors'
+/// A clock rate \[Hz\] whose period 1/rate is a whole multiple of the step `dt` \[s\] (the sensors'
 /// sample-and-hold rate, the turbulence clock): the models tick on step starts, so a period
 /// between two multiples would be rounded to one of them silently. The 1e-9 slack absorbs the
 /// round-off of 1/(rate·dt) for decimal inputs such as 1000 Hz at 1e-4 s.

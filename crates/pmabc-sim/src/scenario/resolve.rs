@@ -12,7 +12,7 @@ use pmabc_core::model::{
     idx, OmegaPhiDef, PlantOptions, PlantState, VehicleParams, YAccelSign, NX,
 };
 
-/// Largest allowed step dt [s].
+/// Largest allowed step dt \[s\].
 pub const DT_MAX: f64 = 0.01;
 /// Largest magnitude of a reference value or of its first two derivatives: the controller's
 /// input range (its finiteness contract, `pmabc-core/tests/controller_contracts.rs`, covers
@@ -21,7 +21,7 @@ pub const REFERENCE_MAX: f64 = 1e6;
 /// Largest allowed number of integration steps, duration/dt (a guard against typos that
 /// would run for days).
 pub const MAX_STEPS: f64 = 1e9;
-/// Default attitude limit [rad] (`limits.attitude`); the initial |φ|, |θ| must be below the
+/// Default attitude limit \[rad\] (`limits.attitude`); the initial |φ|, |θ| must be below the
 /// scenario's limit, so that a run never starts already failed.
 pub use crate::config::ATTITUDE_LIMIT;
 
@@ -34,11 +34,11 @@ pub struct Overrides {
     /// Replaces `controller.kind` (`--controller pmabc|pid|se3`). When the kind changes, the
     /// file's settings of the old kind are dropped (with a note); `controller.model` is kept.
     pub controller: Option<ControllerKind>,
-    /// Replaces `dt` [s].
+    /// Replaces `dt` \[s\].
     pub dt: Option<f64>,
-    /// Replaces `duration` [s].
+    /// Replaces `duration` \[s\].
     pub duration: Option<f64>,
-    /// Replaces `log_every` [1].
+    /// Replaces `log_every` \[1\].
     pub log_every: Option<u64>,
 }
 

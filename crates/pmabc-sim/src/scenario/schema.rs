@@ -3,7 +3,7 @@
 //! Every struct denies unknown fields, every field has a default in code (the
 //! `Default` impls below; the defaults are spec §4 values unless stated), and every enum
 //! with data is `kind`-tagged (a bare string is accepted for variants without data, see
-//! [`super::tagged`]). Nothing here is validated: [`Scenario::resolve`] does that.
+//! `super::tagged`). Nothing here is validated: [`Scenario::resolve`] does that.
 //!
 //! Fields that *inherit* (vehicle fields from `vehicle.set`, controller switches and gains from
 //! `controller.preset`, `plant.y_accel` from the preset, `controller.model` from the true
@@ -93,16 +93,16 @@ pub struct Scenario {
     pub name: String,
     /// One-line description (default empty).
     pub description: String,
-    /// Simulated time T [s] (spec §4.7: 10). Must be > 0.
+    /// Simulated time T \[s\] (spec §4.7: 10). Must be > 0.
     pub duration: f64,
-    /// Integration step dt [s] (spec §4.7: 1e-4). Must be in (0, 0.01].
+    /// Integration step dt \[s\] (spec §4.7: 1e-4). Must be in (0, 0.01].
     pub dt: f64,
     /// Integrator (default `rk4`).
     #[serde(deserialize_with = "tagged")]
     pub integrator: IntegratorSpec,
-    /// Log every N steps [1] (spec §4.7: 10, i.e. 1 ms). Must be ≥ 1.
+    /// Log every N steps \[1\] (spec §4.7: 10, i.e. 1 ms). Must be ≥ 1.
     pub log_every: u64,
-    /// Master seed of any randomness [1] (default 0).
+    /// Master seed of any randomness \[1\] (default 0).
     pub seed: u64,
     /// The health checks that stop the run (spec §2.10 step 11).
     pub limits: LimitsSpec,
@@ -153,13 +153,13 @@ impl Default for Scenario {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LimitsSpec {
-    /// Attitude limit [rad]: stop when |φ| or |θ| reaches it. In (0, π/2) (Remark 2);
+    /// Attitude limit \[rad\]: stop when |φ| or |θ| reaches it. In (0, π/2) (Remark 2);
     /// default 1.5, the spec's.
     pub attitude: f64,
     /// Body-rate limit [rad/s]: stop when |φ̇|, |θ̇| or |ψ̇| exceeds it (over-spin). > 0;
     /// default 100.
     pub rate: f64,
-    /// Fly-away distance [m]: stop when the tracking error exceeds it. > 0; default 100.
+    /// Fly-away distance \[m\]: stop when the tracking error exceeds it. > 0; default 100.
     pub fly_away: f64,
     /// Stop when the commanded U₁ ≤ 0 (Remark 1; default true).
     pub positive_thrust: bool,
@@ -191,7 +191,7 @@ pub enum IntegratorSpec {
     Rk4,
     /// Adaptive Dormand–Prince 5(4), for checking RK4; output still sampled every `dt`.
     Dopri5 {
-        /// Relative tolerance [1] (default 1e-8).
+        /// Relative tolerance \[1\] (default 1e-8).
         #[serde(default = "default_rtol")]
         rtol: f64,
         /// Absolute tolerance [state units] (default 1e-10).
@@ -200,7 +200,7 @@ pub enum IntegratorSpec {
     },
 }
 
-/// Default relative tolerance of `dopri5` [1].
+/// Default relative tolerance of `dopri5` \[1\].
 pub const DEFAULT_RTOL: f64 = 1e-8;
 /// Default absolute tolerance of `dopri5` [state units].
 pub const DEFAULT_ATOL: f64 = 1e-10;
@@ -276,7 +276,7 @@ pub struct PlantSpec {
     pub y_accel: Option<YAccelSign>,
     /// Actuator model (spec §1.7, §6.6): "ideal" (default) | "rotor_limited" (optional
     /// `allocation = "clamp" | "thrust_priority"`, `efficiency = [η₁, η₂, η₃, η₄]`) |
-    /// `{ kind = "rotor_dynamics", tau_m = 0.02 }` (first-order motor lag; `tau_m` [s] a number
+    /// `{ kind = "rotor_dynamics", tau_m = 0.02 }` (first-order motor lag; `tau_m` \[s\] a number
     /// or 4 numbers, plus `allocation` and `efficiency`).
     #[serde(deserialize_with = "tagged")]
     pub actuator: ActuatorModel,
@@ -289,27 +289,27 @@ pub struct PlantSpec {
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct InitialSpec {
-    /// x [m].
+    /// x \[m\].
     pub x: f64,
     /// ẋ [m/s].
     pub vx: f64,
-    /// y [m].
+    /// y \[m\].
     pub y: f64,
     /// ẏ [m/s].
     pub vy: f64,
-    /// z [m] (z up).
+    /// z \[m\] (z up).
     pub z: f64,
     /// ż [m/s].
     pub vz: f64,
-    /// Roll φ [rad].
+    /// Roll φ \[rad\].
     pub phi: f64,
     /// Roll rate φ̇ [rad/s].
     pub phi_dot: f64,
-    /// Pitch θ [rad].
+    /// Pitch θ \[rad\].
     pub theta: f64,
     /// Pitch rate θ̇ [rad/s].
     pub theta_dot: f64,
-    /// Yaw ψ [rad].
+    /// Yaw ψ \[rad\].
     pub psi: f64,
     /// Yaw rate ψ̇ [rad/s].
     pub psi_dot: f64,
@@ -341,7 +341,7 @@ pub struct SinusoidSpec {
     pub amplitude: [f64; 3],
     /// Angular frequency ω [rad/s] (paper: 8π/25 = 1.0053096491487339).
     pub omega: f64,
-    /// Phase [rad] (paper: 0).
+    /// Phase \[rad\] (paper: 0).
     pub phase: f64,
 }
 
@@ -364,7 +364,7 @@ pub enum RecoilAxesSpec {
     Both,
     /// One barrel: w_φ = sin(az), w_θ = cos(az).
     SingleGun {
-        /// Barrel azimuth [rad], from +x_b toward −y_b.
+        /// Barrel azimuth \[rad\], from +x_b toward −y_b.
         azimuth: f64,
     },
 }
@@ -373,13 +373,13 @@ pub enum RecoilAxesSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RecoilSpec {
-    /// Firing time t_r [s] (paper: 0.4).
+    /// Firing time t_r \[s\] (paper: 0.4).
     pub t0: f64,
-    /// Pulse width T_r [s] (spec [A]: 0.01). Must be > 0.
+    /// Pulse width T_r \[s\] (spec \[A\]: 0.01). Must be > 0.
     pub width: f64,
-    /// Severity s_r [1] (spec [C]: 1 = the physical impulse). Must be ≥ 0.
+    /// Severity s_r \[1\] (spec \[C\]: 1 = the physical impulse). Must be ≥ 0.
     pub severity: f64,
-    /// Axis weights: "both" (default) | { kind = "single_gun", azimuth = [rad] }.
+    /// Axis weights: "both" (default) | { kind = "single_gun", azimuth = \[rad\] }.
     #[serde(deserialize_with = "tagged")]
     pub axes: RecoilAxesSpec,
     /// Add the translational kick −(J/m)·pulse along the barrel (default false, as the paper).
@@ -402,12 +402,12 @@ impl Default for RecoilSpec {
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct InjectionSpec {
-    /// Start time [s] (default 0).
+    /// Start time \[s\] (default 0).
     pub t_start: f64,
-    /// End time [s], exclusive; absent: until the end of the run.
+    /// End time \[s\], exclusive; absent: until the end of the run.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub t_end: Option<f64>,
-    /// Force in the inertial frame [N] (default 0).
+    /// Force in the inertial frame \[N\] (default 0).
     pub force: [f64; 3],
     /// Torque about the body axes [N·m] (default 0).
     pub torque: [f64; 3],
@@ -417,12 +417,12 @@ pub struct InjectionSpec {
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EventSpec {
-    /// Payload mass at t = 0 [kg] (default 0).
+    /// Payload mass at t = 0 \[kg\] (default 0).
     pub payload_initial: f64,
     /// Payload changes, strictly increasing in `t`.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub payload: Vec<PayloadSpec>,
-    /// Fire-control hold [s] (>= 0): the flight stack asks the controller to hold its
+    /// Fire-control hold \[s\] (>= 0): the flight stack asks the controller to hold its
     /// parameter estimates from each shot's start until this long after the pulse ends.
     /// Absent: no hold (the paper; docs/errata.md N6).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -433,9 +433,9 @@ pub struct EventSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PayloadSpec {
-    /// Event time [s] (required).
+    /// Event time \[s\] (required).
     pub t: f64,
-    /// Payload mass from then on [kg] (required; 0 = dropped).
+    /// Payload mass from then on \[kg\] (required; 0 = dropped).
     pub mass: f64,
 }
 
@@ -454,7 +454,7 @@ pub enum SignalSpec {
         amplitude: f64,
         /// Angular frequency [rad/s] (required).
         omega: f64,
-        /// Phase [rad] (default 0).
+        /// Phase \[rad\] (default 0).
         #[serde(default)]
         phase: f64,
         /// Offset (default 0).
@@ -482,9 +482,9 @@ pub struct QuinticStepSpec {
     pub from: f64,
     /// Value after the move.
     pub to: f64,
-    /// Start time [s].
+    /// Start time \[s\].
     pub t0: f64,
-    /// Duration [s] (> 0).
+    /// Duration \[s\] (> 0).
     pub duration: f64,
 }
 
@@ -492,25 +492,25 @@ pub struct QuinticStepSpec {
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ReferenceSpec {
-    /// Altitude z_d [m] (absent: constant 0). Must be absent when `trajectory` is set.
+    /// Altitude z_d \[m\] (absent: constant 0). Must be absent when `trajectory` is set.
     #[serde(
         skip_serializing_if = "Option::is_none",
         deserialize_with = "opt_tagged"
     )]
     pub z: Option<SignalSpec>,
-    /// Roll φ_d [rad]; absent: 0. Must be absent when `position` is set.
+    /// Roll φ_d \[rad\]; absent: 0. Must be absent when `position` is set.
     #[serde(
         skip_serializing_if = "Option::is_none",
         deserialize_with = "opt_tagged"
     )]
     pub phi: Option<SignalSpec>,
-    /// Pitch θ_d [rad]; absent: 0. Must be absent when `position` is set.
+    /// Pitch θ_d \[rad\]; absent: 0. Must be absent when `position` is set.
     #[serde(
         skip_serializing_if = "Option::is_none",
         deserialize_with = "opt_tagged"
     )]
     pub theta: Option<SignalSpec>,
-    /// Yaw ψ_d [rad] (absent: constant 0). Must be absent when `trajectory` is set.
+    /// Yaw ψ_d \[rad\] (absent: constant 0). Must be absent when `trajectory` is set.
     #[serde(
         skip_serializing_if = "Option::is_none",
         deserialize_with = "opt_tagged"
@@ -534,7 +534,7 @@ pub struct ReferenceSpec {
 pub enum YawSpec {
     /// A constant ψ_d.
     Constant {
-        /// ψ_d [rad].
+        /// ψ_d \[rad\].
         value: f64,
     },
     /// Along the horizontal velocity, unwrapped continuously (not for hover and steps).
@@ -556,9 +556,9 @@ impl Default for YawSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StepSpec {
-    /// From this time on [s] (strictly increasing, the first ≥ 0).
+    /// From this time on \[s\] (strictly increasing, the first ≥ 0).
     pub t: f64,
-    /// Position [x, y, z] [m].
+    /// Position [x, y, z] \[m\].
     pub position: [f64; 3],
 }
 
@@ -569,7 +569,7 @@ pub struct StepSpec {
 pub enum TrajectorySpec {
     /// A constant position.
     Hover {
-        /// [x, y, z] [m] (required).
+        /// [x, y, z] \[m\] (required).
         position: [f64; 3],
         /// ψ_d (default constant 0).
         #[serde(default, deserialize_with = "tagged")]
@@ -585,14 +585,14 @@ pub enum TrajectorySpec {
     },
     /// A rest-to-rest quintic move per axis.
     Quintic {
-        /// Start [x, y, z] [m] (required).
+        /// Start [x, y, z] \[m\] (required).
         from: [f64; 3],
-        /// End [x, y, z] [m] (required).
+        /// End [x, y, z] \[m\] (required).
         to: [f64; 3],
-        /// Start time [s] (default 0).
+        /// Start time \[s\] (default 0).
         #[serde(default)]
         t0: f64,
-        /// Duration [s] (required, > 0).
+        /// Duration \[s\] (required, > 0).
         duration: f64,
         /// ψ_d (default constant 0).
         #[serde(default, deserialize_with = "tagged")]
@@ -600,19 +600,19 @@ pub enum TrajectorySpec {
     },
     /// A horizontal circle centre + R(cos θ, sin θ, 0), θ = phase ± Θ(t).
     Circle {
-        /// Centre [x, y, z] [m] (required).
+        /// Centre [x, y, z] \[m\] (required).
         center: [f64; 3],
-        /// Radius [m] (required, > 0).
+        /// Radius \[m\] (required, > 0).
         radius: f64,
-        /// Period of one turn [s] (required, > 0).
+        /// Period of one turn \[s\] (required, > 0).
         period: f64,
-        /// Angle of the start point from the centre [rad] (default 0).
+        /// Angle of the start point from the centre \[rad\] (default 0).
         #[serde(default)]
         phase: f64,
         /// Clockwise seen from +z (default false: counter-clockwise).
         #[serde(default)]
         clockwise: bool,
-        /// Duration of the smooth ramp-up of the angular rate [s] (default 0: none; > 0
+        /// Duration of the smooth ramp-up of the angular rate \[s\] (default 0: none; > 0
         /// starts at rest).
         #[serde(default)]
         ramp: f64,
@@ -622,15 +622,15 @@ pub enum TrajectorySpec {
     },
     /// The 1:2 Lissajous figure-eight x = cx + a sin Θ, y = cy + (b/2) sin 2Θ.
     FigureEight {
-        /// Centre [x, y, z] [m] (required).
+        /// Centre [x, y, z] \[m\] (required).
         center: [f64; 3],
-        /// Half-width along x [m] (required, > 0).
+        /// Half-width along x \[m\] (required, > 0).
         a: f64,
-        /// y amplitude parameter b [m] (required, > 0; the half-height is b/2).
+        /// y amplitude parameter b \[m\] (required, > 0; the half-height is b/2).
         b: f64,
-        /// Period of one figure [s] (required, > 0).
+        /// Period of one figure \[s\] (required, > 0).
         period: f64,
-        /// Ramp duration [s] (default 0), as for `circle`.
+        /// Ramp duration \[s\] (default 0), as for `circle`.
         #[serde(default)]
         ramp: f64,
         /// ψ_d (default constant 0).
@@ -639,9 +639,9 @@ pub enum TrajectorySpec {
     },
     /// The minimum-jerk spline through waypoints (rest at both ends).
     MinJerk {
-        /// Waypoints `[[x, y, z], …]` [m] (required, 2 to 100).
+        /// Waypoints `[[x, y, z], …]` \[m\] (required, 2 to 100).
         waypoints: Vec<[f64; 3]>,
-        /// Their times [s] (required, one per waypoint, strictly increasing, the first ≥ 0).
+        /// Their times \[s\] (required, one per waypoint, strictly increasing, the first ≥ 0).
         times: Vec<f64>,
         /// ψ_d (default constant 0).
         #[serde(default, deserialize_with = "tagged")]
@@ -649,14 +649,14 @@ pub enum TrajectorySpec {
     },
 }
 
-/// Position references x_d, y_d [m].
+/// Position references x_d, y_d \[m\].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PositionRefSpec {
-    /// x_d [m] (required).
+    /// x_d \[m\] (required).
     #[serde(deserialize_with = "tagged")]
     pub x: SignalSpec,
-    /// y_d [m] (required).
+    /// y_d \[m\] (required).
     #[serde(deserialize_with = "tagged")]
     pub y: SignalSpec,
 }
@@ -903,10 +903,10 @@ pub struct ControllerSpec {
     /// Preset of spec §8 (pmabc only): "literal" | "faithful" | "corrected" (default) | "practical" | "abc".
     #[serde(skip_serializing_if = "Option::is_none")]
     pub preset: Option<Preset>,
-    /// Nominal prior scale β_nom = prior_scale·β_model [1] (pmabc only; preset value).
+    /// Nominal prior scale β_nom = prior_scale·β_model \[1\] (pmabc only; preset value).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub prior_scale: Option<f64>,
-    /// Upper payload bound m_p,max of the mass bounds [kg] (pmabc only; preset value 2).
+    /// Upper payload bound m_p,max of the mass bounds \[kg\] (pmabc only; preset value 2).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub m_p_max: Option<f64>,
     /// Definition of Q (E5, pmabc only): "eq3" (default) | "text_with_ix".

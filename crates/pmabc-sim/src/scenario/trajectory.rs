@@ -33,7 +33,7 @@ fn in_range(field: String, p: &[f64; 3], errs: &mut Vec<ScenarioError>) {
 const RANGE_SAMPLES: usize = 2000;
 
 /// Validate and build; the first problem of the trajectory is reported with its key path.
-/// `duration` [s] is the run's, over which the values and derivatives are sampled against the
+/// `duration` \[s\] is the run's, over which the values and derivatives are sampled against the
 /// controller's input range.
 pub(super) fn resolve(
     t: &TrajectorySpec,
