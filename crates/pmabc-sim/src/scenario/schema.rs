@@ -49,6 +49,9 @@ macro_rules! overrides {
             )*)?
             $(
                 #[doc = $doc]
+                // The doc line is also FIELDS' text, printed verbatim as a TOML comment by
+                // `pmabc scenario print`: its units stay `[m]`, which rustdoc reads as links.
+                #[allow(rustdoc::broken_intra_doc_links)]
                 #[serde(default, skip_serializing_if = "Option::is_none" $(, $($sa)*)?)]
                 pub $field: Option<$ty>,
             )*
