@@ -115,6 +115,9 @@ enum ScenarioCommand {
 
 /// Values that replace the scenario's.
 #[derive(Args, Debug, Default)]
+// The field docs are clap's --help text, which prints them verbatim (no Markdown): their
+// units stay `[s]`, which rustdoc reads as links.
+#[allow(rustdoc::broken_intra_doc_links)]
 struct OverrideArgs {
     /// Controller preset (pmabc only): literal, faithful, corrected, practical, abc. Also sets
     /// the plant's ÿ sign that follows the preset, unless the file sets plant.y_accel.

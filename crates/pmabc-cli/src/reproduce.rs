@@ -40,6 +40,9 @@ const BEYOND_SEEDS: u64 = 5;
 
 /// Arguments of `pmabc reproduce`.
 #[derive(Args, Debug)]
+// The field docs are clap's --help text, which prints them verbatim (no Markdown): their
+// units stay `[s]`, which rustdoc reads as links.
+#[allow(rustdoc::broken_intra_doc_links)]
 #[command(
     after_help = "Exit codes: 0 every gated claim passes; 1 a gated claim fails or a file cannot \
 be written (DIR is checked before anything runs); 2 invalid input (nothing is written)."

@@ -16,8 +16,11 @@ use std::process::ExitCode;
 
 /// Arguments of `pmabc sweep`.
 #[derive(Args, Debug)]
+// The field docs are clap's --help text, which prints them verbatim (no Markdown): their
+// units stay `[s]`, which rustdoc reads as links.
+#[allow(rustdoc::broken_intra_doc_links)]
 pub struct SweepArgs {
-    /// Sweep file (TOML): base scenario, runs, seed, [[param]] distributions.
+    /// Sweep file (TOML): base scenario, runs, seed, `[[param]]` distributions.
     sweep: PathBuf,
     /// Output directory (created if needed).
     #[arg(long, value_name = "DIR")]
