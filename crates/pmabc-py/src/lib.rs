@@ -238,6 +238,9 @@ fn measurement_from(x: &[f64]) -> PyResult<Measurement> {
     Ok(Measurement::from_state(arr))
 }
 
+// The method docs are the Python docstrings (help(), the pytest doctests), which show them
+// verbatim: their units stay `[s]`, which rustdoc reads as links.
+#[allow(rustdoc::broken_intra_doc_links)]
 #[pymethods]
 impl Controller {
     /// Build from full `PmabcSettings` as JSON text; `max_step` [s] bounds the Euler sub-step.
@@ -377,6 +380,9 @@ struct Plant {
     mixer: Mixer,
 }
 
+// The method docs are the Python docstrings (help(), the pytest doctests), which show them
+// verbatim: their units stay `[s]`, which rustdoc reads as links.
+#[allow(rustdoc::broken_intra_doc_links)]
 #[pymethods]
 impl Plant {
     /// `params_json`: a (partial) `VehicleParams` object; `m_p` [kg] the payload; `y_accel`
