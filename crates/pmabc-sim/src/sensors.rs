@@ -74,7 +74,7 @@ pub const GROUP_STREAMS: [u64; 4] = [0x7365_6e70, 0x7365_6e76, 0x7365_6e61, 0x73
 /// The own clock of one sensor group (`sensors.<group>.sample_hz`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GroupClock {
-    /// Sample rate of the group [Hz]; 1/(sample_hz·dt) is a whole number (validated).
+    /// Sample rate of the group \[Hz\]; 1/(sample_hz·dt) is a whole number (validated).
     pub sample_hz: f64,
     /// Latency N_g [samples of this clock]: the controller sees the group's sample j − N_g.
     pub latency: usize,

@@ -208,7 +208,7 @@ pub struct ChannelSpec {
     pub bias_walk: f64,
     /// Initial bias [unit] (default 0).
     pub bias: f64,
-    /// The group's own sample clock [Hz] (e.g. a 10 Hz position fix beside a 1 kHz IMU);
+    /// The group's own sample clock \[Hz\] (e.g. a 10 Hz position fix beside a 1 kHz IMU);
     /// 1/(sample_hz·dt) must be a whole number. Its samples are held until the next one and
     /// drawn from the group's own stream ([`crate::sensors`]). Absent: the group follows the
     /// `[sensors]` clock (`sample_hz`, `rate_hz` or every step).
