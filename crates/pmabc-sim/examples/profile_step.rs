@@ -4,6 +4,8 @@
 //! `valgrind --tool=callgrind target/release/examples/profile_step S1 1.0` runs S1 for 1 s
 //! (10,000 RK4 steps at dt = 1e-4); divide the total instruction count by the step count
 //! printed on stdout (after subtracting a zero-duration run, which is the setup cost).
+//! A third argument `metrics` attaches the spec §5 metrics observer, as `pmabc run` and a
+//! sweep's runs do, so that the difference of the two counts is the observers' cost per step.
 
 use pmabc_sim::runner::{run, step_count};
 
@@ -19,6 +21,12 @@ fn main() {
     if let Some(d) = duration {
         cfg.duration = d;
     }
-    let r = run(&cfg, &mut []).expect("valid controller");
+    let r = if args.next().as_deref() == Some("metrics") {
+        let mut m = pmabc_sim::metrics::Metrics::new(&cfg);
+        let mut o: [&mut dyn pmabc_sim::runner::Observer; 1] = [&mut m];
+        run(&cfg, &mut o).expect("valid controller")
+    } else {
+        run(&cfg, &mut []).expect("valid controller")
+    };
     println!("{} steps, status {}", step_count(&cfg), r.status.kind());
 }

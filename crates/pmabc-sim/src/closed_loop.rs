@@ -372,17 +372,28 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
     /// the sensor groups on their own clocks replaced by their held samples.
     #[inline(always)]
     pub fn measured_plant(&self, p: &PlantState) -> PlantState {
-        let mut m = match (&self.env.measured, &self.env.offset) {
-            (Some(m), _) => *m,
+        // Groups on their own clocks come with the section's `measured` or `offset` (the
+        // sensors set one of them at their first step), so a flight without sensors keeps
+        // the short path and `meas_is_truth` needs no third test.
+        debug_assert!(
+            self.env.groups.is_none() || self.env.measured.is_some() || self.env.offset.is_some()
+        );
+        match (&self.env.measured, &self.env.offset) {
+            (Some(m), _) => self.with_groups(*m),
             (None, Some(o)) => {
                 let mut m = *p;
                 for i in 0..NX {
                     m[i] += o[i];
                 }
-                m
+                self.with_groups(m)
             }
             (None, None) => *p,
-        };
+        }
+    }
+
+    /// `m` with the states of the groups on their own clocks replaced by their held samples.
+    #[inline(always)]
+    fn with_groups(&self, mut m: PlantState) -> PlantState {
         if let Some(g) = &self.env.groups {
             for i in 0..NX {
                 if g.mask[i] {
@@ -479,8 +490,7 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
                 ext.torque[i] += tq[i];
             }
         }
-        let meas_is_truth =
-            self.env.measured.is_none() && self.env.offset.is_none() && self.env.groups.is_none();
+        let meas_is_truth = self.env.measured.is_none() && self.env.offset.is_none();
         let meas = self.measured_plant(p);
         // Ẋ in its three parts: the probe writes the plant's and the rotors', the law its own.
         let (plant_dot, rest) = dx.split_at_mut(NX);

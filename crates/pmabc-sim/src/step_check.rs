@@ -18,6 +18,7 @@
 
 use crate::config::{IntegratorConfig, SimConfig};
 use crate::runner::{run, ExitStatus};
+use crate::scenario::MAX_STEPS;
 use serde_json::json;
 
 /// The check's step is `dt / DIVISOR`. Four: a mode with |λ|·dt up to 4 × 2.83 ≈ 11 is
@@ -71,16 +72,23 @@ pub enum StepVerdict {
     /// `disturbances.wind.dryden.rate_hz` the gusts are the same at every step and the check
     /// flies.
     NotComparable,
+    /// Not flown: at dt/4 the check's flight (to a little past the stop) would take more than
+    /// the scenario limit of [`MAX_STEPS`] steps, which bounds every flight pmabc makes (a stop
+    /// late in a long run at a coarse step). Nothing is shown about the step; fly the run at a
+    /// smaller `dt`, or a shorter part of it, to see.
+    TooLong,
 }
 
 impl StepVerdict {
-    /// `step_size`, `converged` or `inconclusive` (the runs.csv and summary.json spelling).
+    /// `step_size`, `converged`, `inconclusive`, `not_comparable` or `too_long` (the runs.csv
+    /// and summary.json spelling).
     pub fn name(self) -> &'static str {
         match self {
             StepVerdict::StepSize => "step_size",
             StepVerdict::Converged => "converged",
             StepVerdict::Inconclusive => "inconclusive",
             StepVerdict::NotComparable => "not_comparable",
+            StepVerdict::TooLong => "too_long",
         }
     }
 }
@@ -90,10 +98,11 @@ impl StepVerdict {
 pub struct StepCheck {
     /// The run's step \[s\].
     pub dt_run: f64,
-    /// The time the check flew to \[s\] (0 when it was not flown).
+    /// The time the check flew to \[s\] (0 when it was not comparable; for
+    /// [`StepVerdict::TooLong`] the time it would have flown to).
     pub horizon: f64,
     /// How the check's flight ended (`None` when it was not flown:
-    /// [`StepVerdict::NotComparable`]).
+    /// [`StepVerdict::NotComparable`], [`StepVerdict::TooLong`]).
     pub status: Option<ExitStatus>,
     /// What that shows.
     pub verdict: StepVerdict,
@@ -146,6 +155,11 @@ impl StepCheck {
                  system (another noise or gust realisation); set those rates to make the check \
                  possible"
             ),
+            StepVerdict::TooLong => format!(
+                "not checked at dt/{DIVISOR} = {dt:e} s: flying to t = {h:.4} s would take \
+                 {:e} steps, beyond the limit of {MAX_STEPS:e} steps of any flight",
+                (h / dt).ceil()
+            ),
         }
     }
 }
@@ -186,6 +200,17 @@ pub fn check_step(cfg: &SimConfig, status: &ExitStatus) -> Option<StepCheck> {
     let mut c = cfg.clone();
     c.dt = cfg.dt / DIVISOR;
     c.duration = horizon;
+    // The check is a flight like any other: held to the scenario's step limit (it is about
+    // DIVISOR times the flown part, which the limit allowed, so only a stop late in a long
+    // run reaches this).
+    if horizon / c.dt > MAX_STEPS {
+        return Some(StepCheck {
+            dt_run: cfg.dt,
+            horizon,
+            status: None,
+            verdict: StepVerdict::TooLong,
+        });
+    }
     let r = run(&c, &mut []).ok()?;
     let same_time = (SAME_TIME_STEPS * cfg.dt).max(SAME_TIME_FRACTION * t_stop);
     let verdict = match r.status.time() {

@@ -258,3 +258,27 @@ fn a_flight_in_dryden_turbulence_is_not_compared_at_another_step() {
     assert_ne!(flown.verdict, StepVerdict::NotComparable, "{flown:?}");
     assert!(flown.status.is_some() && flown.horizon > 0.0, "{flown:?}");
 }
+
+#[test]
+fn a_check_beyond_the_step_limit_is_not_flown() {
+    // A run of 2e5 s at dt = 4e-4 s (5e8 steps, inside the scenario limit of 1e9) that stopped
+    // at t = 1.5e5 s: its check would fly to 1.5e5·1.05 s at 1e-4 s, 1.6e9 steps, so it is
+    // refused (and is answered at once: flying it would take hours).
+    let c = s1_rolled(4e-4, 2e5);
+    let late = ExitStatus::OverSpin {
+        var: "dphi",
+        value: 1e6,
+        limit: 100.0,
+        t: 1.5e5,
+    };
+    let check = check_step(&c, &late).unwrap();
+    assert_eq!(check.verdict, StepVerdict::TooLong, "{check:?}");
+    assert!(check.status.is_none(), "{check:?}");
+    assert!((check.horizon - 1.5e5 * 1.05).abs() < 1e-6, "{check:?}");
+    assert!(check.note().contains("1e9 steps"), "{}", check.note());
+    assert_eq!(check.to_json()["verdict"], "too_long");
+    // An early stop of the same run is checked as usual (to t = 0.001 + 20·4e-4 s: 90 steps).
+    let early = check_step(&c, &rolled_stop()).unwrap();
+    assert_ne!(early.verdict, StepVerdict::TooLong, "{early:?}");
+    assert!(early.status.is_some(), "{early:?}");
+}
