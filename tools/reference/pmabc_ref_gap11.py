@@ -310,29 +310,37 @@ def about(c):
     return G.describe(c, SHOT_CASES, BASELINE_CASES, "pmabc_ref_gap11.py")
 
 
-def set_readings(readings):
+def set_readings(readings, tables=()):
     for kv in readings:
         k, val = kv.split("=", 1)
-        table = READINGS_G11 if k in READINGS_G11 else B.READINGS
+        table = next((t for t in tables if k in t),
+                     READINGS_G11 if k in READINGS_G11 else B.READINGS)
         table[k] = {"True": True, "False": False}.get(val, val)
 
 
-def drift(case, *readings):
+def drift(case, *readings, make_case=None, golden_columns=None, tables=()):
     """The case as written against its RK4 sum re-associated (its own round-off drift), or,
-    with READING=VALUE arguments (READINGS_G11 or pmabc_ref_baselines.READINGS), against
-    another reading; max |Δ|/max|column| over the golden columns on the 1 ms grid."""
+    with READING=VALUE arguments (READINGS_G11 or pmabc_ref_baselines.READINGS, or one of the
+    extra dicts `tables`), against another reading; max |Δ|/max|column| over the golden
+    columns on the 1 ms grid. `make_case` and `golden_columns` (default: this file's `make`
+    and `columns`) let a later pass (pmabc_ref_gap12.py) measure its own cases."""
     import roundoff
+    make_case = make_case or make
+    golden_columns = golden_columns or columns
     saved, saved_b = dict(READINGS_G11), dict(B.READINGS)
-    a = make(case)
+    saved_t = [dict(t) for t in tables]
+    a = make_case(case)
     a.sc.log_every = 10
     ra = a.run()
-    set_readings(readings)
-    b = make(case)
+    set_readings(readings, tables)
+    b = make_case(case)
     b.sc.log_every = 10
     rb = b.run() if readings else b.run(combine=roundoff.reassociated)
     READINGS_G11.update(saved)
     B.READINGS.update(saved_b)
-    cols = [c for c in columns(a)[1:] if c in rb[0]]  # e.g. no rotor columns under ideal
+    for t, s in zip(tables, saved_t):
+        t.update(s)
+    cols = [c for c in golden_columns(a)[1:] if c in rb[0]]  # e.g. no rotor columns under ideal
     m, c = roundoff.worst_drift(ra, rb, cols)
     what = ", ".join(readings) if readings else "re-associated RK4"
     print(f"case {case}: {what} vs as written: max rel {m:9.2e} ({c})")

@@ -1184,3 +1184,78 @@ fn pid_baseline_with_quadratic_drag_matches_the_reference() {
 fn se3_baseline_with_quadratic_drag_matches_the_reference() {
     check_tol("gap11_se3_quadratic_drag", TOL_NEW);
 }
+
+// golden12 pass (tools/reference/README.md, "golden12"): the last deterministic gaps, the
+// reference tools/reference/pmabc_ref_gap12.py (written from docs/scenarios.md, the errata and
+// doc comments only; every case compared before any Rust body was read). Shots whose pulses
+// overlap: `gap12_pulses_overlap` (S1 `corrected`, 0.6 s; four shots, A, B and C overlapping
+// pairwise and all three on [0.41003, 0.41503] s, D nested inside A and B, B a single gun with
+// its translational kick; up to three pulses at once at 281 RK-stage evaluations) and
+// `gap12_pulses_overlap_hold` (the same with fire_hold = 0.05 s: held over the union of the
+// windows, 700 steps); `gap12_fire_hold0_shots` (fire_hold = 0 with four shots: a single gun at
+// 0.25003 s, two 8 ms apart whose pulse windows overlap and merge, one 7 steps after the merged
+// end; 380 held steps, the 70 steps of the gap not held). The baselines with per-rotor
+// efficiencies (0.95, 1.0, 0.9, 0.8), which the controller does not know: `gap12_{pid,se3}_
+// efficiency` (rotor_limited, clamp; no rotor limit reached, so the efficiency is the only
+// actuator effect) and `gap12_{pid,se3}_rotor_efficiency` (with rotor lag, τ_m = 20, 20, 30, 20
+// ms), a gentle quintic move in 0.6 s. The thrust-priority allocation with Ω_min = 2000 rad/s
+// > 0: `gap12_tp_omega_min` (S3 under `corrected`: a rotor on Ω_min² at 320 allocations, at the
+// start and in the recoil) and `gap12_pid_tp_omega_min` (PID on pid_steps' set-points, 0.6 s:
+// a rotor on Ω_min² at 6 358 allocations, U₁ clamped up to 4kΩ_min² = 2.38 N at 3 900 of them).
+//
+// Tolerance TOL_NEW = 1e-9 of each column's scale. The reference against itself with its RK4
+// sum re-associated (`pmabc_ref_gap12.py --drift CASE`, max over columns of |Δ|/max|column|, 1
+// ms grid): 1.7e-12, 1.2e-11, 3.0e-12 (the shot cases), 2.2e-14, 2.4e-14, 1.2e-13, 2.8e-13 (the
+// efficiency cases), 3.4e-12 and 4.0e-13 (the Ω_min cases), so TOL_NEW is ≥ 85× each drift;
+// pmabc agrees to ≤ 1.2e-12 (README). With Ω_min > 0 a rotor that the thrust-priority factor
+// puts on its lower bound turns at √(Ω_min² + a few ulps), not at the square root of the
+// residue itself as with Ω_min = 0 (golden11's D1): one ulp in every factor λ < 1
+// (`--drift CASE tp_rounding=ulp`) moves the two cases by only 4.8e-13 and 4.0e-13, so they
+// need no TOL_GAP11_TP. The features moved (`--drift CASE READING=VALUE`): only the first shot
+// 1.1 / 0.98 / 1.1; fire_hold = 0 read as no hold or one step 21; the efficiencies ignored 3.8,
+// 1.4, 3.7, 2.2; Ω_min = 0 1.6 (PMABC) and 3.0 (PID): all ≥ 1e9× TOL_NEW.
+
+#[test]
+fn overlapping_and_nested_recoil_pulses_match_the_reference() {
+    check_tol("gap12_pulses_overlap", TOL_NEW);
+}
+
+#[test]
+fn overlapping_and_nested_recoil_pulses_with_fire_hold_match_the_reference() {
+    check_tol("gap12_pulses_overlap_hold", TOL_NEW);
+}
+
+#[test]
+fn a_zero_fire_hold_with_several_shots_matches_the_reference() {
+    check_tol("gap12_fire_hold0_shots", TOL_NEW);
+}
+
+#[test]
+fn pid_baseline_with_rotor_efficiencies_matches_the_reference() {
+    check_tol("gap12_pid_efficiency", TOL_NEW);
+}
+
+#[test]
+fn se3_baseline_with_rotor_efficiencies_matches_the_reference() {
+    check_tol("gap12_se3_efficiency", TOL_NEW);
+}
+
+#[test]
+fn pid_baseline_with_rotor_efficiencies_and_rotor_lag_matches_the_reference() {
+    check_tol("gap12_pid_rotor_efficiency", TOL_NEW);
+}
+
+#[test]
+fn se3_baseline_with_rotor_efficiencies_and_rotor_lag_matches_the_reference() {
+    check_tol("gap12_se3_rotor_efficiency", TOL_NEW);
+}
+
+#[test]
+fn thrust_priority_with_a_positive_omega_min_matches_the_reference() {
+    check_tol("gap12_tp_omega_min", TOL_NEW);
+}
+
+#[test]
+fn pid_baseline_with_thrust_priority_and_a_positive_omega_min_matches_the_reference() {
+    check_tol("gap12_pid_tp_omega_min", TOL_NEW);
+}
