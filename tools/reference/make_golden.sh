@@ -144,12 +144,13 @@ fi
 # golden12 pass (README "golden12"): the last deterministic gaps: shots whose pulses overlap
 # (pairwise and nested) with and without fire_hold, fire_hold = 0 with several shots, the
 # baselines with rotor efficiencies (rotor_limited and rotor_dynamics), and the thrust-priority
-# allocation with omega_min > 0 under PMABC and PID: tools/reference/pmabc_ref_gap12.py
+# allocation with omega_min > 0 under PMABC and PID (with and without rotor lag):
+# tools/reference/pmabc_ref_gap12.py
 gap12_shot_cases="gap12_pulses_overlap gap12_pulses_overlap_hold gap12_fire_hold0_shots"
 gap12_shot_cases="$gap12_shot_cases gap12_tp_omega_min"
 gap12_baseline_cases="gap12_pid_efficiency gap12_se3_efficiency"
 gap12_baseline_cases="$gap12_baseline_cases gap12_pid_rotor_efficiency gap12_se3_rotor_efficiency"
-gap12_baseline_cases="$gap12_baseline_cases gap12_pid_tp_omega_min"
+gap12_baseline_cases="$gap12_baseline_cases gap12_pid_tp_omega_min gap12_pid_rotor_tp_omega_min"
 [ -n "${ONLY_ENV:-}${ONLY_BASELINES:-}" ] && gap12_shot_cases=""
 [ -n "${ONLY_ENV:-}" ] && gap12_baseline_cases=""
 generate pmabc_ref_gap12.py $gap12_shot_cases $gap12_baseline_cases

@@ -25,8 +25,8 @@ sensitivity readings:
      applied U is the forward mix of ηᵢΩᵢ², pmabc_ref_env.forward_mix), under `rotor_limited`
      (clamp) and under `rotor_dynamics`;
   4. the thrust-priority allocation with Ω_min > 0 (`[vehicle] omega_min`), where the lower
-     rotor bound binds at the start and in the recoil: PMABC `corrected` (S3-like) and PID
-     (S1's attitude-only mode, recoil severity 0.5).
+     rotor bound binds: PMABC `corrected` (S3-like, at the start and in the recoil) and PID
+     (pid_steps' set-points, F_z at thrust_min), the latter also under rotor lag.
 
     tools/reference/.venv/bin/python tools/reference/pmabc_ref_gap12.py --case NAME \\
         --out F.csv [--golden] [--log-every N] [--count]
@@ -168,6 +168,12 @@ BASELINE_CASES = {
     # PID on pid_steps' set-points (S2-like: S2's sinusoid, no recoil), 0.6 s, no payload
     "gap12_pid_tp_omega_min": (dict(S2_06, payload=[]), "pid", dict(B.STEPS, **TP),
                                OMEGA_MIN),
+    # the same with rotor lag (gap9's τ_m = 20, 20, 30, 20 ms) allocated by thrust priority: a
+    # rotor on its lower bound is commanded √(Ω_min² + a few ulps), smooth in the residue, where
+    # with Ω_min = 0 it got the square root of the residue itself (golden11's D1; this case at
+    # Ω_min = 0: 1 756 allocated rotors with 0 < Ω² ≤ 1e-6 rad²/s², own drift 6.6e-9)
+    "gap12_pid_rotor_tp_omega_min": (dict(S2_06, payload=[]), "pid", dict(
+        B.STEPS, **G.ROTOR, allocation="thrust_priority"), OMEGA_MIN),
 }
 # PMABC `corrected` on S3 (S1, recoil severity 0.1, 0.6 s, payload at 0.2 / 0.5 s)
 ENV_CASES = {

@@ -1201,19 +1201,22 @@ fn se3_baseline_with_quadratic_drag_matches_the_reference() {
 // ms), a gentle quintic move in 0.6 s. The thrust-priority allocation with Ω_min = 2000 rad/s
 // > 0: `gap12_tp_omega_min` (S3 under `corrected`: a rotor on Ω_min² at 320 allocations, at the
 // start and in the recoil) and `gap12_pid_tp_omega_min` (PID on pid_steps' set-points, 0.6 s:
-// a rotor on Ω_min² at 6 358 allocations, U₁ clamped up to 4kΩ_min² = 2.38 N at 3 900 of them).
+// a rotor on Ω_min² at 6 358 allocations, U₁ clamped up to 4kΩ_min² = 2.38 N at 3 900 of them),
+// and `gap12_pid_rotor_tp_omega_min`, the same with rotor lag (7 437 allocations on Ω_min²).
 //
 // Tolerance TOL_NEW = 1e-9 of each column's scale. The reference against itself with its RK4
 // sum re-associated (`pmabc_ref_gap12.py --drift CASE`, max over columns of |Δ|/max|column|, 1
 // ms grid): 1.7e-12, 1.2e-11, 3.0e-12 (the shot cases), 2.2e-14, 2.4e-14, 1.2e-13, 2.8e-13 (the
-// efficiency cases), 3.4e-12 and 4.0e-13 (the Ω_min cases), so TOL_NEW is ≥ 85× each drift;
-// pmabc agrees to ≤ 1.2e-12 (README). With Ω_min > 0 a rotor that the thrust-priority factor
-// puts on its lower bound turns at √(Ω_min² + a few ulps), not at the square root of the
-// residue itself as with Ω_min = 0 (golden11's D1): one ulp in every factor λ < 1
-// (`--drift CASE tp_rounding=ulp`) moves the two cases by only 4.8e-13 and 4.0e-13, so they
-// need no TOL_GAP11_TP. The features moved (`--drift CASE READING=VALUE`): only the first shot
-// 1.1 / 0.98 / 1.1; fire_hold = 0 read as no hold or one step 21; the efficiencies ignored 3.8,
-// 1.4, 3.7, 2.2; Ω_min = 0 1.6 (PMABC) and 3.0 (PID): all ≥ 1e9× TOL_NEW.
+// efficiency cases), 3.4e-12, 4.0e-13 and 8.8e-14 (the Ω_min cases), so TOL_NEW is ≥ 85× each
+// drift; pmabc agrees to ≤ 8.4e-13 (README). Under rotor lag, a rotor that the thrust-priority
+// factor puts on its lower bound is commanded √(Ω_min² + a few ulps), smooth in the residue,
+// where with Ω_min = 0 it got the square root of the residue itself (golden11's D1, hence its
+// TOL_GAP11_TP): one ulp in every factor λ < 1 (`--drift CASE tp_rounding=ulp`) moves
+// `gap12_pid_rotor_tp_omega_min` by 7.3e-15, while the same case at Ω_min = 0 drifts by 6.6e-9
+// with its RK4 sum re-associated and by 2.6e-7 under the ulp change; so TOL_NEW here. The
+// features moved (`--drift CASE READING=VALUE`): only the first shot 1.1 / 0.98 / 1.1;
+// fire_hold = 0 read as no hold or one step 21; the efficiencies ignored 3.8, 1.4, 3.7, 2.2;
+// Ω_min = 0 1.6 (PMABC), 3.0 and 1.3 (PID): all ≥ 9.8e8× TOL_NEW.
 
 #[test]
 fn overlapping_and_nested_recoil_pulses_match_the_reference() {
@@ -1258,4 +1261,9 @@ fn thrust_priority_with_a_positive_omega_min_matches_the_reference() {
 #[test]
 fn pid_baseline_with_thrust_priority_and_a_positive_omega_min_matches_the_reference() {
     check_tol("gap12_pid_tp_omega_min", TOL_NEW);
+}
+
+#[test]
+fn pid_baseline_with_rotor_lag_thrust_priority_and_a_positive_omega_min_matches_the_reference() {
+    check_tol("gap12_pid_rotor_tp_omega_min", TOL_NEW);
 }
