@@ -104,12 +104,12 @@ class Gap12Shots(G11.Gap11Shots):
 # ---------------------------------------------------------------------------------------------
 
 # S1 (`corrected`), 0.6 s, payload at 0.2 / 0.5 s (R.SHORT). All shot times off the step grid
-# (≥ 3e-5 s from every step start and RK stage time).
+# (≥ 2e-5 s from every step start and RK stage time).
 # A [0.40003, 0.41503], B [0.40503, 0.41703], C [0.41003, 0.42003]: pairwise overlapping, all
 # three on [0.41003, 0.41503]; D [0.40703, 0.40903] nested inside A ∩ B. B is a single gun
 # (azimuth 0.5 rad) with its translational kick, so the shots differ in axes and kick too.
-# Severities so that the summed torque stays below the full S1 recoil's (≤ ~1.3 of one shot).
-# In the order of their t0 (pmabc requires the shots sorted by time; the plant sums them in
+# Severities below 1 each, so that the summed pulses leave the loop in its comparable regime
+# (its own re-associated RK4 drift 1.7e-12, with the hold 1.2e-11). In the order of their t0 (pmabc requires the shots sorted by time; the plant sums them in
 # this order)
 OVERLAP_SHOTS = [
     G.Shot(0.40003, width=0.015, severity=0.6),
