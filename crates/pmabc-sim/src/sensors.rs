@@ -107,7 +107,7 @@ pub struct SensorConfig {
     /// time (evaluated at every RK stage).
     pub rate_hz: Option<f64>,
     /// Latency N in controller samples (in sensor samples with `sample_hz`, in steps
-    /// without either).
+    /// without either) of the groups without a clock of their own.
     pub latency: usize,
     /// The sensors' own sample clock \[Hz\] with a continuous-time controller; `None`: a sample
     /// every step (or every controller sample with `rate_hz`; the two are exclusive).

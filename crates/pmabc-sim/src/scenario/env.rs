@@ -194,7 +194,7 @@ pub struct SensorSpec {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sample_hz: Option<f64>,
     /// Latency N [controller samples; sensor samples with sample_hz; steps without either]
-    /// (default 0).
+    /// of the groups without a clock of their own (default 0).
     pub latency: u64,
 }
 
@@ -647,7 +647,7 @@ impl Scenario {
         o.kv(
             "latency",
             &s.latency.to_string(),
-            "[samples] latency N (controller samples; sensor samples with sample_hz; steps without either).",
+            "[samples] latency N of the groups without a clock of their own (controller samples; sensor samples with sample_hz; steps without either).",
         );
         let r_on = s.rate_hz.is_some();
         o.sub(r_on, |o| {
