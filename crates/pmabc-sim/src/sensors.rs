@@ -357,9 +357,16 @@ impl Sensors {
         }
     }
 
-    /// The current bias of every state [state units].
-    pub fn bias(&self) -> &PlantState {
-        &self.bias
+    /// The current bias of every state [state units], the groups on their own clocks
+    /// included.
+    pub fn bias(&self) -> PlantState {
+        let mut b = self.bias;
+        for o in &self.own {
+            for (j, &i) in GROUPS[o.group].iter().enumerate() {
+                b[i] = o.bias[j];
+            }
+        }
+        b
     }
 
     /// The noise and bias of one new sample, y − x (the bias then takes its random-walk step).

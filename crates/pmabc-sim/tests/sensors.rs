@@ -386,3 +386,42 @@ fn all_groups_on_the_section_clock_rate_fly_as_the_section_clock_with_its_latenc
     // The delay does reach the controller.
     assert_ne!(ta.u, tc.u);
 }
+
+#[test]
+fn a_group_on_its_own_clock_walks_its_bias_at_its_own_samples() {
+    // The bias of a 100 Hz group (every 10 steps of 1 ms) takes one walk step per sample of its
+    // clock, so it changes with the samples of steps 0, 10, 20, … and nowhere else; the other
+    // groups' biases stay at their configured constants.
+    let mut cfg = SensorConfig {
+        groups: [
+            Channel::default(),
+            Channel {
+                bias: -0.3,
+                ..Default::default()
+            },
+            Channel {
+                bias_walk: 0.05,
+                bias: 0.2,
+                ..Default::default()
+            },
+            Channel::default(),
+        ],
+        ..Default::default()
+    };
+    cfg.clocks[2] = Some(GroupClock {
+        sample_hz: 100.0,
+        latency: 0,
+    });
+    let mut s = Sensors::new(&cfg, 1e-3, 9);
+    let mut env = Environment::default();
+    let mut last = s.bias()[idx::PHI];
+    assert_eq!(last, 0.2);
+    for k in 0..100u64 {
+        s.begin_step(k, &[0.0; 12], &mut env);
+        let b = s.bias();
+        assert_eq!(b[idx::VX], -0.3);
+        assert_eq!(b[idx::X], 0.0);
+        assert_eq!(b[idx::PHI] != last, k % 10 == 0, "step {k}");
+        last = b[idx::PHI];
+    }
+}
