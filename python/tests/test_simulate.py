@@ -79,6 +79,21 @@ def test_dict_edits_take_effect_and_overrides_apply() -> None:
     assert out["summary"]["controller"] == "pmabc/practical"
 
 
+def test_a_sensor_group_on_its_own_clock_from_a_dict() -> None:
+    # GIVEN S2 (the position loop) whose position fix is sampled at 10 Hz, one sample late
+    d = pmabc.scenario("S2")
+    d["sensors"] = {"position": {"sample_hz": 10.0, "latency": 1}}
+    out = pmabc.simulate(d, duration=1.0)
+    clean = pmabc.simulate("S2", duration=1.0)
+    # THEN it flies, and the late fix moves the vehicle off the clean flight
+    assert out["summary"]["status"]["ok"], out["summary"]["status"]
+    assert not np.array_equal(out["x"], clean["x"])
+    # and a group latency without the group's clock is refused, naming the key
+    d["sensors"] = {"position": {"latency": 1}}
+    with pytest.raises(pmabc.ScenarioError, match=r"sensors\.position\.latency"):
+        pmabc.simulate(d, duration=1.0)
+
+
 def test_rejections_name_the_key_path() -> None:
     d = pmabc.scenario("S0")
     d["vehicle"]["m_o"] = -1.0
