@@ -160,3 +160,17 @@ if [ "${1:-}" = "--compare" ]; then
     compare pmabc_ref_gap12.py 10 "1 ms grid" $gap12_shot_cases $gap12_baseline_cases
     rm -rf "$tmp"
 fi
+# golden13 pass (README "golden13"): a sensor group on its own clock (`sample_hz` and `latency`
+# inside a group's table): a 200 Hz position fix on S2 (with and without a constant bias), a
+# group beside the section's clock with latency, a group under a sample-and-hold controller, a
+# group on the step's own clock: tools/reference/pmabc_ref_gap13.py
+gap13_cases="gap13_s2_position_fix gap13_s2_position_fix_bias gap13_s1_group_beside_clock"
+gap13_cases="$gap13_cases gap13_s1_group_rate_hz gap13_s1_group_step_clock"
+[ -n "${ONLY_ENV:-}${ONLY_BASELINES:-}" ] && gap13_cases=""
+generate pmabc_ref_gap13.py $gap13_cases
+if [ "${1:-}" = "--compare" ]; then
+    bin="${CARGO_TARGET_DIR:-$root/target}/release/pmabc"
+    tmp="$(mktemp -d)"
+    compare pmabc_ref_gap13.py 10 "1 ms grid" $gap13_cases
+    rm -rf "$tmp"
+fi
