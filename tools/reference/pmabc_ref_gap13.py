@@ -73,9 +73,10 @@ COUNT = collections.Counter()
 # "group_hold": "held" (the sample held) or "offset" (the stage's true state plus the error
 #   drawn at the sample, i.e. with noise 0 the continuous state plus the bias);
 # "rate_read": "latest" (a controller sample reads a group sample of the same instant) or
-#   "previous" (only the samples before it)
+#   "previous" (only the samples before it);
+# "group_bias": "case" or "0" (a clocked group's constant bias dropped from its samples)
 READINGS_G13 = dict(group_clock="case", group_latency="case", group_hold="held",
-                    rate_read="latest")
+                    rate_read="latest", group_bias="case")
 
 
 class Gap13ClosedLoop(E.EnvClosedLoop):
@@ -104,7 +105,7 @@ class Gap13ClosedLoop(E.EnvClosedLoop):
 
     def group_sample(self, g, x):
         """y_j = x(t_j) + b on the group's states (the group's constant bias)."""
-        b = self.env.bias.get(g, 0.0)
+        b = self.env.bias.get(g, 0.0) if READINGS_G13["group_bias"] == "case" else 0.0
         return [x[i] + b for i in GROUPS[g]]
 
     def before_step(self, k, t, x, m_p):

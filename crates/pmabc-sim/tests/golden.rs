@@ -1267,3 +1267,51 @@ fn pid_baseline_with_thrust_priority_and_a_positive_omega_min_matches_the_refere
 fn pid_baseline_with_rotor_lag_thrust_priority_and_a_positive_omega_min_matches_the_reference() {
     check_tol("gap12_pid_rotor_tp_omega_min", TOL_NEW);
 }
+
+// golden13 pass (tools/reference/README.md, "golden13"): a sensor group on its own clock
+// (`sample_hz` and `latency` inside a group's table), the reference
+// tools/reference/pmabc_ref_gap13.py (written from docs/scenarios.md, the sensors.rs module doc
+// and the env.rs doc comments only; every case compared before any Rust body was read); no
+// noise, no bias walk. `gap13_s2_position_fix` (S2 under `corrected`, 1.2 s: a 200 Hz position
+// fix one sample late, i.e. x(t_j) held 5 ms and seen 5 ms late) and `_bias` (the same with a
+// constant 1 cm bias on the fix, under `practical`: a bias with the oracle accelerations is
+// refused); `gap13_s1_group_beside_clock` (S1: `[sensors] sample_hz = 1000, latency = 1` for
+// position, velocity and rate, the attitude on its own 500 Hz clock 2 of its samples late);
+// `gap13_s1_group_rate_hz` (S1: a 1 kHz sample-and-hold controller, the rates on a 400 Hz
+// clock, so every other rate sample falls between two controller samples and is read at the
+// next one); `gap13_s1_group_step_clock` (S1: the rates on a 10 kHz = 1/dt clock, the sample at
+// each step's start held over its RK stages instead of each stage's rate).
+//
+// Tolerance TOL_NEW = 1e-9 of each column's scale. The reference against itself with its RK4
+// sum re-associated (`pmabc_ref_gap13.py --drift CASE`, max over columns of |Δ|/max|column|, 1
+// ms grid): 3.4e-12, 9.9e-12, 1.0e-12, 4.4e-12, 2.1e-12, so TOL_NEW is ≥ 100× each drift; pmabc
+// agrees to ≤ 4.9e-13 (README). The feature moved (`--drift CASE READING=VALUE`): the group's
+// clock ignored (the group back in the section's model) 2.0, 2.0, 2.0, 2.0, 2.0; the sample
+// not held (the stage's true state plus the bias) 2.0, 2.0, 2.7, 2.0, 2.0; the group's latency
+// 0: 2.0, 0.67, 2.0; a controller sample not reading the group's sample of the same instant
+// 0.88; the group's bias dropped 2.3: all ≥ 6.7e8× TOL_NEW.
+
+#[test]
+fn a_position_fix_on_its_own_clock_matches_the_reference() {
+    check_tol("gap13_s2_position_fix", TOL_NEW);
+}
+
+#[test]
+fn a_biased_position_fix_on_its_own_clock_matches_the_reference() {
+    check_tol("gap13_s2_position_fix_bias", TOL_NEW);
+}
+
+#[test]
+fn a_group_clock_beside_the_sensors_clock_with_latency_matches_the_reference() {
+    check_tol("gap13_s1_group_beside_clock", TOL_NEW);
+}
+
+#[test]
+fn a_group_clock_under_a_sample_and_hold_controller_matches_the_reference() {
+    check_tol("gap13_s1_group_rate_hz", TOL_NEW);
+}
+
+#[test]
+fn a_group_clocked_at_the_step_matches_the_reference() {
+    check_tol("gap13_s1_group_step_clock", TOL_NEW);
+}
