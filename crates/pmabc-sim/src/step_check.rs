@@ -27,8 +27,8 @@ use serde_json::json;
 /// times the flown part.
 pub const DIVISOR: f64 = 4.0;
 
-/// How far past the stop the check flies: `max(MARGIN_STEPS·dt, MARGIN_FRACTION·t)` \[s\],
-/// clipped at the run's duration. Twenty steps: an RK4 instability at dt grows by orders of
+/// How far past the stop the check flies: `max(MARGIN_STEPS·dt, MARGIN_FRACTION·t,
+/// MARGIN_PERIODS·loop_delay)` \[s\], clipped at the run's duration. Twenty steps: an RK4 instability at dt grows by orders of
 /// magnitude within a few steps (the S1 case above: from 0.1 rad to 1e6 rad/s in 9 steps),
 /// so a run that survives twenty of the run's steps past it at dt/4 has left it behind.
 pub const MARGIN_STEPS: f64 = 20.0;
@@ -37,6 +37,33 @@ pub const MARGIN_STEPS: f64 = 20.0;
 /// divergence of the solution itself may take longer to show; it adds 5 % to the check's
 /// cost.
 pub const MARGIN_FRACTION: f64 = 0.05;
+
+/// See [`MARGIN_STEPS`]: three of the feedback loop's longest sampling delay
+/// ([`loop_delay`]: a sensor or controller clock's period times one plus its latency). In a
+/// sampled loop what the controller sees changes only once per period, so the loop's own
+/// divergence unfolds over periods, not steps, and a flight at dt/4 that survives a few
+/// steps past the stop has not yet shown anything. (Measured: S1 with a 1 kHz sample-and-hold
+/// controller and the rates on a 250 Hz clock stops at 18.3 ms at dt = 1e-4 s and at 20.5 ms
+/// at dt/4, 0.55 of a 4 ms period later, and at 25.0 and 25.2 ms at dt/16 and dt/64, so the
+/// loop diverges at every step; twenty steps, 2 ms past the stop, would have called it
+/// `step_size`.) Without sensors it is 0.
+pub const MARGIN_PERIODS: f64 = 3.0;
+
+/// The longest sampling delay in the feedback loop \[s\]: over the sensors' clocks (the
+/// controller's `rate_hz`, the sensors' `sample_hz`, the groups' own clocks, or every step
+/// when there is none) the clock's period times 1 + its latency in samples; 0 without
+/// sensors.
+pub fn loop_delay(cfg: &SimConfig) -> f64 {
+    let Some(s) = cfg.sensors.as_ref() else {
+        return 0.0;
+    };
+    let period = |rate: Option<f64>| rate.map_or(cfg.dt, |r| 1.0 / r);
+    let mut d = period(s.rate_hz.or(s.sample_hz)) * (1 + s.latency) as f64;
+    for c in s.clocks.iter().flatten() {
+        d = d.max((1 + c.latency) as f64 / c.sample_hz);
+    }
+    d
+}
 
 /// Two stops count as the same time when they differ by at most
 /// `max(SAME_TIME_STEPS·dt, SAME_TIME_FRACTION·t)`: the run detects a stop on its own step grid
@@ -195,7 +222,9 @@ pub fn check_step(cfg: &SimConfig, status: &ExitStatus) -> Option<StepCheck> {
             verdict: StepVerdict::NotComparable,
         });
     }
-    let margin = (MARGIN_STEPS * cfg.dt).max(MARGIN_FRACTION * t_stop);
+    let margin = (MARGIN_STEPS * cfg.dt)
+        .max(MARGIN_FRACTION * t_stop)
+        .max(MARGIN_PERIODS * loop_delay(cfg));
     let horizon = (t_stop + margin).min(cfg.duration);
     let mut c = cfg.clone();
     c.dt = cfg.dt / DIVISOR;

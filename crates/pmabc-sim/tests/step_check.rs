@@ -282,3 +282,39 @@ fn a_check_beyond_the_step_limit_is_not_flown() {
     assert_ne!(early.verdict, StepVerdict::TooLong, "{early:?}");
     assert!(early.status.is_some(), "{early:?}");
 }
+
+#[test]
+fn a_sampled_loop_is_checked_over_its_sampling_periods() {
+    // S1 with a 1 kHz sample-and-hold controller and the rates on a 250 Hz clock of their own
+    // (no noise): the loop diverges at every step (the independent reason: flown at dt/16 and
+    // dt/64 it still stops), but later at a finer step, so twenty steps past the stop at
+    // dt = 1e-4 (2 ms, half a sensor period) would have shown the flight at dt/4 passing it:
+    // `step_size`. Three periods of the 4 ms rate clock show it stopping otherwise.
+    use pmabc_sim::sensors::{GroupClock, SensorConfig};
+    let mut c = s1();
+    c.duration = 0.1;
+    let mut clocks = [None; 4];
+    clocks[3] = Some(GroupClock {
+        sample_hz: 250.0,
+        latency: 0,
+    });
+    c.sensors = Some(SensorConfig {
+        rate_hz: Some(1000.0),
+        clocks,
+        ..Default::default()
+    });
+    assert_eq!(pmabc_sim::step_check::loop_delay(&c), 4e-3);
+    let (stop, _) = max_roll_rate(&c);
+    let t_stop = stop.time().expect("the sampled loop diverges");
+    for div in [16.0, 64.0] {
+        let mut fine = c.clone();
+        fine.dt = c.dt / div;
+        assert!(
+            run(&fine, &mut []).unwrap().status.time().is_some(),
+            "dt/{div}"
+        );
+    }
+    let check = check_step(&c, &stop).unwrap();
+    assert_eq!(check.verdict, StepVerdict::Inconclusive, "{check:?}");
+    assert!(check.horizon >= t_stop + 3.0 * 4e-3 - 1e-12, "{check:?}");
+}
