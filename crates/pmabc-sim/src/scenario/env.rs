@@ -416,7 +416,7 @@ impl Scenario {
     }
 
     /// Validate and resolve `[sensors]`; `controller` is the resolved law (the oracle
-    /// acceleration is refused with noisy sensors).
+    /// acceleration is refused with noisy or biased sensors).
     pub(super) fn check_sensors(
         &self,
         controller: &ControllerConfig,
@@ -505,7 +505,7 @@ impl Scenario {
                 if reads && matches!(sw.accel, AccelSource::Oracle) {
                     errs.push(ScenarioError::new(
                         "controller.switches.accel",
-                        "controller.switches.accel = \"oracle\" is not allowed with noisy sensors (the oracle reads the plant's true accelerations): set controller.switches.accel = { kind = \"dirty_derivative\", tau = 0.005 } (or use preset \"practical\")",
+                        "controller.switches.accel = \"oracle\" is not allowed with noisy or biased sensors (the oracle reads the plant's true accelerations): set controller.switches.accel = { kind = \"dirty_derivative\", tau = 0.005 } (or use preset \"practical\")",
                     ));
                 }
             }
