@@ -97,6 +97,43 @@ generate pmabc_ref_gap9.py $gap9_cases
 gap10_cases="gap10_pid_vel_int_lim_z gap10_pid_vel_int_lim_x"
 [ -n "${ONLY_ENV:-}" ] && gap10_cases=""
 generate pmabc_ref_baselines.py $gap10_cases
+# golden11 pass (README "golden11"): the last deterministic combinations: shots on the step of
+# a payload event and a fire_hold of 0 (the hold then covers the pulse), PID's y velocity
+# integrator and both horizontal ones at their limits at once (one limit per axis), the
+# vertical one at its limit while the thrust saturates, and the
+# baselines with rotor lag and thrust priority, with wind and rotor lag together, and with
+# quadratic drag: tools/reference/pmabc_ref_gap11.py
+gap11_shot_cases="gap11_shot_pickup gap11_shot_drop gap11_fire_hold0"
+gap11_baseline_cases="gap11_pid_vel_int_lim_y gap11_pid_vel_int_lim_xy"
+gap11_baseline_cases="$gap11_baseline_cases gap11_pid_vel_int_lim_z_thrust"
+gap11_baseline_cases="$gap11_baseline_cases gap11_pid_rotor_thrust_priority"
+gap11_baseline_cases="$gap11_baseline_cases gap11_se3_rotor_thrust_priority"
+gap11_baseline_cases="$gap11_baseline_cases gap11_pid_wind_rotor gap11_se3_wind_rotor"
+gap11_baseline_cases="$gap11_baseline_cases gap11_pid_quadratic_drag gap11_se3_quadratic_drag"
+[ -n "${ONLY_ENV:-}${ONLY_BASELINES:-}" ] && gap11_shot_cases=""
+[ -n "${ONLY_ENV:-}" ] && gap11_baseline_cases=""
+generate pmabc_ref_gap11.py $gap11_shot_cases $gap11_baseline_cases
+# golden12 pass (README "golden12"): the last deterministic gaps: shots whose pulses overlap
+# (pairwise and nested) with and without fire_hold, fire_hold = 0 with several shots, the
+# baselines with rotor efficiencies (rotor_limited and rotor_dynamics), and the thrust-priority
+# allocation with omega_min > 0 under PMABC and PID (with and without rotor lag):
+# tools/reference/pmabc_ref_gap12.py
+gap12_shot_cases="gap12_pulses_overlap gap12_pulses_overlap_hold gap12_fire_hold0_shots"
+gap12_shot_cases="$gap12_shot_cases gap12_tp_omega_min"
+gap12_baseline_cases="gap12_pid_efficiency gap12_se3_efficiency"
+gap12_baseline_cases="$gap12_baseline_cases gap12_pid_rotor_efficiency gap12_se3_rotor_efficiency"
+gap12_baseline_cases="$gap12_baseline_cases gap12_pid_tp_omega_min gap12_pid_rotor_tp_omega_min"
+[ -n "${ONLY_ENV:-}${ONLY_BASELINES:-}" ] && gap12_shot_cases=""
+[ -n "${ONLY_ENV:-}" ] && gap12_baseline_cases=""
+generate pmabc_ref_gap12.py $gap12_shot_cases $gap12_baseline_cases
+# golden13 pass (README "golden13"): a sensor group on its own clock (`sample_hz` and `latency`
+# inside a group's table): a 200 Hz position fix on S2 (with and without a constant bias), a
+# group beside the section's clock with latency, a group under a sample-and-hold controller, a
+# group on the step's own clock: tools/reference/pmabc_ref_gap13.py
+gap13_cases="gap13_s2_position_fix gap13_s2_position_fix_bias gap13_s1_group_beside_clock"
+gap13_cases="$gap13_cases gap13_s1_group_rate_hz gap13_s1_group_step_clock"
+[ -n "${ONLY_ENV:-}${ONLY_BASELINES:-}" ] && gap13_cases=""
+generate pmabc_ref_gap13.py $gap13_cases
 # --compare: pmabc on every case above against the reference, column by column
 if [ "${1:-}" = "--compare" ]; then
     bin="${CARGO_TARGET_DIR:-$root/target}/release/pmabc"
@@ -117,60 +154,8 @@ if [ "${1:-}" = "--compare" ]; then
     compare pmabc_ref_dopri5.py 1 "every step" $dopri5_step_cases
     compare pmabc_ref_gap9.py 10 "1 ms grid" $gap9_cases
     compare pmabc_ref_baselines.py 10 "1 ms grid" $gap10_cases
-    rm -rf "$tmp"
-fi
-# golden11 pass (README "golden11"): the last deterministic combinations: shots on the step of
-# a payload event and a fire_hold of 0 (the hold then covers the pulse), PID's y velocity
-# integrator and both horizontal ones at their limits at once (one limit per axis), the
-# vertical one at its limit while the thrust saturates, and the
-# baselines with rotor lag and thrust priority, with wind and rotor lag together, and with
-# quadratic drag: tools/reference/pmabc_ref_gap11.py
-gap11_shot_cases="gap11_shot_pickup gap11_shot_drop gap11_fire_hold0"
-gap11_baseline_cases="gap11_pid_vel_int_lim_y gap11_pid_vel_int_lim_xy"
-gap11_baseline_cases="$gap11_baseline_cases gap11_pid_vel_int_lim_z_thrust"
-gap11_baseline_cases="$gap11_baseline_cases gap11_pid_rotor_thrust_priority"
-gap11_baseline_cases="$gap11_baseline_cases gap11_se3_rotor_thrust_priority"
-gap11_baseline_cases="$gap11_baseline_cases gap11_pid_wind_rotor gap11_se3_wind_rotor"
-gap11_baseline_cases="$gap11_baseline_cases gap11_pid_quadratic_drag gap11_se3_quadratic_drag"
-[ -n "${ONLY_ENV:-}${ONLY_BASELINES:-}" ] && gap11_shot_cases=""
-[ -n "${ONLY_ENV:-}" ] && gap11_baseline_cases=""
-generate pmabc_ref_gap11.py $gap11_shot_cases $gap11_baseline_cases
-if [ "${1:-}" = "--compare" ]; then
-    bin="${CARGO_TARGET_DIR:-$root/target}/release/pmabc"
-    tmp="$(mktemp -d)"
     compare pmabc_ref_gap11.py 10 "1 ms grid" $gap11_shot_cases $gap11_baseline_cases
-    rm -rf "$tmp"
-fi
-# golden12 pass (README "golden12"): the last deterministic gaps: shots whose pulses overlap
-# (pairwise and nested) with and without fire_hold, fire_hold = 0 with several shots, the
-# baselines with rotor efficiencies (rotor_limited and rotor_dynamics), and the thrust-priority
-# allocation with omega_min > 0 under PMABC and PID (with and without rotor lag):
-# tools/reference/pmabc_ref_gap12.py
-gap12_shot_cases="gap12_pulses_overlap gap12_pulses_overlap_hold gap12_fire_hold0_shots"
-gap12_shot_cases="$gap12_shot_cases gap12_tp_omega_min"
-gap12_baseline_cases="gap12_pid_efficiency gap12_se3_efficiency"
-gap12_baseline_cases="$gap12_baseline_cases gap12_pid_rotor_efficiency gap12_se3_rotor_efficiency"
-gap12_baseline_cases="$gap12_baseline_cases gap12_pid_tp_omega_min gap12_pid_rotor_tp_omega_min"
-[ -n "${ONLY_ENV:-}${ONLY_BASELINES:-}" ] && gap12_shot_cases=""
-[ -n "${ONLY_ENV:-}" ] && gap12_baseline_cases=""
-generate pmabc_ref_gap12.py $gap12_shot_cases $gap12_baseline_cases
-if [ "${1:-}" = "--compare" ]; then
-    bin="${CARGO_TARGET_DIR:-$root/target}/release/pmabc"
-    tmp="$(mktemp -d)"
     compare pmabc_ref_gap12.py 10 "1 ms grid" $gap12_shot_cases $gap12_baseline_cases
-    rm -rf "$tmp"
-fi
-# golden13 pass (README "golden13"): a sensor group on its own clock (`sample_hz` and `latency`
-# inside a group's table): a 200 Hz position fix on S2 (with and without a constant bias), a
-# group beside the section's clock with latency, a group under a sample-and-hold controller, a
-# group on the step's own clock: tools/reference/pmabc_ref_gap13.py
-gap13_cases="gap13_s2_position_fix gap13_s2_position_fix_bias gap13_s1_group_beside_clock"
-gap13_cases="$gap13_cases gap13_s1_group_rate_hz gap13_s1_group_step_clock"
-[ -n "${ONLY_ENV:-}${ONLY_BASELINES:-}" ] && gap13_cases=""
-generate pmabc_ref_gap13.py $gap13_cases
-if [ "${1:-}" = "--compare" ]; then
-    bin="${CARGO_TARGET_DIR:-$root/target}/release/pmabc"
-    tmp="$(mktemp -d)"
     compare pmabc_ref_gap13.py 10 "1 ms grid" $gap13_cases
     rm -rf "$tmp"
 fi
