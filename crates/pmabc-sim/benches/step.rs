@@ -9,7 +9,8 @@ use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughpu
 use pmabc_core::control::{ControlLaw, Measurement};
 use pmabc_core::model::{plant, ExternalInputs, PlantOptions, VehicleParams};
 use pmabc_sim::closed_loop::{join, ClosedLoop};
-use pmabc_sim::integrate::rk4_step;
+use pmabc_sim::closed_loop::N_CL;
+use pmabc_sim::integrate::{rk4_step, rk4_step_with_k1_in_place, System};
 use pmabc_sim::runner::run_law;
 use pmabc_sim::sweep::{run_sweep, SweepOptions, SweepSpec};
 use std::hint::black_box;
@@ -74,6 +75,19 @@ fn benches(c: &mut Criterion) {
     g.bench_function("rk4_step_s1_corrected", |b| {
         let mut sys = ClosedLoop::new(&cfg, &pm);
         b.iter(|| black_box(rk4_step(&mut sys, 1.234, black_box(&x0), 1e-4)))
+    });
+    // The same step as the runner flies it: k1 evaluated into a buffer kept across steps and
+    // the state stepped in place (`runner::run`), so no stage buffer is zero-filled and no
+    // state returned by value; only the start state is copied in (one 384-byte copy).
+    g.bench_function("rk4_step_s1_corrected_in_place", |b| {
+        let mut sys = ClosedLoop::new(&cfg, &pm);
+        let (mut k1, mut scratch) = ([0.0; N_CL], [0.0; N_CL]);
+        b.iter(|| {
+            let mut x = *black_box(&x0);
+            sys.rhs_into(1.234, &x, &mut k1);
+            rk4_step_with_k1_in_place(&mut sys, 1.234, &mut x, 1e-4, &k1, &mut scratch);
+            black_box(x)
+        })
     });
     g.finish();
 
