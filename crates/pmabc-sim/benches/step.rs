@@ -8,8 +8,7 @@
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use pmabc_core::control::{ControlLaw, Measurement};
 use pmabc_core::model::{plant, ExternalInputs, PlantOptions, VehicleParams};
-use pmabc_sim::closed_loop::{join, ClosedLoop};
-use pmabc_sim::closed_loop::N_CL;
+use pmabc_sim::closed_loop::{join, ClosedLoop, N_CL};
 use pmabc_sim::integrate::{rk4_step, rk4_step_with_k1_in_place, System};
 use pmabc_sim::runner::run_law;
 use pmabc_sim::sweep::{run_sweep, SweepOptions, SweepSpec};
