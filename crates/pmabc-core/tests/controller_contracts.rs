@@ -418,6 +418,10 @@ fn laws() -> &'static Vec<Pmabc> {
             beta3: [0.0, 5.0],
         };
         v.push(Pmabc::new(s).unwrap());
+        // Levant's differentiator (its square root of |z₀ − f| meets the extreme values too).
+        let mut s = PmabcSettings::preset(Preset::Practical, VehicleParams::table1());
+        s.switches.accel = AccelSource::Levant { lipschitz: 1e3 };
+        v.push(Pmabc::new(s).unwrap());
         v
     })
 }
@@ -977,4 +981,46 @@ fn a_flight_that_starts_rotating_sees_no_phantom_derivative() {
 
 fn idx_dphi() -> usize {
     pmabc_core::model::idx::DPHI
+}
+
+#[test]
+fn levant_accelerations_are_its_z1_states_and_start_on_the_signal() {
+    // AccelSource::Levant (spec §6.3, control/differentiator.rs): the DI term reads z₁
+    // (slots ACC_RATE), and the law integrates (ż₀, ż₁) of the differentiator in the slots
+    // ACC_FILT and ACC_RATE. On the sliding set (z₀ = the measured rate) ż₀ = z₁ and ż₁ = 0;
+    // the first measurement puts z₀ there, with z₁ = 0.
+    let p = VehicleParams::table1();
+    let mut s = PmabcSettings::preset(Preset::Practical, p);
+    s.switches.accel = AccelSource::Levant { lipschitz: 400.0 };
+    let law = Pmabc::new(s).unwrap();
+    let mut x = [0.0; 12];
+    x[idx_dphi()] = 0.5;
+    x[5] = -0.2; // ż
+    let meas = Measurement::from_state(x);
+    let xc0 = law.initial_state_at(&meas);
+    assert_eq!(xc0[ACC_FILT], 0.5);
+    assert_eq!(xc0[ACC_FILT + 3], -0.2);
+    assert_eq!(xc0[ACC_RATE..ACC_RATE + 4], [0.0; 4]);
+    let mut xc = xc0;
+    xc[ACC_RATE] = 3.0; // an estimated φ̈ of 3 rad/s²
+    let r = Reference {
+        z: Ref3::hold(1.0),
+        ..Default::default()
+    };
+    let mut probe = PlantProbe::new(p, 0.0, x);
+    let out = law.rhs(0.0, &meas, &xc, &r, &mut probe);
+    assert_eq!(out.dxc[ACC_FILT], 3.0);
+    assert_eq!(out.dxc[ACC_RATE], 0.0);
+    // Off the set the integral term pushes z₁ back: z₀ above φ̇ → ż₁ = −λ₀L.
+    xc[ACC_FILT] = 0.6;
+    let out = law.rhs(0.0, &meas, &xc, &r, &mut probe);
+    assert!(
+        (out.dxc[ACC_RATE] + 1.1 * 400.0).abs() < 1e-9,
+        "{}",
+        out.dxc[ACC_RATE]
+    );
+    // And L must be positive.
+    let mut bad = PmabcSettings::preset(Preset::Practical, p);
+    bad.switches.accel = AccelSource::Levant { lipschitz: 0.0 };
+    assert!(Pmabc::new(bad).is_err());
 }

@@ -134,6 +134,24 @@ fn practical_preset_meets_the_claims_without_any_oracle() {
 }
 
 #[test]
+fn levant_accelerations_meet_the_claims_in_place_of_the_oracle() {
+    // Spec §6.3's second option: `corrected` with the DI accelerations from Levant's
+    // differentiator of the measured rates (L = 1000 rad/s³, m/s³) instead of the plant's own;
+    // every gated claim of spec §5 holds as with the oracle (measured: M3 7/8, t90 0.129 /
+    // 0.102 s, M6 0.026 / 0.028 m, M7 0.037 rad settled in 0.19 s).
+    let cfg = with_switches(with_preset(config("S1"), Preset::Corrected), |s| {
+        s.accel = pmabc_core::control::settings::AccelSource::Levant { lipschitz: 1e3 };
+    });
+    let pm = outcome(&cfg);
+    let abc = s1(Preset::Abc);
+    for c in s1_claims("corrected+levant", &pm, &abc, true) {
+        if c.gate {
+            assert!(c.pass, "{} failed: {} (value {})", c.id, c.metric, c.value);
+        }
+    }
+}
+
+#[test]
 fn literal_diverges() {
     let l = s1(Preset::Literal);
     assert!(

@@ -18,6 +18,7 @@ pub mod adaptation;
 pub mod altitude;
 pub mod baseline;
 pub mod channel;
+pub mod differentiator;
 pub mod pid;
 pub mod pmabc;
 pub mod position;

@@ -13,6 +13,7 @@
 use super::adaptation::projection::ConvexSet;
 use super::altitude::{Altitude, AltitudeInput, DELTA_Z_MIN};
 use super::channel::{Channel, ChannelInput};
+use super::differentiator::levant;
 use super::position::Position;
 use super::settings::*;
 use super::state::*;
@@ -323,9 +324,10 @@ impl ControlLaw for Pmabc {
         if meas.x[idx::VZ].is_finite() {
             xc[MASS_W] = meas.x[idx::VZ];
         }
+        // Levant's z₀ likewise starts on the signal (z₁ = 0: at rest no acceleration).
         if matches!(
             self.settings.switches.accel,
-            AccelSource::DirtyDerivative { .. }
+            AccelSource::DirtyDerivative { .. } | AccelSource::Levant { .. }
         ) {
             let x = &meas.x;
             for (i, r) in [x[idx::DPHI], x[idx::DTHETA], x[idx::DPSI], x[idx::VZ]]
@@ -521,6 +523,18 @@ impl ControlLaw for Pmabc {
                 for i in 0..4 {
                     a[i] = (rates[i] - xc[ACC_FILT + i]) / tau;
                     dxc[ACC_FILT + i] = a[i];
+                }
+                a
+            }
+            AccelSource::Levant { lipschitz } => {
+                // Spec §6.3: the differentiator's z₁ is the acceleration (differentiator.rs).
+                let rates = [x[DPHI], x[DTHETA], x[DPSI], x[VZ]];
+                let mut a = [0.0; 4];
+                for i in 0..4 {
+                    a[i] = xc[ACC_RATE + i];
+                    let (z0_dot, z1_dot) = levant(xc[ACC_FILT + i], a[i], rates[i], lipschitz);
+                    dxc[ACC_FILT + i] = z0_dot;
+                    dxc[ACC_RATE + i] = z1_dot;
                 }
                 a
             }

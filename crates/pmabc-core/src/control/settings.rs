@@ -70,6 +70,13 @@ serde_enum! {
             /// Filter time constant τ_f \[s\] (spec: 5 ms).
             tau: f64,
         },
+        /// Levant's robust exact differentiator of the measured rates (spec §6.3; the
+        /// equations and the choice of L in [`crate::control::differentiator`]).
+        Levant {
+            /// L, a bound on |f̈| of every differentiated rate, φ̇, θ̇, ψ̇ in rad/s³ and ż in
+            /// m/s³ (> 0; no default: it is the differentiator's one tuning knob).
+            lipschitz: f64,
+        },
     }
 }
 
@@ -563,6 +570,9 @@ impl PmabcSettings {
         }
         if let AccelSource::DirtyDerivative { tau } = s.accel {
             positive("switches.accel.tau", tau)?;
+        }
+        if let AccelSource::Levant { lipschitz } = s.accel {
+            positive("switches.accel.lipschitz", lipschitz)?;
         }
         if let DistEstLaw::Lumped { gamma_d } = s.dist {
             nonneg("switches.dist.gamma_d", gamma_d)?;

@@ -18,7 +18,8 @@
 //! | `ACC_FILT..+4` | dirty-derivative states w for φ̇, θ̇, ψ̇, ż (spec §2.3) | rad/s, m/s |
 //! | `MASS_W`, `MASS_YF` | w (filtered ż) and y_f = F\[U₁Δ_z\] (spec §6.2) | m/s, N |
 //! | `CMD_PHI`, `CMD_THETA` (+1 each) | command-filter states r, ṙ (spec §2.9) | rad, rad/s |
-//! | `AUX..` | free for baselines (integrators) | – |
+//! | `ACC_RATE..+4` | Levant differentiator states z₁ for φ̇, θ̇, ψ̇, ż (spec §6.3; z₀ in `ACC_FILT`) | rad/s², m/s² |
+//! | `AUX..` | free for baselines (integrators; PMABC's `ACC_RATE` slots are the same) | – |
 
 /// Length of every controller state vector.
 pub const NC: usize = 32;
@@ -58,3 +59,6 @@ pub const CMD_PHI: usize = 23;
 pub const CMD_THETA: usize = 25;
 /// First free slot for other laws.
 pub const AUX: usize = 27;
+/// Levant differentiator states z₁ (4 slots: φ̈, θ̈, ψ̈, z̈ estimates), PMABC only: the slots
+/// other laws use from [`AUX`] on.
+pub const ACC_RATE: usize = AUX;

@@ -724,7 +724,7 @@ overrides! {
         /// Sign source of the mass DI (E28): "oracle" | "estimate" | "prediction_error".
         #[serde(deserialize_with = "opt_tagged")]
         mass_sign: SignSource,
-        /// Acceleration source of the DI terms: "oracle" | { kind = "dirty_derivative", tau = [s] }.
+        /// Acceleration source of the DI terms: "oracle" | { kind = "dirty_derivative", tau = [s] } | { kind = "levant", lipschitz = [rad/s³, m/s³ for ż] } (Levant's differentiator, spec §6.3).
         #[serde(deserialize_with = "opt_tagged")]
         accel: AccelSource,
         /// Disturbance/recoil estimators (E13): "corrected" | { kind = "paper_pitch_yaw", oracle_sign = bool } | { kind = "paper26", oracle_sign = bool } | { kind = "lumped", gamma_d = [N·m·s/rad] } | "off".
