@@ -134,6 +134,12 @@ gap13_cases="gap13_s2_position_fix gap13_s2_position_fix_bias gap13_s1_group_bes
 gap13_cases="$gap13_cases gap13_s1_group_rate_hz gap13_s1_group_step_clock"
 [ -n "${ONLY_ENV:-}${ONLY_BASELINES:-}" ] && gap13_cases=""
 generate pmabc_ref_gap13.py $gap13_cases
+# golden14 pass (README "golden14"): the DI accelerations from Levant's differentiator
+# (`accel = { kind = "levant", lipschitz = L }`, errata N19) on S1 under `corrected` and
+# `practical` (L = 1000, recoil severity 0.3) and with L = 1e4: tools/reference/pmabc_ref_gap14.py
+gap14_cases="gap14_s1_levant_sev03 gap14_s1_levant_practical_sev03 gap14_s1_levant_1e4"
+[ -n "${ONLY_ENV:-}${ONLY_BASELINES:-}" ] && gap14_cases=""
+generate pmabc_ref_gap14.py $gap14_cases
 # --compare: pmabc on every case above against the reference, column by column
 if [ "${1:-}" = "--compare" ]; then
     bin="${CARGO_TARGET_DIR:-$root/target}/release/pmabc"
@@ -157,5 +163,6 @@ if [ "${1:-}" = "--compare" ]; then
     compare pmabc_ref_gap11.py 10 "1 ms grid" $gap11_shot_cases $gap11_baseline_cases
     compare pmabc_ref_gap12.py 10 "1 ms grid" $gap12_shot_cases $gap12_baseline_cases
     compare pmabc_ref_gap13.py 10 "1 ms grid" $gap13_cases
+    compare pmabc_ref_gap14.py 10 "1 ms grid" $gap14_cases
     rm -rf "$tmp"
 fi
