@@ -1315,3 +1315,43 @@ fn a_group_clock_under_a_sample_and_hold_controller_matches_the_reference() {
 fn a_group_clocked_at_the_step_matches_the_reference() {
     check_tol("gap13_s1_group_step_clock", TOL_NEW);
 }
+
+// golden14 pass (tools/reference/README.md, "golden14"): the DI accelerations from Levant's
+// first-order robust exact differentiator of φ̇, θ̇, ψ̇, ż (`accel = { kind = "levant",
+// lipschitz = L }`, docs/errata.md N19), the reference tools/reference/pmabc_ref_gap14.py
+// (written from N19, the differentiator.rs module doc, the `AccelSource::Levant` doc and the
+// spec §2.3/§6.3 only; every case compared before any Rust body was read).
+// `gap14_s1_levant_sev03` (S1 under `corrected`, L = 1000, recoil severity 0.3, 0.6 s, payload
+// at 0.2 / 0.5 s), `gap14_s1_levant_practical_sev03` (the same under `practical`, Levant in
+// place of its dirty derivative) and `gap14_s1_levant_1e4` (S1 under `corrected`, full recoil,
+// L = 1e4).
+//
+// Tolerance TOL_NEW = 1e-9 of each column's scale. The reference against itself with its RK4
+// sum re-associated (`pmabc_ref_gap14.py --drift CASE`, max over columns of |Δ|/max|column|, 1
+// ms grid): 1.5e-13, 1.8e-13, 2.3e-13, so TOL_NEW is ≥ 4000× each drift; pmabc agrees to
+// ≤ 7.6e-14 (README). No sign of z₀ − f differs between the two reference runs: it is exactly
+// 0 only in the first two stages (z₀(0) = f(0) = 0), else never closer to 0 than 3.3e-12
+// (rad/s, m/s), ≥ 3000× the two sides' difference in the rates (the discrete differentiator
+// chatters across z₀ = f at a margin far above round-off). The readings moved (`--drift CASE READING=VALUE`): sgn(0) = +1 instead
+// of 0 (decides the first stage, z₀(0) = f(0)) 0.92, 1.1, 2.0; ż₀ instead of z₁ as the estimate
+// 2.9, 3.9, 3.0; L·1.001 1.2, 1.3, 0.26; the mass DI's z̈ from the plant instead of the
+// differentiator 0.22, 0 (no mass DI under `practical`, N5), 0.25: all ≥ 2e8× TOL_NEW.
+// Not golden: the same cases at L = 1000 with the full recoil (tools/reference/extra/): there
+// pmabc and the reference differ by 1.3e-7 / 1.5e-7 (β̂_θ2, t ≈ 0.407 s), and the reference
+// against itself by 1.8e-7 / 3.4e-7: the closed loop itself amplifies round-off by ~1e7 in the
+// recoil, so no tolerance 10× above that drift would still test anything.
+
+#[test]
+fn levant_accelerations_match_the_reference() {
+    check_tol("gap14_s1_levant_sev03", TOL_NEW);
+}
+
+#[test]
+fn levant_accelerations_under_practical_match_the_reference() {
+    check_tol("gap14_s1_levant_practical_sev03", TOL_NEW);
+}
+
+#[test]
+fn levant_accelerations_with_a_larger_lipschitz_bound_match_the_reference() {
+    check_tol("gap14_s1_levant_1e4", TOL_NEW);
+}
