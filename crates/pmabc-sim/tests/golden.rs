@@ -1332,10 +1332,11 @@ fn a_group_clocked_at_the_step_matches_the_reference() {
 // ≤ 7.6e-14 (README). No sign of z₀ − f differs between the two reference runs: it is exactly
 // 0 only in the first two stages (z₀(0) = f(0) = 0), else never closer to 0 than 3.3e-12
 // (rad/s, m/s), ≥ 3000× the two sides' difference in the rates (the discrete differentiator
-// chatters across z₀ = f at a margin far above round-off). The readings moved (`--drift CASE READING=VALUE`): sgn(0) = +1 instead
-// of 0 (decides the first stage, z₀(0) = f(0)) 0.92, 1.1, 2.0; ż₀ instead of z₁ as the estimate
-// 2.9, 3.9, 3.0; L·1.001 1.2, 1.3, 0.26; the mass DI's z̈ from the plant instead of the
-// differentiator 0.22, 0 (no mass DI under `practical`, N5), 0.25: all ≥ 2e8× TOL_NEW.
+// chatters across z₀ = f at a margin far above round-off). The readings moved (`--drift CASE
+// READING=VALUE`): sgn(0) = +1 instead of 0 (decides the first stage, z₀(0) = f(0)) 0.92, 1.1,
+// 2.0; ż₀ instead of z₁ as the estimate 2.9, 3.9, 3.0; L·1.001 1.2, 1.3, 0.26; the mass DI's
+// z̈ from the plant instead of the differentiator 0.22, 0 (no mass DI under `practical`, N5),
+// 0.25: all ≥ 2e8× TOL_NEW.
 // Not golden: the same cases at L = 1000 with the full recoil (tools/reference/extra/): there
 // pmabc and the reference differ by 1.3e-7 / 1.5e-7 (β̂_θ2, t ≈ 0.407 s), and the reference
 // against itself by 1.8e-7 / 3.4e-7: the closed loop itself amplifies round-off by ~1e7 in the
