@@ -328,6 +328,21 @@ pub struct HeldGroups {
     pub mask: [bool; NX],
 }
 
+impl HeldGroups {
+    /// `m` with every masked state replaced by its held sample (what the controller sees:
+    /// the one rule for a continuous-time law at every stage and a sample-and-hold law at
+    /// its samples).
+    #[inline(always)]
+    pub fn over(&self, mut m: PlantState) -> PlantState {
+        for i in 0..NX {
+            if self.mask[i] {
+                m[i] = self.value[i];
+            }
+        }
+        m
+    }
+}
+
 impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
     /// A closed loop for a configuration and a law.
     pub fn new(cfg: &'a SimConfig, law: &'a C) -> Self {
@@ -393,15 +408,11 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
 
     /// `m` with the states of the groups on their own clocks replaced by their held samples.
     #[inline(always)]
-    fn with_groups(&self, mut m: PlantState) -> PlantState {
-        if let Some(g) = &self.env.groups {
-            for i in 0..NX {
-                if g.mask[i] {
-                    m[i] = g.value[i];
-                }
-            }
+    fn with_groups(&self, m: PlantState) -> PlantState {
+        match &self.env.groups {
+            Some(g) => g.over(m),
+            None => m,
         }
-        m
     }
 
     /// The law's initial state from what it measures first: its filters of measured signals

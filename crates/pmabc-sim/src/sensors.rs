@@ -291,26 +291,19 @@ impl Sensors {
 
     /// Tick the groups on their own clocks at step k (true state `x`): each one whose clock
     /// ticks takes a sample into what the controller sees of it.
-    fn tick_own(&mut self, k: u64, x: &PlantState) {
+    /// Returns true when any group ticked (what the controller sees of them changed).
+    fn tick_own(&mut self, k: u64, x: &PlantState) -> bool {
+        let mut ticked = false;
         for o in &mut self.own {
             if k.is_multiple_of(o.every) {
                 let y = o.sample(x);
                 for (j, &i) in GROUPS[o.group].iter().enumerate() {
                     self.held.value[i] = y[j];
                 }
+                ticked = true;
             }
         }
-    }
-
-    /// The states of the groups on their own clocks replaced by what the controller sees of
-    /// them.
-    fn with_own(&self, mut y: PlantState) -> PlantState {
-        for i in 0..NX {
-            if self.held.mask[i] {
-                y[i] = self.held.value[i];
-            }
-        }
-        y
+        ticked
     }
 
     /// The sensor work at the start of step k with true plant state `x`: set what the
@@ -321,9 +314,7 @@ impl Sensors {
     /// Groups on their own clocks tick first, so a controller sample at the same step reads
     /// their new sample.
     pub fn begin_step(&mut self, k: u64, x: &PlantState, env: &mut Environment) -> bool {
-        if !self.own.is_empty() {
-            self.tick_own(k, x);
-        }
+        let ticked = !self.own.is_empty() && self.tick_own(k, x);
         if self.cfg.rate_hz.is_some() {
             if !k.is_multiple_of(self.every) {
                 return false;
@@ -333,12 +324,13 @@ impl Sensors {
             env.measured = Some(if self.own.is_empty() {
                 y
             } else {
-                self.with_own(y)
+                self.held.over(y)
             });
             true
         } else {
-            if !self.own.is_empty() {
-                // A continuous-time controller sees the groups' held samples at every stage.
+            if ticked {
+                // A continuous-time controller sees the groups' held samples at every stage;
+                // between their ticks what is in `env` stays (every group ticks at step 0).
                 env.groups = Some(self.held);
             }
             self.begin_continuous(k, x, env);
