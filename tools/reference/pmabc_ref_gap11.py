@@ -351,6 +351,18 @@ def count(case):
           f"{dict(B.ACTIVE) or 'none'}")
 
 
+def pass_main(argv, doc, cases, make_case, golden_columns, about_case, count_case, tables=()):
+    """A later pass's command line (pmabc_ref_gap12.py …): `--drift CASE [READING=VALUE …]`
+    measures the pass's own cases with `drift` (its readings in `tables`), anything else is
+    pmabc_ref.case_main's (--case, --golden, --out, …)."""
+    import sys
+    args = sys.argv[1:] if argv is None else argv
+    if args[:1] == ["--drift"]:
+        return drift(*args[1:], make_case=make_case, golden_columns=golden_columns,
+                     tables=tables)
+    R.case_main(argv, doc, cases, make_case, golden_columns, about_case, count=count_case)
+
+
 def main(argv=None):
     import sys
     args = sys.argv[1:] if argv is None else argv

@@ -149,12 +149,8 @@ def count(case):
 
 
 def main(argv=None):
-    import sys
-    args = sys.argv[1:] if argv is None else argv
-    if args[:1] == ["--drift"]:
-        return G11.drift(*args[1:], make_case=make, golden_columns=columns,
+    return G11.pass_main(argv, __doc__, sorted(CASES), make, columns, about, count,
                          tables=(READINGS_G14,))
-    R.case_main(argv, __doc__, sorted(CASES), make, columns, about, count=count)
 
 
 if __name__ == "__main__":
