@@ -8,6 +8,7 @@
 //! pmabc scenario check SCENARIO [overrides]
 //! pmabc reproduce [--out DIR] [--presets LIST] [--dt S] [--quick] [--jobs N]
 //! pmabc sweep SWEEP.toml --out DIR [--jobs N] [--runs N] [--resume]
+//! pmabc margin MARGIN.toml --out DIR [--jobs N] [--refine N]
 //! ```
 //!
 //! `SCENARIO` is a TOML file or the name of a built-in (`S0`…`S6`, case-insensitive); an
@@ -48,6 +49,7 @@ fn say_fmt(args: std::fmt::Arguments<'_>) {
     }
 }
 
+mod margin;
 mod reproduce;
 mod sweep;
 
@@ -87,6 +89,10 @@ is written)."
     /// Monte Carlo sweep over a base scenario: DIR/runs.csv (one row per run, appended as runs
     /// finish) and DIR/summary.json.
     Sweep(sweep::SweepArgs),
+    /// Failure margins: how far one scenario field can be pushed before each controller
+    /// fails, by multisection on every core: DIR/margin.csv (every flight) and
+    /// DIR/summary.json (the bracket per controller).
+    Margin(margin::MarginArgs),
 }
 
 #[derive(Subcommand, Debug)]
@@ -262,6 +268,7 @@ fn run(cli: Cli) -> Result<ExitCode, Failure> {
     match cli.command {
         Command::Reproduce(a) => reproduce::run(a),
         Command::Sweep(a) => sweep::run(a),
+        Command::Margin(a) => margin::run(a),
         Command::Run {
             scenario,
             out,

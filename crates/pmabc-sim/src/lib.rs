@@ -30,6 +30,7 @@ pub mod disturbance;
 pub mod integrate;
 pub mod log;
 pub mod lyapunov;
+pub mod margin;
 pub mod metrics;
 pub mod output;
 #[cfg(feature = "parquet")]

@@ -228,12 +228,12 @@ pub enum SweepError {
 }
 
 #[derive(Clone, Debug, PartialEq)]
-enum Seg {
+pub(crate) enum Seg {
     Key(String),
     Index(usize),
 }
 
-fn parse_path(key: &str) -> Option<Vec<Seg>> {
+pub(crate) fn parse_path(key: &str) -> Option<Vec<Seg>> {
     let mut out = Vec::new();
     for part in key.split('.') {
         let (name, rest) = match part.find('[') {
@@ -257,7 +257,7 @@ fn parse_path(key: &str) -> Option<Vec<Seg>> {
     Some(out)
 }
 
-fn get<'a>(v: &'a Value, path: &[Seg]) -> Option<&'a Value> {
+pub(crate) fn get<'a>(v: &'a Value, path: &[Seg]) -> Option<&'a Value> {
     let mut cur = v;
     for s in path {
         cur = match s {
@@ -269,7 +269,7 @@ fn get<'a>(v: &'a Value, path: &[Seg]) -> Option<&'a Value> {
 }
 
 /// Set a value, creating missing tables (not array elements) along the way.
-fn set(v: &mut Value, path: &[Seg], new: Value) -> Result<(), String> {
+pub(crate) fn set(v: &mut Value, path: &[Seg], new: Value) -> Result<(), String> {
     let mut cur = v;
     for (n, s) in path.iter().enumerate() {
         let last = n + 1 == path.len();
@@ -382,11 +382,54 @@ pub struct SweepSpec {
     n_recoil: usize,
 }
 
-fn invalid(origin: &str, message: impl Into<String>) -> SweepError {
+pub(crate) fn invalid(origin: &str, message: impl Into<String>) -> SweepError {
     SweepError::Invalid {
         origin: origin.to_string(),
         message: message.into(),
     }
+}
+
+/// The base scenario a sweep (or a margin search) names: a built-in such as `S1`, or a
+/// scenario file relative to the file `origin`.
+pub(crate) fn load_base(base: &str, origin: &str) -> Result<Scenario, SweepError> {
+    if let Some(b) = scenario::builtin(base) {
+        return Ok(b.scenario());
+    }
+    let dir = Path::new(origin).parent().unwrap_or(Path::new("."));
+    let p = dir.join(base);
+    let t = fs::read_to_string(&p).map_err(|e| {
+        invalid(
+            origin,
+            format!(
+                "base = {base:?}: not a built-in scenario and not readable as {}: {e}",
+                p.display()
+            ),
+        )
+    })?;
+    Scenario::from_toml(&t).map_err(|e| invalid(origin, format!("base = {base:?}: {e}")))
+}
+
+/// The base scenario with a file's `[[fixed]]` overrides: as a sparse TOML tree (the keys the
+/// runs then set go into it) and as the scenario it parses to.
+pub(crate) fn apply_fixed(
+    base: &Scenario,
+    fixed: &[FixedSpec],
+    origin: &str,
+) -> Result<(Value, Scenario), SweepError> {
+    let mut sparse =
+        Value::try_from(base).map_err(|e| invalid(origin, format!("base scenario: {e}")))?;
+    for (n, f) in fixed.iter().enumerate() {
+        let key = format!("fixed[{n}] (key = {:?})", f.key);
+        let path = parse_path(&f.key)
+            .ok_or_else(|| invalid(origin, format!("{key}: not a key path like a.b[0].c")))?;
+        set(&mut sparse, &path, f.value.clone())
+            .map_err(|e| invalid(origin, format!("{key}: {e}")))?;
+    }
+    let base: Scenario = sparse
+        .clone()
+        .try_into()
+        .map_err(|e: toml::de::Error| invalid(origin, format!("fixed overrides: {e}")))?;
+    Ok((sparse, base))
 }
 
 impl SweepSpec {
@@ -399,25 +442,7 @@ impl SweepSpec {
     /// Build from a parsed sweep file (e.g. one whose fields a command line overrode),
     /// resolving its base scenario as [`SweepSpec::from_toml`] does.
     pub fn load(file: SweepFile, origin: &str) -> Result<Self, SweepError> {
-        let base = match scenario::builtin(&file.base) {
-            Some(b) => b.scenario(),
-            None => {
-                let dir = Path::new(origin).parent().unwrap_or(Path::new("."));
-                let p = dir.join(&file.base);
-                let t = fs::read_to_string(&p).map_err(|e| {
-                    invalid(
-                        origin,
-                        format!(
-                            "base = {:?}: not a built-in scenario and not readable as {}: {e}",
-                            file.base,
-                            p.display()
-                        ),
-                    )
-                })?;
-                Scenario::from_toml(&t)
-                    .map_err(|e| invalid(origin, format!("base = {:?}: {e}", file.base)))?
-            }
-        };
+        let base = load_base(&file.base, origin)?;
         Self::new(file, base, origin)
     }
 
@@ -435,19 +460,7 @@ impl SweepSpec {
                 ),
             ));
         }
-        let mut sparse =
-            Value::try_from(&base).map_err(|e| invalid(origin, format!("base scenario: {e}")))?;
-        for (n, f) in file.fixed.iter().enumerate() {
-            let key = format!("fixed[{n}] (key = {:?})", f.key);
-            let path = parse_path(&f.key)
-                .ok_or_else(|| invalid(origin, format!("{key}: not a key path like a.b[0].c")))?;
-            set(&mut sparse, &path, f.value.clone())
-                .map_err(|e| invalid(origin, format!("{key}: {e}")))?;
-        }
-        let base: Scenario = sparse
-            .clone()
-            .try_into()
-            .map_err(|e: toml::de::Error| invalid(origin, format!("fixed overrides: {e}")))?;
+        let (sparse, base) = apply_fixed(&base, &file.fixed, origin)?;
         let explicit = Value::try_from(base.explicit())
             .map_err(|e| invalid(origin, format!("base scenario: {e}")))?;
         let mut params = Vec::new();

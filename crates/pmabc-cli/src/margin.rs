@@ -1,0 +1,119 @@
+//! `pmabc margin`: how far one scenario field can be pushed before each controller fails,
+//! found by multisection on every core (`pmabc_sim::margin`): `DIR/margin.csv` (every flight)
+//! and `DIR/summary.json` (the bracket per controller), and a table on standard output.
+//!
+//! Exit codes: 0 the search ran (whatever the margins: they are data); 1 an output could not
+//! be written; 2 invalid input (nothing is written).
+
+use crate::Failure;
+use anyhow::anyhow;
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use pmabc_sim::margin::{run_margin, MarginFile, MarginSpec, Verdict};
+use pmabc_sim::sweep::{SweepError, MAX_REFINE};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `pmabc margin`.
+#[derive(Args, Debug)]
+pub struct MarginArgs {
+    /// Margin file (TOML): base scenario, key, lo, hi, tol, controllers.
+    margin: PathBuf,
+    /// Output directory (created if needed).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Worker threads (default: every core).
+    #[arg(long, value_name = "N")]
+    jobs: Option<usize>,
+    /// Fly a stopped flight again at a quarter of its step when its stop was the step's,
+    /// up to N times (overrides the file's `refine`; 0..=4).
+    #[arg(long, value_name = "N")]
+    refine: Option<u32>,
+}
+
+/// Run `pmabc margin`.
+pub fn run(a: MarginArgs) -> Result<ExitCode, Failure> {
+    if a.jobs == Some(0) {
+        return Err(Failure::Input(
+            "--jobs 0 is not allowed (must be >= 1)".into(),
+        ));
+    }
+    let text = std::fs::read_to_string(&a.margin)
+        .map_err(|e| Failure::Input(format!("{}: {e}", a.margin.display())))?;
+    let origin = a.margin.to_string_lossy();
+    let mut file: MarginFile =
+        toml::from_str(&text).map_err(|e| Failure::Input(format!("{origin}: {e}")))?;
+    if let Some(k) = a.refine {
+        if k > MAX_REFINE {
+            return Err(Failure::Input(format!(
+                "--refine {k} is not allowed (must be 0..={MAX_REFINE})"
+            )));
+        }
+        file.refine = k;
+    }
+    let spec = MarginSpec::load(file, &origin).map_err(|e| Failure::Input(e.to_string()))?;
+    let bar = ProgressBar::new(spec.max_evaluations());
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos} flights (at most {len})  {elapsed}")
+            .expect("valid template"),
+    );
+    let s = run_margin(&spec, &a.out, a.jobs, &|| bar.inc(1)).map_err(|e| match e {
+        SweepError::Invalid { .. } => Failure::Input(e.to_string()),
+        SweepError::Io { .. } => Failure::Run(anyhow!(e)),
+    })?;
+    bar.finish_and_clear();
+    say!(
+        "{}: {} in [{}, {}], survival = {}, stop at a bracket of {} ({:.1} s)",
+        s.name,
+        s.key,
+        s.lo,
+        s.hi,
+        s.criterion.name(),
+        s.tol,
+        s.wall_s
+    );
+    say!(
+        "{:<12} {:<15} {:>14} {:>14} {:>8}  note",
+        "controller",
+        "verdict",
+        "survives at",
+        "fails at",
+        "flights"
+    );
+    let show = |x: Option<f64>| x.map_or_else(|| "-".to_string(), |v| format!("{v}"));
+    for m in &s.controllers {
+        let verdict = match m.search.verdict {
+            Verdict::Bracketed => "bracketed",
+            Verdict::SurvivesRange => "survives range",
+            Verdict::FailsRange => "fails range",
+        };
+        let mut note = Vec::new();
+        if !m.search.non_monotone.is_empty() {
+            note.push(format!(
+                "survives above a failure at {:?} (not monotone; the lowest crossing is shown)",
+                m.search.non_monotone
+            ));
+        }
+        if m.step_caused > 0 {
+            note.push(format!(
+                "{} failure(s) the step caused (step_check = step_size): raise --refine",
+                m.step_caused
+            ));
+        }
+        say!(
+            "{:<12} {:<15} {:>14} {:>14} {:>8}  {}",
+            m.controller,
+            verdict,
+            show(m.search.survived),
+            show(m.search.failed),
+            m.search.evaluations,
+            note.join("; ")
+        );
+    }
+    say!(
+        "wrote {} and {}",
+        a.out.join("margin.csv").display(),
+        a.out.join("summary.json").display()
+    );
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,110 @@
+//! `pmabc margin` end to end: the files and the table of a search, the shipped examples, and a
+//! refused file that leaves the output directory untouched.
+
+use std::path::Path;
+use std::process::Command;
+
+fn pmabc(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_pmabc"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+#[test]
+fn a_search_writes_every_flight_and_the_brackets() {
+    let tmp = tempfile::tempdir().unwrap();
+    // The smallest body-rate limit a 1 s S1 flight survives, for two presets.
+    let file = write(
+        tmp.path(),
+        "m.toml",
+        "base = \"S1\"\nkey = \"limits.rate\"\nlo = 0.5\nhi = 100.0\ntol = 0.5\n\
+         criterion = \"completed\"\ncontrollers = [\"corrected\", \"abc\"]\n\
+         [[fixed]]\nkey = \"duration\"\nvalue = 1.0\n[[fixed]]\nkey = \"events.payload\"\nvalue = []\n",
+    );
+    let out = tmp.path().join("out");
+    let o = pmabc(&[
+        "margin",
+        &file,
+        "--out",
+        out.to_str().unwrap(),
+        "--jobs",
+        "2",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    for c in ["corrected", "abc"] {
+        assert!(
+            stdout
+                .lines()
+                .any(|l| l.starts_with(c) && l.contains("bracketed")),
+            "{stdout}"
+        );
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let csv = std::fs::read_to_string(out.join("margin.csv")).unwrap();
+    let mut flights = 0;
+    for m in summary["controllers"].as_array().unwrap() {
+        let (ok, bad) = (
+            m["survived"].as_f64().unwrap(),
+            m["failed"].as_f64().unwrap(),
+        );
+        // Here lo fails and hi survives: the margin is a smallest value.
+        assert!(bad < ok && ok - bad <= 0.5, "{m}");
+        flights += m["evaluations"].as_u64().unwrap();
+        // Both sides of the bracket are flights of margin.csv with those outcomes.
+        let label = m["controller"].as_str().unwrap();
+        for (v, survived) in [(ok, "1"), (bad, "0")] {
+            assert!(
+                csv.lines().any(|l| {
+                    let f: Vec<&str> = l.split(',').collect();
+                    f[0] == label && f[2].parse::<f64>().ok() == Some(v) && f[3] == survived
+                }),
+                "{label} {v} {survived}\n{csv}"
+            );
+        }
+    }
+    assert_eq!(csv.lines().count() as u64, 1 + flights);
+}
+
+#[test]
+fn a_refused_file_leaves_the_output_untouched() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("margin.csv"), "an earlier search\n").unwrap();
+    let file = write(
+        tmp.path(),
+        "bad.toml",
+        "base = \"S1\"\nkey = \"disturbances.recoil[0].severity\"\nlo = 2.0\nhi = 1.0\n",
+    );
+    let o = pmabc(&["margin", &file, "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(err.contains("lo = 2, hi = 1"), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(out.join("margin.csv")).unwrap(),
+        "an earlier search\n"
+    );
+}
+
+#[test]
+fn the_shipped_margin_files_load() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/margins");
+    let mut n = 0;
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        let text = std::fs::read_to_string(&p).unwrap();
+        pmabc_sim::margin::MarginSpec::from_toml(&text, &p.to_string_lossy())
+            .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        n += 1;
+    }
+    assert!(n >= 2);
+}

@@ -1,0 +1,730 @@
+//! Failure margins: how far one scenario field (a recoil's severity, a payload's mass, a sensor
+//! latency, a model error, a gust's speed) can be pushed before a controller no longer
+//! survives the flight, for several controllers side by side.
+//!
+//! A grid over the field answers "does it survive at x?" at every grid point; a margin search
+//! asks only where the answer changes. It flies the two ends of a range [lo, hi], which must
+//! differ (lo survives and hi fails: the margin is the largest disturbance taken; or lo fails
+//! and hi survives: the smallest rate, limit or margin needed), then, round after round,
+//! `points` values evenly inside the current bracket, all at once on every core, and keeps the
+//! bracket around the first change of outcome. Each round divides the bracket by
+//! `points + 1`, so a range narrowed 1000-fold takes ⌈log₄ 1000⌉ = 5 rounds of 3 flights (17
+//! flights with the ends), where a grid as fine takes 1000:
+//!
+//! ```toml
+//! base = "S1"
+//! key = "disturbances.recoil[0].severity"
+//! lo = 0.0                # survives (checked)
+//! hi = 256.0              # fails (checked)
+//! tol = 0.5               # stop when the bracket is this narrow [unit of the key]
+//! controllers = ["corrected", "practical", "abc", "pid", "se3"]
+//! [[fixed]]
+//! key = "duration"
+//! value = 6.0
+//! ```
+//!
+//! **Survival** is the sweep's success ([`Criterion::Bounded`], the default): the flight
+//! completes (no limit of `[limits]` stopped it) and stays bounded in the sense of spec §5 M1
+//! (|φ|, |θ| < 0.5 rad, |z − z_d| < 0.5 m, U₁ > 0); [`Criterion::Completed`] asks only that no
+//! limit stopped it. Every flight keeps the base scenario's `seed`, so with noisy sensors or
+//! turbulence all the values are flown in the same realisation (common random numbers) and
+//! the answer changes with the field alone.
+//!
+//! **What the result means.** `survived` is a value flown and survived, `failed` a value
+//! flown and failed, and no value between them was flown: the margin lies between the two if
+//! the outcome changes once over the range. A search cannot prove that (a flight may fail at
+//! 20 and survive at 30, e.g. when a larger kick puts the state on another side of a limit);
+//! every value with lo's outcome found *beyond* a change is listed in `non_monotone`, and the
+//! bracket is then the change nearest lo, the conservative one.
+//! A failure the step caused (its step check says `step_size`, see [`crate::step_check`])
+//! is counted in `step_caused`: such a margin is the integrator's, not the controller's, and
+//! `refine` (as in sweeps) flies those values again at a finer step first.
+//!
+//! The values flown depend only on the file (lo, hi, tol, points), never on the number of
+//! threads, so a search gives the same `margin.csv` on one core or many.
+
+use crate::claims::bounded;
+use crate::config::SimConfig;
+use crate::scenario::{Overrides, Scenario};
+use crate::sweep::{
+    apply_fixed, fly, get, invalid, load_base, parse_path, set, FixedSpec, Mode, Seg, SweepError,
+    MAX_REFINE,
+};
+use pmabc_core::control::Preset;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::fs;
+use std::path::Path;
+use toml::Value;
+
+/// What a flight must do to count as survived.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Criterion {
+    /// Completed and bounded (spec §5 M1), the sweep's success. Default.
+    #[default]
+    Bounded,
+    /// Completed: no limit of `[limits]` stopped the flight.
+    Completed,
+}
+
+impl Criterion {
+    /// The name used in files.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Criterion::Bounded => "bounded",
+            Criterion::Completed => "completed",
+        }
+    }
+}
+
+/// The margin file.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MarginFile {
+    /// Name (default: the file stem or "margin").
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Base scenario: a built-in name or a path relative to the margin file.
+    pub base: String,
+    /// The scenario key path searched, e.g. `disturbances.recoil[0].severity`.
+    pub key: String,
+    /// How a searched value is applied to the base value (default `set`; `scale` searches a
+    /// factor of it, `add` an offset).
+    #[serde(default)]
+    pub mode: Mode,
+    /// Low end of the range \[unit of the key, or 1 for `scale`\].
+    pub lo: f64,
+    /// High end of the range; one end must survive and the other fail (else the verdict says
+    /// which of the two the whole range does).
+    pub hi: f64,
+    /// Bracket width at which the search stops \[unit of the key\] (> 0; default
+    /// (hi − lo)/1000; with `integer`, 1).
+    #[serde(default)]
+    pub tol: Option<f64>,
+    /// Values flown per round, at once \[1\] (1..=64, default 3: a round divides the bracket
+    /// by 4).
+    #[serde(default = "default_points")]
+    pub points: u32,
+    /// The key takes whole numbers (e.g. `sensors.latency`): values are rounded, written as
+    /// TOML integers, and the search stops at a bracket of width 1.
+    #[serde(default)]
+    pub integer: bool,
+    /// What survival means (default `bounded`).
+    #[serde(default)]
+    pub criterion: Criterion,
+    /// Step refinements \[1\] of a stopped flight whose stop the step caused, as in sweeps
+    /// (0..=4, default 0).
+    #[serde(default)]
+    pub refine: u32,
+    /// Controllers searched side by side: `pmabc` presets (`corrected`, `practical`, `abc`,
+    /// `faithful`, `literal`) and the `pid` and `se3` baselines. Default: the base scenario's.
+    #[serde(default)]
+    pub controllers: Vec<String>,
+    /// Fixed overrides of the base scenario (e.g. a shorter `duration`).
+    #[serde(default)]
+    pub fixed: Vec<FixedSpec>,
+}
+
+fn default_points() -> u32 {
+    3
+}
+
+/// Most values a round may fly at once: more than the cores of any one machine this runs
+/// on; beyond it a round costs more flights than the bits it gains are worth.
+pub const MAX_POINTS: u32 = 64;
+
+/// One controller of a search: its label and how it replaces the base scenario's.
+#[derive(Clone, Debug)]
+struct Choice {
+    label: String,
+    overrides: Overrides,
+}
+
+/// A loaded, validated margin search.
+#[derive(Clone, Debug)]
+pub struct MarginSpec {
+    /// Name.
+    pub name: String,
+    /// The file as parsed.
+    pub file: MarginFile,
+    sparse: Value,
+    path: Vec<Seg>,
+    base_value: Option<f64>,
+    tol: f64,
+    choices: Vec<Choice>,
+}
+
+/// How a search ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// One end survived and the other failed, and the bracket between the two outcomes is
+    /// narrower than `tol`. With lo surviving the margin is a largest value (a disturbance
+    /// the controller takes); with hi surviving, a smallest one (a sample rate or a limit it
+    /// needs).
+    Bracketed,
+    /// Both ends survived: no change of outcome was seen in the range.
+    SurvivesRange,
+    /// Both ends failed.
+    FailsRange,
+}
+
+/// The outcome of [`multisection`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Search {
+    /// How it ended.
+    pub verdict: Verdict,
+    /// The surviving side of the final bracket (`None` when both ends failed; hi when both
+    /// survived).
+    pub survived: Option<f64>,
+    /// The failing side of the final bracket (`None` when both ends survived; lo when both
+    /// failed).
+    pub failed: Option<f64>,
+    /// Rounds after the two ends.
+    pub rounds: u32,
+    /// Values flown, the ends included.
+    pub evaluations: u32,
+    /// Values whose outcome was that of the bracket's first side although they lay beyond a
+    /// change of outcome (seen in the round that flew them): survival is not monotone there.
+    pub non_monotone: Vec<f64>,
+}
+
+/// The values of a round: `points` evenly inside (a, b), a + (b − a)·j/(points + 1), rounded
+/// and deduplicated for whole-number keys. Only values strictly inside count: once the
+/// bracket is a few ulps wide (or 1 for whole numbers) none is left and the search ends.
+fn interior(a: f64, b: f64, points: u32, integer: bool) -> Vec<f64> {
+    let n = f64::from(points + 1);
+    let mut xs: Vec<f64> = (1..=points)
+        .map(|j| {
+            let x = a + (b - a) * (f64::from(j) / n);
+            if integer {
+                x.round()
+            } else {
+                x
+            }
+        })
+        .filter(|&x| x > a && x < b)
+        .collect();
+    xs.dedup();
+    if integer && xs.is_empty() && b - a >= 2.0 {
+        // Fewer points than whole numbers between: the midpoint's floor is strictly inside.
+        xs.push(((a + b) / 2.0).floor());
+    }
+    xs
+}
+
+/// Multisection of [lo, hi] for the value where the outcome changes, from survival to
+/// failure or from failure to survival.
+///
+/// `survives(round, values)` flies `values` (round 0: the two ends) and says which survived;
+/// it is called once per round, so it may fly them in parallel. Each round keeps the first
+/// change of outcome counted from lo, so with several changes the bracket is the one
+/// nearest lo. The search stops when the bracket is at most `tol` wide (1 for `integer`)
+/// or no value is left strictly inside it.
+pub fn multisection(
+    lo: f64,
+    hi: f64,
+    tol: f64,
+    points: u32,
+    integer: bool,
+    mut survives: impl FnMut(u32, &[f64]) -> Vec<bool>,
+) -> Search {
+    let ends = survives(0, &[lo, hi]);
+    let mut search = Search {
+        verdict: Verdict::Bracketed,
+        survived: None,
+        failed: None,
+        rounds: 0,
+        evaluations: 2,
+        non_monotone: Vec::new(),
+    };
+    let first = ends[0];
+    if ends[1] == first {
+        (search.verdict, search.survived, search.failed) = if first {
+            (Verdict::SurvivesRange, Some(hi), None)
+        } else {
+            (Verdict::FailsRange, None, Some(lo))
+        };
+        return search;
+    }
+    // a keeps lo's outcome, b the other one.
+    let (mut a, mut b) = (lo, hi);
+    let width_done = if integer { 1.0 } else { tol };
+    while b - a > width_done {
+        let xs = interior(a, b, points, integer);
+        if xs.is_empty() {
+            break;
+        }
+        search.rounds += 1;
+        let ok = survives(search.rounds, &xs);
+        search.evaluations += xs.len() as u32;
+        match ok.iter().position(|&s| s != first) {
+            Some(f) => {
+                search.non_monotone.extend(
+                    xs[f + 1..]
+                        .iter()
+                        .zip(&ok[f + 1..])
+                        .filter(|(_, &s)| s == first)
+                        .map(|(x, _)| *x),
+                );
+                if f > 0 {
+                    a = xs[f - 1];
+                }
+                b = xs[f];
+            }
+            None => a = *xs.last().expect("not empty"),
+        }
+    }
+    (search.survived, search.failed) = if first {
+        (Some(a), Some(b))
+    } else {
+        (Some(b), Some(a))
+    };
+    search
+}
+
+/// One flight of a search (a row of `margin.csv`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Evaluation {
+    /// Controller label.
+    pub controller: String,
+    /// Round (0: the two ends).
+    pub round: u32,
+    /// The searched value (before `mode`).
+    pub value: f64,
+    /// Survived under the file's criterion.
+    pub survived: bool,
+    /// Exit status kind (`ok`, `attitude_limit`, …; `invalid` when the value makes the
+    /// scenario invalid).
+    pub status: String,
+    /// When the flight ended \[s\].
+    pub t_end: f64,
+    /// Completed and bounded (spec §5 M1).
+    pub bounded: bool,
+    /// The step check's verdict of a stopped flight (empty when it completed).
+    pub step_check: String,
+    /// Times flown again at a quarter of the step.
+    pub refinements: u32,
+    /// The step of the flight counted \[s\].
+    pub dt_flown: f64,
+}
+
+/// The margin of one controller (an entry of `summary.json`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ControllerMargin {
+    /// Controller label.
+    pub controller: String,
+    /// The search.
+    #[serde(flatten)]
+    pub search: Search,
+    /// Failures whose step check says `step_size`: the step stopped them, not the controller.
+    pub step_caused: u32,
+}
+
+/// What a search returns (also written as `summary.json`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MarginSummary {
+    /// Name.
+    pub name: String,
+    /// The key searched.
+    pub key: String,
+    /// Range and stopping width.
+    pub lo: f64,
+    /// High end.
+    pub hi: f64,
+    /// Stopping width.
+    pub tol: f64,
+    /// What survival meant.
+    pub criterion: Criterion,
+    /// One entry per controller, in the file's order.
+    pub controllers: Vec<ControllerMargin>,
+    /// Wall time \[s\].
+    pub wall_s: f64,
+}
+
+impl MarginSpec {
+    /// Load a margin search from its text; `origin` is the file path (messages, and the
+    /// directory of a relative base scenario) or `"<string>"`.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self, SweepError> {
+        let file: MarginFile = toml::from_str(text).map_err(|e| invalid(origin, e.to_string()))?;
+        Self::load(file, origin)
+    }
+
+    /// Build from a parsed file, resolving its base scenario.
+    pub fn load(file: MarginFile, origin: &str) -> Result<Self, SweepError> {
+        let base = load_base(&file.base, origin)?;
+        Self::new(file, base, origin)
+    }
+
+    /// Build from a parsed file and a base scenario, and check that both ends of the range
+    /// give a valid scenario for every controller (nothing is flown).
+    pub fn new(file: MarginFile, base: Scenario, origin: &str) -> Result<Self, SweepError> {
+        let bad = |m: String| invalid(origin, m);
+        let (lo, hi) = (file.lo, file.hi);
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return Err(bad(format!(
+                "lo = {lo}, hi = {hi}: the range needs finite lo < hi"
+            )));
+        }
+        if file.integer && (lo.fract() != 0.0 || hi.fract() != 0.0) {
+            return Err(bad(format!(
+                "lo = {lo}, hi = {hi}: with integer = true both ends must be whole numbers"
+            )));
+        }
+        if file.integer && file.mode != Mode::Set {
+            return Err(bad(format!(
+                "mode = {:?} is not allowed with integer = true (a scaled or shifted whole number is not whole; use mode = \"set\")",
+                file.mode
+            )));
+        }
+        let tol = match (file.tol, file.integer) {
+            (Some(t), _) if !(t.is_finite() && t > 0.0) => {
+                return Err(bad(format!(
+                    "tol = {t} is not allowed (must be finite and > 0)"
+                )))
+            }
+            (Some(t), false) => t,
+            (Some(t), true) if t < 1.0 => {
+                return Err(bad(format!(
+                    "tol = {t} is not allowed with integer = true (whole numbers: at least 1)"
+                )))
+            }
+            (Some(t), true) => t.floor(),
+            (None, false) => (hi - lo) / 1000.0,
+            (None, true) => 1.0,
+        };
+        if !(1..=MAX_POINTS).contains(&file.points) {
+            return Err(bad(format!(
+                "points = {} is not allowed (must be 1..={MAX_POINTS})",
+                file.points
+            )));
+        }
+        if file.refine > MAX_REFINE {
+            return Err(bad(format!(
+                "refine = {} is not allowed (must be 0..={MAX_REFINE}: dt/4^{MAX_REFINE} at most)",
+                file.refine
+            )));
+        }
+        if file.key == "seed" {
+            return Err(bad(
+                "key = \"seed\" is not a magnitude: every flight of a search keeps the base scenario's seed".into(),
+            ));
+        }
+        let path = parse_path(&file.key).ok_or_else(|| {
+            bad(format!(
+                "key = {:?}: not a key path like a.b[0].c",
+                file.key
+            ))
+        })?;
+        let (sparse, base) = apply_fixed(&base, &file.fixed, origin)?;
+        let explicit =
+            Value::try_from(base.explicit()).map_err(|e| bad(format!("base scenario: {e}")))?;
+        let base_value = get(&explicit, &path)
+            .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)));
+        if file.mode != Mode::Set && base_value.is_none() {
+            return Err(bad(format!(
+                "key = {:?}: mode {:?} needs a numeric base value, and the base scenario has none at this key",
+                file.key, file.mode
+            )));
+        }
+        let mut choices = Vec::new();
+        for (n, c) in file.controllers.iter().enumerate() {
+            let name = c.to_ascii_lowercase();
+            let overrides = if let Some(p) = Preset::from_name(&name) {
+                Overrides {
+                    controller: Some(crate::scenario::schema::ControllerKind::Pmabc),
+                    preset: Some(p),
+                    ..Default::default()
+                }
+            } else if let Ok(k) = crate::scenario::schema::ControllerKind::parse_selectable(&name) {
+                Overrides {
+                    controller: Some(k),
+                    ..Default::default()
+                }
+            } else {
+                let presets: Vec<&str> = Preset::ALL.iter().map(|p| p.name()).collect();
+                return Err(bad(format!(
+                    "controllers[{n}] = {c:?} is not a controller (allowed: the pmabc presets {}, and pmabc, pid, se3)",
+                    presets.join(", ")
+                )));
+            };
+            if choices.iter().any(|d: &Choice| d.label == name) {
+                return Err(bad(format!("controllers[{n}] = {c:?} is listed twice")));
+            }
+            choices.push(Choice {
+                label: name,
+                overrides,
+            });
+        }
+        if choices.is_empty() {
+            let label = match base.controller.kind {
+                crate::scenario::schema::ControllerKind::Pmabc => base.preset().name().to_string(),
+                k => k.name().to_string(),
+            };
+            choices.push(Choice {
+                label,
+                overrides: Overrides::default(),
+            });
+        }
+        let name = file.name.clone().unwrap_or_else(|| {
+            Path::new(origin)
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .filter(|s| !s.starts_with('<'))
+                .unwrap_or("margin")
+                .to_string()
+        });
+        let spec = Self {
+            name,
+            file,
+            sparse,
+            path,
+            base_value,
+            tol,
+            choices,
+        };
+        for c in &spec.choices {
+            for (end, x) in [("lo", lo), ("hi", hi)] {
+                spec.config(c, x).map_err(|e| {
+                    bad(format!(
+                        "{end} = {x} under controller {:?} gives an invalid scenario: {e}",
+                        c.label
+                    ))
+                })?;
+            }
+        }
+        Ok(spec)
+    }
+
+    /// The stopping width actually used.
+    pub fn tol(&self) -> f64 {
+        self.tol
+    }
+
+    /// The controllers' labels, in order.
+    pub fn controllers(&self) -> Vec<String> {
+        self.choices.iter().map(|c| c.label.clone()).collect()
+    }
+
+    /// An upper bound on the flights of the whole search (a progress bar's length): the two
+    /// ends and `points` per round, each round dividing the bracket by `points + 1`.
+    pub fn max_evaluations(&self) -> u64 {
+        let f = &self.file;
+        let width = if f.integer { 1.0 } else { self.tol };
+        let (mut w, mut rounds) = (f.hi - f.lo, 0u64);
+        while w > width && rounds < 1100 {
+            // 1100 rounds of halving take any finite width below any positive one.
+            w /= f64::from(f.points + 1);
+            rounds += 1;
+        }
+        let per = 2 + rounds * u64::from(f.points);
+        per * self.choices.len() as u64
+    }
+
+    /// The resolved configuration of controller `label` at value `x` (before `mode`).
+    pub fn config_for(&self, label: &str, x: f64) -> Result<SimConfig, String> {
+        let c = self
+            .choices
+            .iter()
+            .find(|c| c.label == label)
+            .ok_or_else(|| format!("no controller {label:?} in this search"))?;
+        self.config(c, x)
+    }
+
+    fn config(&self, c: &Choice, x: f64) -> Result<SimConfig, String> {
+        let v = match self.file.mode {
+            Mode::Set => x,
+            Mode::Scale => self.base_value.unwrap_or(0.0) * x,
+            Mode::Add => self.base_value.unwrap_or(0.0) + x,
+        };
+        let value = if self.file.integer {
+            Value::Integer(v as i64)
+        } else {
+            Value::Float(v)
+        };
+        let mut tree = self.sparse.clone();
+        set(&mut tree, &self.path, value).map_err(|e| format!("{}: {e}", self.file.key))?;
+        let mut s: Scenario = tree
+            .try_into()
+            .map_err(|e: toml::de::Error| e.to_string())?;
+        s.apply_overrides(&c.overrides).map_err(|e| e.to_string())?;
+        let mut cfg = s.resolve().map_err(|e| e.to_string())?;
+        cfg.name = format!("{}:{}@{x}", self.name, c.label);
+        Ok(cfg)
+    }
+
+    fn evaluate(&self, c: &Choice, round: u32, x: f64) -> Evaluation {
+        let mut e = Evaluation {
+            controller: c.label.clone(),
+            round,
+            value: x,
+            survived: false,
+            status: "invalid".into(),
+            t_end: 0.0,
+            bounded: false,
+            step_check: String::new(),
+            refinements: 0,
+            dt_flown: 0.0,
+        };
+        // Both ends were checked at load; a value between them that makes the scenario
+        // invalid (a constraint that is not an interval) counts as a failure.
+        if let Ok(cfg) = self.config(c, x) {
+            let fl = fly(&cfg, self.file.refine);
+            let o = &fl.outcome;
+            e.bounded = bounded(o);
+            e.survived = match self.file.criterion {
+                Criterion::Bounded => e.bounded,
+                Criterion::Completed => o.status.is_ok(),
+            };
+            e.status = o.status.kind().to_string();
+            e.t_end = o.metrics.t_end;
+            e.step_check = fl.check.map_or("", |k| k.verdict.name()).to_string();
+            e.refinements = fl.refinements;
+            e.dt_flown = fl.dt;
+        }
+        e
+    }
+
+    /// The search of one controller, with its flights.
+    fn search(
+        &self,
+        c: &Choice,
+        progress: &(dyn Fn() + Sync),
+    ) -> (ControllerMargin, Vec<Evaluation>) {
+        let f = &self.file;
+        let mut rows = Vec::new();
+        let search = multisection(f.lo, f.hi, self.tol, f.points, f.integer, |round, xs| {
+            let evals: Vec<Evaluation> = xs
+                .par_iter()
+                .map(|&x| {
+                    let e = self.evaluate(c, round, x);
+                    progress();
+                    e
+                })
+                .collect();
+            let ok = evals.iter().map(|e| e.survived).collect();
+            rows.extend(evals);
+            ok
+        });
+        let step_caused = rows
+            .iter()
+            .filter(|e| {
+                !e.survived && e.step_check == crate::step_check::StepVerdict::StepSize.name()
+            })
+            .count() as u32;
+        (
+            ControllerMargin {
+                controller: c.label.clone(),
+                search,
+                step_caused,
+            },
+            rows,
+        )
+    }
+}
+
+/// The header of `margin.csv`.
+pub const CSV_HEADER: &str =
+    "controller,round,value,survived,status,t_end,bounded,step_check,refinements,dt_flown";
+
+fn csv_row(e: &Evaluation) -> String {
+    format!(
+        "{},{},{},{},{},{},{},{},{},{}",
+        e.controller,
+        e.round,
+        e.value,
+        e.survived as u8,
+        e.status,
+        e.t_end,
+        e.bounded as u8,
+        e.step_check,
+        e.refinements,
+        e.dt_flown
+    )
+}
+
+/// Run a margin search into `out`: `margin.csv` (every flight: controller, round, value, how
+/// it ended; by controller, round and value) and `summary.json`, each written under a
+/// temporary name and renamed when complete. `jobs` threads (default every core) fly the
+/// controllers and each round's values at once; `progress()` is called after each flight.
+pub fn run_margin(
+    spec: &MarginSpec,
+    out: &Path,
+    jobs: Option<usize>,
+    progress: &(dyn Fn() + Sync),
+) -> Result<MarginSummary, SweepError> {
+    let start = std::time::Instant::now();
+    let io = |p: &Path| {
+        let p = p.to_path_buf();
+        move |source| SweepError::Io { path: p, source }
+    };
+    fs::create_dir_all(out).map_err(io(out))?;
+    // No file of an earlier search outlives this one, even if it is interrupted.
+    for stale in [out.join("margin.csv"), out.join("summary.json")] {
+        match fs::remove_file(&stale) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(io(&stale)(e)),
+        }
+    }
+    let work = || -> Vec<(ControllerMargin, Vec<Evaluation>)> {
+        spec.choices
+            .par_iter()
+            .map(|c| spec.search(c, progress))
+            .collect()
+    };
+    let results = match jobs {
+        Some(j) => rayon::ThreadPoolBuilder::new()
+            .num_threads(j.max(1))
+            .build()
+            .map_err(|e| invalid("--jobs", e.to_string()))?
+            .install(work),
+        None => work(),
+    };
+    let mut csv = String::from(CSV_HEADER);
+    csv.push('\n');
+    let mut margins = Vec::new();
+    for (m, mut rows) in results {
+        rows.sort_by(|a, b| a.round.cmp(&b.round).then(a.value.total_cmp(&b.value)));
+        for r in &rows {
+            csv.push_str(&csv_row(r));
+            csv.push('\n');
+        }
+        margins.push(m);
+    }
+    crate::output::write_atomic(&out.join("margin.csv"), csv.as_bytes())
+        .map_err(|e| invalid("margin.csv", e.to_string()))?;
+    let summary = MarginSummary {
+        name: spec.name.clone(),
+        key: spec.file.key.clone(),
+        lo: spec.file.lo,
+        hi: spec.file.hi,
+        tol: spec.tol,
+        criterion: spec.file.criterion,
+        controllers: margins,
+        wall_s: start.elapsed().as_secs_f64(),
+    };
+    let json = serde_json::to_vec_pretty(&summary).expect("serialisable");
+    crate::output::write_atomic(&out.join("summary.json"), &json)
+        .map_err(|e| invalid("summary.json", e.to_string()))?;
+    Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interior_points_are_even_and_strictly_inside() {
+        assert_eq!(interior(0.0, 4.0, 3, false), vec![1.0, 2.0, 3.0]);
+        // Whole numbers: 10/4 = 2.5 rounds to 3 (half away from zero), 5, 7.5 → 8.
+        assert_eq!(interior(0.0, 10.0, 3, true), vec![3.0, 5.0, 8.0]);
+        // Fewer whole numbers than points: duplicates go, only the inside remains.
+        assert_eq!(interior(4.0, 6.0, 3, true), vec![5.0]);
+        assert!(interior(4.0, 5.0, 3, true).is_empty());
+        // A bracket one ulp wide has no inside left.
+        let a = 1.0_f64;
+        assert!(interior(a, f64::from_bits(a.to_bits() + 1), 3, false).is_empty());
+    }
+}
