@@ -10,6 +10,7 @@ and the simulator of its study run in Rust; this package gives them to Python:
 * :class:`Controller` steps the core's discrete PMABC controller from Python.
 * :class:`Plant` evaluates the paper's equations of motion, to check them against your own.
 * :func:`sweep` runs a Monte Carlo sweep; :mod:`pmabc.ray` runs one on a Ray cluster.
+* :func:`margin` finds how far one scenario field can be pushed before each controller fails.
 * :mod:`pmabc.rotorpy` flies PMABC inside RotorPy.
 
 Example::
@@ -38,7 +39,9 @@ __all__ = [
     "PRESETS",
     "ScenarioError",
     "SweepResult",
+    "MarginResult",
     "builtin_names",
+    "margin",
     "scenario",
     "simulate",
     "sweep",
@@ -433,3 +436,4 @@ class Plant:
 
 
 from ._sweep import SweepResult, sweep  # noqa: E402  (needs the helpers above)
+from ._margin import MarginResult, margin  # noqa: E402

@@ -25,9 +25,9 @@ as uint64, exactly; other numeric columns as float64 with NaN for empty cells, t
 is importable, ``"frame"`` (the same table as a ``pandas.DataFrame``)."""
 
 
-def sweep_source(s: SweepLike) -> Tuple[str, str]:
-    """Sweep text and its origin. A relative ``base`` path in the sweep resolves against the
-    sweep file's folder, or the working directory for text and dicts."""
+def sweep_source(s: SweepLike, kind: str = "sweep") -> Tuple[str, str]:
+    """Sweep (or margin search) text and its origin. A relative ``base`` path in it resolves
+    against the file's folder, or the working directory for text and dicts."""
     if isinstance(s, Mapping):
         return _native.json_to_toml(_dumps(dict(s))), "<dict>"
     if isinstance(s, os.PathLike) or (isinstance(s, str) and os.path.isfile(s)):
@@ -36,7 +36,7 @@ def sweep_source(s: SweepLike) -> Tuple[str, str]:
             return f.read(), path
     if isinstance(s, str) and ("\n" in s or "=" in s):
         return s, "<string>"
-    raise ScenarioError(f"{s!r} is neither a sweep file, sweep TOML text nor a dict")
+    raise ScenarioError(f"{s!r} is neither a {kind} file, {kind} TOML text nor a dict")
 
 
 #: Integer columns kept exact: a run's seed is a full u64 (float64 holds only 53 bits, so

@@ -26,6 +26,7 @@ use pmabc_sim::scenario::schema::ControllerKind;
 use pmabc_sim::scenario::{
     builtin, builtin_names as sim_builtin_names, load, Overrides, PrintStyle, Scenario,
 };
+use pmabc_sim::margin::{run_margin, MarginFile, MarginSpec};
 use pmabc_sim::sweep::{run_sweep, SweepFile, SweepOptions, SweepSpec};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -517,6 +518,44 @@ fn sweep_run(
     serde_json::to_string(&summary).map_err(value_err)
 }
 
+/// A margin search (`pmabc_sim::margin`) from its text, with `refine` replacing the file's.
+fn margin_spec(text: &str, origin: &str, refine: Option<u32>) -> PyResult<MarginSpec> {
+    let mut file: MarginFile =
+        toml::from_str(text).map_err(|e| sweep_err(format!("{origin}: {e}")))?;
+    if let Some(k) = refine {
+        file.refine = k;
+    }
+    MarginSpec::load(file, origin).map_err(sweep_err)
+}
+
+/// Check a margin search without flying it; returns (name, the controllers' labels).
+#[pyfunction]
+#[pyo3(signature = (text, origin, refine = None))]
+fn margin_load(text: &str, origin: &str, refine: Option<u32>) -> PyResult<(String, Vec<String>)> {
+    let spec = margin_spec(text, origin, refine)?;
+    Ok((spec.name.clone(), spec.controllers()))
+}
+
+/// Run a margin search into `out_dir` (`margin.csv`, `summary.json`) as `pmabc margin` does,
+/// on `jobs` threads (default every core); returns the summary as JSON text. The GIL is
+/// released while the flights execute.
+#[pyfunction]
+#[pyo3(signature = (text, origin, out_dir, jobs = None, refine = None))]
+fn margin_run(
+    py: Python<'_>,
+    text: &str,
+    origin: &str,
+    out_dir: &str,
+    jobs: Option<usize>,
+    refine: Option<u32>,
+) -> PyResult<String> {
+    let spec = margin_spec(text, origin, refine)?;
+    let summary = py
+        .detach(|| run_margin(&spec, Path::new(out_dir), jobs, &|| {}))
+        .map_err(sweep_err)?;
+    serde_json::to_string(&summary).map_err(value_err)
+}
+
 /// The native module `pmabc._pmabc`.
 #[pymodule]
 fn _pmabc(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -533,6 +572,8 @@ fn _pmabc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep_load, m)?)?;
     m.add_function(wrap_pyfunction!(sweep_rows, m)?)?;
     m.add_function(wrap_pyfunction!(sweep_run, m)?)?;
+    m.add_function(wrap_pyfunction!(margin_load, m)?)?;
+    m.add_function(wrap_pyfunction!(margin_run, m)?)?;
     m.add_class::<Controller>()?;
     m.add_class::<Plant>()?;
     Ok(())

@@ -1,0 +1,50 @@
+"""pmabc.margin: the search of ``pmabc margin`` from Python, against a margin known from one
+flight, and the refusal of a bad file."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Dict
+
+import numpy as np
+import pytest
+
+import pmabc
+
+# The smallest body-rate limit S1 (1 s: the shot at 0.4 s, no payload) survives under
+# `corrected`: `limits.rate` stops a flight whose |body rate| exceeds it and changes nothing
+# else, so that limit is the flight's peak body rate.
+MARGIN: Dict[str, Any] = {
+    "base": "S1",
+    "key": "limits.rate",
+    "lo": 0.5,
+    "hi": 100.0,
+    "tol": 1e-3,
+    "criterion": "completed",
+    "controllers": ["corrected"],
+    "fixed": [{"key": "duration", "value": 1.0}, {"key": "events.payload", "value": []}],
+}
+
+
+def test_the_bracket_holds_the_flights_peak_rate(tmp_path: Path) -> None:
+    scenario = pmabc.scenario("S1")
+    scenario["duration"] = 1.0
+    scenario["events"]["payload"] = []
+    flight = pmabc.simulate(scenario, log_every=1)
+    peak = max(float(np.max(np.abs(flight[c]))) for c in ("dphi", "dtheta", "dpsi"))
+    res = pmabc.margin(MARGIN, out=tmp_path, jobs=2)
+    m = res["summary"]["controllers"][0]
+    assert m["verdict"] == "bracketed"
+    # lo fails and hi survives: the margin is a smallest value, failed < peak <= survived
+    # (the CSV log's shortest round-trip digits are the exact doubles).
+    assert m["failed"] < peak <= m["survived"] and m["survived"] - m["failed"] <= 1e-3
+    assert len(res["value"]) == m["evaluations"] == (tmp_path / "margin.csv").read_text().count("\n") - 1
+    assert res["survived"].dtype == bool and set(res["controller"]) == {"corrected"}
+    assert set(res["status"][~res["survived"]]) == {"over_spin"}
+
+
+def test_a_bad_file_is_refused_before_anything_is_written(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    with pytest.raises(pmabc.ScenarioError, match=r"points = 0"):
+        pmabc.margin({**MARGIN, "points": 0}, out=out)
+    assert not out.exists()
