@@ -140,6 +140,15 @@ generate pmabc_ref_gap13.py $gap13_cases
 gap14_cases="gap14_s1_levant_sev03 gap14_s1_levant_practical_sev03 gap14_s1_levant_1e4"
 [ -n "${ONLY_ENV:-}${ONLY_BASELINES:-}" ] && gap14_cases=""
 generate pmabc_ref_gap14.py $gap14_cases
+# golden15 pass (README "golden15"): group clocks under a sample-and-hold controller (a clock
+# faster than `rate_hz`, a group latency under it), several groups on different clocks with
+# constant biases on S2 (under `practical` and with Levant), and Levant on S2, under rotor
+# limits and on a clocked rate group: tools/reference/pmabc_ref_gap15.py
+gap15_cases="gap15_s1_group_faster_than_rate_hz gap15_s1_group_latency_rate_hz"
+gap15_cases="$gap15_cases gap15_s2_groups_practical gap15_s2_groups_levant gap15_s2_levant"
+gap15_cases="$gap15_cases gap15_s3_levant gap15_s1_levant_rate_group"
+[ -n "${ONLY_ENV:-}${ONLY_BASELINES:-}" ] && gap15_cases=""
+generate pmabc_ref_gap15.py $gap15_cases
 # --compare: pmabc on every case above against the reference, column by column
 if [ "${1:-}" = "--compare" ]; then
     bin="${CARGO_TARGET_DIR:-$root/target}/release/pmabc"
@@ -164,5 +173,6 @@ if [ "${1:-}" = "--compare" ]; then
     compare pmabc_ref_gap12.py 10 "1 ms grid" $gap12_shot_cases $gap12_baseline_cases
     compare pmabc_ref_gap13.py 10 "1 ms grid" $gap13_cases
     compare pmabc_ref_gap14.py 10 "1 ms grid" $gap14_cases
+    compare pmabc_ref_gap15.py 10 "1 ms grid" $gap15_cases
     rm -rf "$tmp"
 fi

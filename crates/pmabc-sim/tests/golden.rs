@@ -1356,3 +1356,68 @@ fn levant_accelerations_under_practical_match_the_reference() {
 fn levant_accelerations_with_a_larger_lipschitz_bound_match_the_reference() {
     check_tol("gap14_s1_levant_1e4", TOL_NEW);
 }
+
+// golden15 pass (tools/reference/README.md, "golden15"): sensor-group clocks beyond golden13 and
+// Levant beyond S1, the reference tools/reference/pmabc_ref_gap15.py (golden13's and golden14's
+// models together, written from the same docs only; every case compared before any Rust body
+// was read). `gap15_s1_group_faster_than_rate_hz` (S1: a 400 Hz sample-and-hold controller, the
+// rates on a 1 kHz clock: 2 or 3 rate samples per controller period, only the latest read, 120
+// controller samples read one 0.5 ms old); `gap15_s1_group_latency_rate_hz` (S1: a 500 Hz
+// controller, the attitude on a 1 kHz clock 3 of its own samples = 3 ms late, not 3 controller
+// samples); `gap15_s2_groups_practical` (S2, 1.2 s: position 50 Hz one sample late, attitude
+// 500 Hz two samples late, rates on the step's clock, velocity in the section's model, each
+// with a constant bias; `practical`); `gap15_s2_groups_levant` (the same under `corrected` with
+// Levant, L = 1e4); `gap15_s2_levant` (S2 with Levant, L = 1e4, a 1 kg pickup at 0.7 s);
+// `gap15_s3_levant` (S3: rotor limits, recoil 0.1; Levant, L = 1e3); `gap15_s1_levant_rate_group`
+// (S1, Levant L = 1e3, recoil 0.3, the rates on a 2 kHz clock one sample late: the
+// differentiators see the held, delayed rates).
+//
+// Tolerance TOL_NEW = 1e-9 of each column's scale. The reference against itself with its RK4
+// sum re-associated (`pmabc_ref_gap15.py --drift CASE`, max over columns of |Δ|/max|column|, 1
+// ms grid), in the order above: 1.5e-11, 3.4e-11, 1.9e-12, 1.8e-12, 1.9e-12, 2.1e-13, 3.8e-13,
+// so TOL_NEW is ≥ 29× each drift (the two `rate_hz` cases: β̂_ψ2, whose scale is 1e-4 of
+// β̂_ψ1's); pmabc agrees to ≤ 1.8e-12 (README). The readings moved (`--drift CASE
+// READING=VALUE`): a controller sample not reading the group's sample of the same instant 2.0,
+// the group's clock ignored 2.0, 0.73, 1.8, …; the group's latency 0 (`_latency_rate_hz`) 0.73;
+// the biases dropped 1.7; Levant on the true rates instead of the measured ones, sgn(0) = +1,
+// ż not differentiated, L·1.001: README; all ≥ 1e7× TOL_NEW.
+// One difference outside these tests (README, golden15 disagreement D1): under `rate_hz` the
+// reference logs, at a step between two controller samples, Ω_Φ of a fresh law evaluation
+// where pmabc logs the held command's Ω_Φ; the golden rows are all controller samples (every 50
+// steps at 400 Hz, every 100 at 500 Hz), so only the `#max` scale of `omega_phi` in the two
+// `rate_hz` cases is the reference's (1570 / 1544 rad/s against pmabc's 1391).
+
+#[test]
+fn a_group_clock_faster_than_the_controller_matches_the_reference() {
+    check_tol("gap15_s1_group_faster_than_rate_hz", TOL_NEW);
+}
+
+#[test]
+fn a_group_latency_under_a_sample_and_hold_controller_matches_the_reference() {
+    check_tol("gap15_s1_group_latency_rate_hz", TOL_NEW);
+}
+
+#[test]
+fn several_biased_groups_on_their_own_clocks_match_the_reference() {
+    check_tol("gap15_s2_groups_practical", TOL_NEW);
+}
+
+#[test]
+fn several_biased_groups_with_levant_accelerations_match_the_reference() {
+    check_tol("gap15_s2_groups_levant", TOL_NEW);
+}
+
+#[test]
+fn levant_accelerations_on_the_position_loop_match_the_reference() {
+    check_tol("gap15_s2_levant", TOL_NEW);
+}
+
+#[test]
+fn levant_accelerations_under_rotor_limits_match_the_reference() {
+    check_tol("gap15_s3_levant", TOL_NEW);
+}
+
+#[test]
+fn levant_accelerations_of_a_clocked_delayed_rate_group_match_the_reference() {
+    check_tol("gap15_s1_levant_rate_group", TOL_NEW);
+}
