@@ -1378,9 +1378,11 @@ fn levant_accelerations_with_a_larger_lipschitz_bound_match_the_reference() {
 // so TOL_NEW is ≥ 29× each drift (the two `rate_hz` cases: β̂_ψ2, whose scale is 1e-4 of
 // β̂_ψ1's); pmabc agrees to ≤ 1.8e-12 (README). The readings moved (`--drift CASE
 // READING=VALUE`): a controller sample not reading the group's sample of the same instant 2.0,
-// the group's clock ignored 2.0, 0.73, 1.8, …; the group's latency 0 (`_latency_rate_hz`) 0.73;
-// the biases dropped 1.7; Levant on the true rates instead of the measured ones, sgn(0) = +1,
-// ż not differentiated, L·1.001: README; all ≥ 1e7× TOL_NEW.
+// the group's clock ignored 2.0, 0.73, 1.8, 1.3, 2.8 (the five cases with groups); the group's
+// latency 0 (`_latency_rate_hz`) 0.73, read as 3 controller samples 2.0; the biases dropped 1.7,
+// 1.2; Levant on the true rates
+// instead of the measured ones 1.4, 0.76; sgn(0) = +1, the mass DI's z̈ from the plant, L·1.001:
+// README; all ≥ 1.4e8× TOL_NEW.
 // One difference outside these tests (README, golden15 disagreement D1): under `rate_hz` the
 // reference logs, at a step between two controller samples, Ω_Φ of a fresh law evaluation
 // where pmabc logs the held command's Ω_Φ; the golden rows are all controller samples (every 50
