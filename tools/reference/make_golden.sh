@@ -143,10 +143,10 @@ generate pmabc_ref_gap14.py $gap14_cases
 # golden15 pass (README "golden15"): group clocks under a sample-and-hold controller (a clock
 # faster than `rate_hz`, a group latency under it), several groups on different clocks with
 # constant biases on S2 (under `practical` and with Levant), and Levant on S2, under rotor
-# limits and on a clocked rate group: tools/reference/pmabc_ref_gap15.py
+# limits, on a clocked rate group and under rate_hz: tools/reference/pmabc_ref_gap15.py
 gap15_cases="gap15_s1_group_faster_than_rate_hz gap15_s1_group_latency_rate_hz"
 gap15_cases="$gap15_cases gap15_s2_groups_practical gap15_s2_groups_levant gap15_s2_levant"
-gap15_cases="$gap15_cases gap15_s3_levant gap15_s1_levant_rate_group"
+gap15_cases="$gap15_cases gap15_s3_levant gap15_s1_levant_rate_group gap15_s1_levant_rate_hz"
 [ -n "${ONLY_ENV:-}${ONLY_BASELINES:-}" ] && gap15_cases=""
 generate pmabc_ref_gap15.py $gap15_cases
 # --compare: pmabc on every case above against the reference, column by column

@@ -19,8 +19,11 @@ the DI acceleration, z₀(0) = f(0), z₁(0) = 0), unchanged. What is new here:
     N19: "one per differentiated rate"; differentiator.rs: "the accelerations of the DI term
     from the measured rates"), i.e. a clocked rate group's held (delayed) sample; z₀(0) is the
     first measurement y₀ = x(0) + b (N19: "z₀ starts at the first measurement");
-  * Levant with pmabc_ref_env's actuators (`rotor_limited`) and on S2's position loop (the
-    differentiators feed the attitude and altitude DI terms only; (44) has no DI term);
+  * Levant with pmabc_ref_env's actuators (`rotor_limited`), on S2's position loop (the
+    differentiators feed the attitude and altitude DI terms only; (44) has no DI term) and
+    under its sample-and-hold controller (`rate_hz`: the differentiators, controller states,
+    integrated at dt with the measurement held; this last case was added after some Rust had
+    been read, README "golden15");
   * cases golden13 left out: a group clock faster than the controller's `rate_hz` (several group
     samples per controller sample, only the latest read: sensors.rs "the controller reads, at
     each of its samples, the group's latest (delayed) sample"), a group latency under `rate_hz`
@@ -187,6 +190,13 @@ CASES = {
     # (as gap14_s1_levant_sev03)
     "gap15_s1_levant_rate_group": (dict(R.SHORT, recoil_severity=0.3), "corrected", dict(),
                                    dict(rate=(5, 1)), 1000.0),
+    # Levant under a 1 kHz sample-and-hold controller (every 10 steps): the differentiators are
+    # controller states, integrated at dt with the measurement held (sensors.rs: "the
+    # controller's own state is integrated over the period in sub-steps of dt with the
+    # measurement held"), as pmabc_ref_env's dirty derivative under `rate_hz` is
+    # (s1_rate_practical); S1 `corrected`, L = 1e3, recoil 0.3
+    "gap15_s1_levant_rate_hz": (dict(R.SHORT, recoil_severity=0.3), "corrected",
+                                dict(rate_steps=10), {}, 1000.0),
 }
 
 

@@ -1370,11 +1370,14 @@ fn levant_accelerations_with_a_larger_lipschitz_bound_match_the_reference() {
 // Levant, L = 1e4); `gap15_s2_levant` (S2 with Levant, L = 1e4, a 1 kg pickup at 0.7 s);
 // `gap15_s3_levant` (S3: rotor limits, recoil 0.1; Levant, L = 1e3); `gap15_s1_levant_rate_group`
 // (S1, Levant L = 1e3, recoil 0.3, the rates on a 2 kHz clock one sample late: the
-// differentiators see the held, delayed rates).
+// differentiators see the held, delayed rates); `gap15_s1_levant_rate_hz` (the same Levant case
+// under a 1 kHz sample-and-hold controller: the differentiators integrated at dt with the
+// measurement held; written after some Rust had been read, README).
 //
 // Tolerance TOL_NEW = 1e-9 of each column's scale. The reference against itself with its RK4
 // sum re-associated (`pmabc_ref_gap15.py --drift CASE`, max over columns of |Δ|/max|column|, 1
 // ms grid), in the order above: 1.5e-11, 3.4e-11, 1.9e-12, 1.8e-12, 1.9e-12, 2.1e-13, 3.8e-13,
+// 2.7e-13,
 // so TOL_NEW is ≥ 29× each drift (the two `rate_hz` cases: β̂_ψ2, whose scale is 1e-4 of
 // β̂_ψ1's); pmabc agrees to ≤ 1.8e-12 (README). The readings moved (`--drift CASE
 // READING=VALUE`): a controller sample not reading the group's sample of the same instant 2.0,
@@ -1422,4 +1425,9 @@ fn levant_accelerations_under_rotor_limits_match_the_reference() {
 #[test]
 fn levant_accelerations_of_a_clocked_delayed_rate_group_match_the_reference() {
     check_tol("gap15_s1_levant_rate_group", TOL_NEW);
+}
+
+#[test]
+fn levant_accelerations_under_a_sample_and_hold_controller_match_the_reference() {
+    check_tol("gap15_s1_levant_rate_hz", TOL_NEW);
 }
