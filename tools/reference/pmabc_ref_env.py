@@ -453,8 +453,12 @@ class EnvClosedLoop(R.ClosedLoop):
         """The logged command is the held one under sample-and-hold; the rotor speeds."""
         super().report(out, law, applied, d_phi, d_th, c)
         if self.cmd_hold is not None:
-            out.update(u1=self.cmd_hold[0], u2=self.cmd_hold[1], u3=self.cmd_hold[2],
-                       u4=self.cmd_hold[3])
+            # Ω_Φ of the held command too (the law's at the sample, from (U₁, U₄) or from
+            # the measured rotor speeds), not that of the law evaluation made for the log
+            # between two samples, which the controller never makes (golden15's disagreement
+            # D1; it showed only where a controller period does not divide the 1 ms log grid)
+            h = self.cmd_hold
+            out.update(u1=h[0], u2=h[1], u3=h[2], u4=h[3], omega_phi=self.om_hold)
         if self.rot is not None:
             out.update({f"omega{i + 1}": c[self.rot + i] for i in range(4)})
 
@@ -500,7 +504,7 @@ class EnvClosedLoop(R.ClosedLoop):
             self.cmd_hold = None
             o = {}
             self.rhs(t, x, m_p, o)
-            self.cmd_hold = o["command"]
+            self.cmd_hold, self.om_hold = o["command"], o["omega_phi"]
 
     def sample(self, x):
         """y = x + b (no noise)."""
