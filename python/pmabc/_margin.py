@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import tempfile
 from typing import Any, Dict, Optional, Union
@@ -10,7 +9,7 @@ from typing import Any, Dict, Optional, Union
 import numpy as np
 
 from . import _pmabc as _native
-from ._sweep import SweepLike, _column, sweep_source
+from ._sweep import SweepLike, _column, finish, sweep_source
 
 MarginResult = Dict[str, Any]
 """The columns of ``margin.csv`` as numpy arrays, one entry per flight in the file's order
@@ -75,14 +74,4 @@ def margin(
     _native.margin_load(text, origin, refine)  # reject a bad file before creating any directory
     out_dir = os.fspath(out) if out is not None else tempfile.mkdtemp(prefix="pmabc-margin-")
     _native.margin_run(text, origin, out_dir, jobs, refine)
-    result: MarginResult = dict(_read_margin_csv(os.path.join(out_dir, "margin.csv")))
-    with open(os.path.join(out_dir, "summary.json"), encoding="utf-8") as f:
-        result["summary"] = json.load(f)
-    result["dir"] = out_dir
-    try:
-        import pandas as pd
-    except ImportError:
-        pass
-    else:
-        result["frame"] = pd.DataFrame({k: v for k, v in result.items() if isinstance(v, np.ndarray)})
-    return result
+    return finish(_read_margin_csv(os.path.join(out_dir, "margin.csv")), out_dir)

@@ -68,7 +68,8 @@ def read_runs(path: str) -> Dict[str, np.ndarray]:
 
 
 def finish(out: Dict[str, Any], out_dir: str) -> SweepResult:
-    """Add ``summary``, ``dir`` and, with pandas, ``frame`` to the columns of a sweep."""
+    """Add ``summary``, ``dir`` and, with pandas, ``frame`` to the columns of a sweep (or of a
+    margin search: :func:`pmabc.margin`)."""
     with open(os.path.join(out_dir, "summary.json"), encoding="utf-8") as f:
         summary = json.load(f)
     columns = dict(out)

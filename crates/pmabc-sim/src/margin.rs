@@ -47,8 +47,8 @@ use crate::claims::bounded;
 use crate::config::SimConfig;
 use crate::scenario::{Overrides, Scenario};
 use crate::sweep::{
-    apply_fixed, fly, get, invalid, load_base, parse_path, set, FixedSpec, Mode, Seg, SweepError,
-    MAX_REFINE,
+    apply_fixed, check_refine, fly, get, invalid, load_base, parse_path, set, FixedSpec, Mode, Seg,
+    SweepError,
 };
 use pmabc_core::control::Preset;
 use rayon::prelude::*;
@@ -400,12 +400,7 @@ impl MarginSpec {
                 file.points
             )));
         }
-        if file.refine > MAX_REFINE {
-            return Err(bad(format!(
-                "refine = {} is not allowed (must be 0..={MAX_REFINE}: dt/4^{MAX_REFINE} at most)",
-                file.refine
-            )));
-        }
+        check_refine(file.refine, origin)?;
         if file.key == "seed" {
             return Err(bad(
                 "key = \"seed\" is not a magnitude: every flight of a search keeps the base scenario's seed".into(),

@@ -389,6 +389,19 @@ pub(crate) fn invalid(origin: &str, message: impl Into<String>) -> SweepError {
     }
 }
 
+/// A file's `refine` must be at most [`MAX_REFINE`].
+pub(crate) fn check_refine(refine: u32, origin: &str) -> Result<(), SweepError> {
+    if refine > MAX_REFINE {
+        return Err(invalid(
+            origin,
+            format!(
+                "refine = {refine} is not allowed (must be 0..={MAX_REFINE}: dt/4^{MAX_REFINE} at most)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// The base scenario a sweep (or a margin search) names: a built-in such as `S1`, or a
 /// scenario file relative to the file `origin`.
 pub(crate) fn load_base(base: &str, origin: &str) -> Result<Scenario, SweepError> {
@@ -451,15 +464,7 @@ impl SweepSpec {
         if file.runs == 0 {
             return Err(invalid(origin, "runs = 0 is not allowed (must be >= 1)"));
         }
-        if file.refine > MAX_REFINE {
-            return Err(invalid(
-                origin,
-                format!(
-                    "refine = {} is not allowed (must be 0..={MAX_REFINE}: dt/4^{MAX_REFINE} at most)",
-                    file.refine
-                ),
-            ));
-        }
+        check_refine(file.refine, origin)?;
         let (sparse, base) = apply_fixed(&base, &file.fixed, origin)?;
         let explicit = Value::try_from(base.explicit())
             .map_err(|e| invalid(origin, format!("base scenario: {e}")))?;
