@@ -19,6 +19,7 @@ use pmabc_core::model::{
     plant, ExternalInputs, Mixer, OmegaPhiDef, PlantOptions, VehicleParams, YAccelSign, NX,
 };
 use pmabc_sim::log::{TraceRecorder, COLUMNS};
+use pmabc_sim::margin::{run_margin, MarginFile, MarginSpec};
 use pmabc_sim::metrics::Metrics;
 use pmabc_sim::output::RunSummary;
 use pmabc_sim::runner::{run, Observer};
@@ -26,7 +27,6 @@ use pmabc_sim::scenario::schema::ControllerKind;
 use pmabc_sim::scenario::{
     builtin, builtin_names as sim_builtin_names, load, Overrides, PrintStyle, Scenario,
 };
-use pmabc_sim::margin::{run_margin, MarginFile, MarginSpec};
 use pmabc_sim::sweep::{run_sweep, SweepFile, SweepOptions, SweepSpec};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
