@@ -448,6 +448,7 @@ mod tests {
             "list",
             "reproduce",
             "sweep",
+            "margin",
         ];
         let mut checked = 0;
         for f in &files {
