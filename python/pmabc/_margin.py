@@ -50,8 +50,8 @@ def margin(
     failure (or back), as ``pmabc margin`` does, and return every flight and the brackets.
 
     The search flies both ends of ``[lo, hi]``, then ``points`` values (default 3) evenly
-    inside the current bracket at once, keeping the bracket around the first change of
-    outcome; the values flown depend only on the file, not on ``jobs``. The GIL is released
+    inside the current bracket at once, keeping the bracket around the change of outcome
+    nearest the surviving end; the values flown depend only on the file, not on ``jobs``. The GIL is released
     while the flights execute. See docs/scenarios.md, "Failure margins".
 
     Args:

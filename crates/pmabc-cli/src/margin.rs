@@ -89,8 +89,18 @@ pub fn run(a: MarginArgs) -> Result<ExitCode, Failure> {
         };
         let mut note = Vec::new();
         if !m.search.non_monotone.is_empty() {
+            // The change kept is the one nearest the surviving end (pmabc_sim::margin).
+            let lo_survives = match (m.search.survived, m.search.failed) {
+                (Some(ok), Some(bad)) => ok < bad,
+                _ => true,
+            };
+            let (side, kept) = if lo_survives {
+                ("above", "lowest")
+            } else {
+                ("below", "highest")
+            };
             note.push(format!(
-                "survives above a failure at {:?} (not monotone; the lowest crossing is shown)",
+                "survives {side} a failure at {:?} (not monotone; the {kept} failure is shown)",
                 m.search.non_monotone
             ));
         }

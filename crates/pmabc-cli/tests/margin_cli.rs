@@ -96,6 +96,27 @@ fn a_refused_file_leaves_the_output_untouched() {
 }
 
 #[test]
+fn an_output_that_cannot_be_written_exits_1() {
+    // The module's contract: 1 when an output could not be written, 2 for invalid input
+    // only. A directory in the way of margin.csv's temporary file makes its write fail
+    // after the (two-flight: both ends survive) search has run.
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    std::fs::create_dir_all(out.join("margin.csv.partial")).unwrap();
+    let file = write(
+        tmp.path(),
+        "m.toml",
+        "base = \"S1\"\nkey = \"limits.rate\"\nlo = 90.0\nhi = 100.0\ncriterion = \"completed\"\n\
+         controllers = [\"corrected\"]\n[[fixed]]\nkey = \"duration\"\nvalue = 0.5\n\
+         [[fixed]]\nkey = \"events.payload\"\nvalue = []\n",
+    );
+    let o = pmabc(&["margin", &file, "--out", out.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("margin.csv"), "{err}");
+}
+
+#[test]
 fn the_shipped_margin_files_load() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/margins");
     let mut n = 0;

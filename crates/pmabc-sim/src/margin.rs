@@ -7,7 +7,7 @@
 //! differ (lo survives and hi fails: the margin is the largest disturbance taken; or lo fails
 //! and hi survives: the smallest rate, limit or margin needed), then, round after round,
 //! `points` values evenly inside the current bracket, all at once on every core, and keeps the
-//! bracket around the first change of outcome. Each round divides the bracket by
+//! bracket around the change of outcome nearest the surviving end. Each round divides the bracket by
 //! `points + 1`, so a range narrowed 1000-fold takes ⌈log₄ 1000⌉ = 5 rounds of 3 flights (17
 //! flights with the ends), where a grid as fine takes 1000:
 //!
@@ -34,8 +34,10 @@
 //! flown and failed, and no value between them was flown: the margin lies between the two if
 //! the outcome changes once over the range. A search cannot prove that (a flight may fail at
 //! 20 and survive at 30, e.g. when a larger kick puts the state on another side of a limit);
-//! every value with lo's outcome found *beyond* a change is listed in `non_monotone`, and the
-//! bracket is then the change nearest lo, the conservative one.
+//! every value that survived on the failing side of the change kept is listed in
+//! `non_monotone`, and the change kept is the one nearest the surviving end, the conservative
+//! one: with lo surviving the first failure above lo (no smaller failure was flown), with hi
+//! surviving the last failure below hi (no larger failure was flown).
 //! A failure the step caused (its step check says `step_size`, see [`crate::step_check`])
 //! is counted in `step_caused`: such a margin is the integrator's, not the controller's, and
 //! `refine` (as in sweeps) flies those values again at a finer step first.
@@ -107,7 +109,8 @@ pub struct MarginFile {
     #[serde(default = "default_points")]
     pub points: u32,
     /// The key takes whole numbers (e.g. `sensors.latency`): values are rounded, written as
-    /// TOML integers, and the search stops at a bracket of width 1.
+    /// TOML integers, and `tol` is a whole number ≥ 1 (rounded down; 1, the default, stops
+    /// at neighbours).
     #[serde(default)]
     pub integer: bool,
     /// What survival means (default `bounded`).
@@ -128,6 +131,15 @@ pub struct MarginFile {
 
 fn default_points() -> u32 {
     3
+}
+
+/// A mode as the file spells it (messages).
+fn mode_name(m: Mode) -> &'static str {
+    match m {
+        Mode::Set => "set",
+        Mode::Scale => "scale",
+        Mode::Add => "add",
+    }
 }
 
 /// Most values a round may fly at once: more than the cores of any one machine this runs
@@ -185,8 +197,9 @@ pub struct Search {
     pub rounds: u32,
     /// Values flown, the ends included.
     pub evaluations: u32,
-    /// Values whose outcome was that of the bracket's first side although they lay beyond a
-    /// change of outcome (seen in the round that flew them): survival is not monotone there.
+    /// Values that survived although they lay on the failing side of the change kept (seen
+    /// in the round that flew them: above the failure with lo surviving, below it with hi
+    /// surviving): survival is not monotone there.
     pub non_monotone: Vec<f64>,
 }
 
@@ -218,10 +231,11 @@ fn interior(a: f64, b: f64, points: u32, integer: bool) -> Vec<f64> {
 /// failure or from failure to survival.
 ///
 /// `survives(round, values)` flies `values` (round 0: the two ends) and says which survived;
-/// it is called once per round, so it may fly them in parallel. Each round keeps the first
-/// change of outcome counted from lo, so with several changes the bracket is the one
-/// nearest lo. The search stops when the bracket is at most `tol` wide (1 for `integer`)
-/// or no value is left strictly inside it.
+/// it is called once per round, so it may fly them in parallel. Each round keeps the change
+/// of outcome nearest the surviving end (the first failure counted from lo when lo survives,
+/// the last one when hi survives), so with several changes no failure flown in that round
+/// lies on the surviving side of the bracket. The search stops when the bracket is at most
+/// `tol` wide (at least 1 for `integer`) or no value is left strictly inside it.
 pub fn multisection(
     lo: f64,
     hi: f64,
@@ -250,7 +264,8 @@ pub fn multisection(
     }
     // a keeps lo's outcome, b the other one.
     let (mut a, mut b) = (lo, hi);
-    let width_done = if integer { 1.0 } else { tol };
+    // Whole numbers: a bracket of neighbours (width 1) has nothing inside, whatever tol.
+    let width_done = if integer { tol.max(1.0) } else { tol };
     while b - a > width_done {
         let xs = interior(a, b, points, integer);
         if xs.is_empty() {
@@ -259,21 +274,45 @@ pub fn multisection(
         search.rounds += 1;
         let ok = survives(search.rounds, &xs);
         search.evaluations += xs.len() as u32;
-        match ok.iter().position(|&s| s != first) {
-            Some(f) => {
-                search.non_monotone.extend(
-                    xs[f + 1..]
-                        .iter()
-                        .zip(&ok[f + 1..])
-                        .filter(|(_, &s)| s == first)
-                        .map(|(x, _)| *x),
-                );
-                if f > 0 {
-                    a = xs[f - 1];
+        if first {
+            // lo survives: keep the first failure counted from lo; a survival above it is
+            // not monotone.
+            match ok.iter().position(|&s| !s) {
+                Some(f) => {
+                    search.non_monotone.extend(
+                        xs[f + 1..]
+                            .iter()
+                            .zip(&ok[f + 1..])
+                            .filter(|(_, &s)| s)
+                            .map(|(x, _)| *x),
+                    );
+                    if f > 0 {
+                        a = xs[f - 1];
+                    }
+                    b = xs[f];
                 }
-                b = xs[f];
+                None => a = *xs.last().expect("not empty"),
             }
-            None => a = *xs.last().expect("not empty"),
+        } else {
+            // hi survives: keep the last failure counted from lo (the first counted from
+            // hi), so that no failure flown lies above the reported smallest value; a
+            // survival below it is not monotone.
+            match ok.iter().rposition(|&s| !s) {
+                Some(f) => {
+                    search.non_monotone.extend(
+                        xs[..f]
+                            .iter()
+                            .zip(&ok[..f])
+                            .filter(|(_, &s)| s)
+                            .map(|(x, _)| *x),
+                    );
+                    a = xs[f];
+                    if f + 1 < xs.len() {
+                        b = xs[f + 1];
+                    }
+                }
+                None => b = xs[0],
+            }
         }
     }
     (search.survived, search.failed) = if first {
@@ -362,9 +401,10 @@ impl MarginSpec {
     pub fn new(file: MarginFile, base: Scenario, origin: &str) -> Result<Self, SweepError> {
         let bad = |m: String| invalid(origin, m);
         let (lo, hi) = (file.lo, file.hi);
-        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        // A finite width too: the rounds' values a + (b − a)·j/(points + 1) need it.
+        if !(lo.is_finite() && hi.is_finite() && lo < hi && (hi - lo).is_finite()) {
             return Err(bad(format!(
-                "lo = {lo}, hi = {hi}: the range needs finite lo < hi"
+                "lo = {lo}, hi = {hi}: the range needs finite lo < hi (and a finite hi − lo)"
             )));
         }
         if file.integer && (lo.fract() != 0.0 || hi.fract() != 0.0) {
@@ -375,7 +415,7 @@ impl MarginSpec {
         if file.integer && file.mode != Mode::Set {
             return Err(bad(format!(
                 "mode = {:?} is not allowed with integer = true (a scaled or shifted whole number is not whole; use mode = \"set\")",
-                file.mode
+                mode_name(file.mode)
             )));
         }
         let tol = match (file.tol, file.integer) {
@@ -419,8 +459,15 @@ impl MarginSpec {
             .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)));
         if file.mode != Mode::Set && base_value.is_none() {
             return Err(bad(format!(
-                "key = {:?}: mode {:?} needs a numeric base value, and the base scenario has none at this key",
-                file.key, file.mode
+                "key = {:?}: mode = {:?} needs a numeric base value, and the base scenario has none at this key",
+                file.key,
+                mode_name(file.mode)
+            )));
+        }
+        if file.mode == Mode::Scale && base_value == Some(0.0) {
+            return Err(bad(format!(
+                "key = {:?}: mode = \"scale\" of the base value 0 gives 0 at every value of [lo, hi] (use mode = \"set\" or \"add\")",
+                file.key
             )));
         }
         let mut choices = Vec::new();
@@ -506,7 +553,7 @@ impl MarginSpec {
     /// ends and `points` per round, each round dividing the bracket by `points + 1`.
     pub fn max_evaluations(&self) -> u64 {
         let f = &self.file;
-        let width = if f.integer { 1.0 } else { self.tol };
+        let width = self.tol;
         let (mut w, mut rounds) = (f.hi - f.lo, 0u64);
         while w > width && rounds < 1100 {
             // 1100 rounds of halving take any finite width below any positive one.
@@ -688,8 +735,7 @@ pub fn run_margin(
         }
         margins.push(m);
     }
-    crate::output::write_atomic(&out.join("margin.csv"), csv.as_bytes())
-        .map_err(|e| invalid("margin.csv", e.to_string()))?;
+    write_out(&out.join("margin.csv"), csv.as_bytes())?;
     let summary = MarginSummary {
         name: spec.name.clone(),
         key: spec.file.key.clone(),
@@ -701,9 +747,17 @@ pub fn run_margin(
         wall_s: start.elapsed().as_secs_f64(),
     };
     let json = serde_json::to_vec_pretty(&summary).expect("serialisable");
-    crate::output::write_atomic(&out.join("summary.json"), &json)
-        .map_err(|e| invalid("summary.json", e.to_string()))?;
+    write_out(&out.join("summary.json"), &json)?;
     Ok(summary)
+}
+
+/// [`crate::output::write_atomic`], its failure an output error ([`SweepError::Io`]: the
+/// CLI's exit code 1), not an invalid input.
+fn write_out(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
+    crate::output::write_atomic(path, bytes).map_err(|e| match e {
+        crate::output::OutputError::Io { path, source } => SweepError::Io { path, source },
+        other => invalid(&path.to_string_lossy(), other.to_string()),
+    })
 }
 
 #[cfg(test)]

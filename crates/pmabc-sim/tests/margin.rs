@@ -56,6 +56,40 @@ fn survival_beyond_a_failure_is_reported_and_the_change_nearest_lo_is_kept() {
 }
 
 #[test]
+fn with_hi_surviving_the_change_nearest_hi_is_kept() {
+    // A smallest value needed (a rate, a limit) whose survival is not monotone: fails below
+    // 0.2, survives on [0.2, 0.5), fails on [0.5, 0.9) and survives from 0.9. The value above
+    // which every flight survives is 0.9, known from the predicate alone; keeping the change
+    // nearest lo would report 0.2 although 0.5 and 0.75 fail. Round 1 flies 0.25 (survives,
+    // below a failure), 0.5 and 0.75 (both fail).
+    let s = multisection(0.0, 1.0, 1e-3, 3, false, |_, xs| {
+        xs.iter()
+            .map(|&x| (0.2..0.5).contains(&x) || x >= 0.9)
+            .collect()
+    });
+    assert_eq!(s.verdict, Verdict::Bracketed);
+    assert_eq!(s.non_monotone, vec![0.25]);
+    let (ok, bad) = (s.survived.unwrap(), s.failed.unwrap());
+    assert!(bad < 0.9 && 0.9 <= ok && ok - bad <= 1e-3, "[{bad}, {ok}]");
+}
+
+#[test]
+fn whole_numbers_stop_at_tol() {
+    // Survives up to 12 samples, fails from 13; tol = 4 stops at a bracket at most 4 wide,
+    // in fewer flights than the search to neighbours (tol = 1).
+    let pred = |_: u32, xs: &[f64]| xs.iter().map(|&x| x <= 12.0).collect::<Vec<bool>>();
+    let wide = multisection(0.0, 64.0, 4.0, 3, true, pred);
+    let (ok, bad) = (wide.survived.unwrap(), wide.failed.unwrap());
+    assert!(
+        ok <= 12.0 && 13.0 <= bad && bad - ok <= 4.0,
+        "[{ok}, {bad}]"
+    );
+    let fine = multisection(0.0, 64.0, 1.0, 3, true, pred);
+    assert_eq!((fine.survived, fine.failed), (Some(12.0), Some(13.0)));
+    assert!(wide.evaluations < fine.evaluations, "{wide:?} {fine:?}");
+}
+
+#[test]
 fn whole_numbers_end_on_neighbours() {
     // Survives up to 12 samples of latency, fails from 13.
     let s = multisection(0.0, 64.0, 1.0, 3, true, |_, xs| {
@@ -195,6 +229,15 @@ fn bad_files_are_refused_naming_the_field() {
         ),
         ("lo = 0.0\nhi = 1.0\nstep = 2\n", "unknown field `step`"),
         ("lo = -1.0\nhi = 1.0\n", "lo = -1 under controller"),
+        ("lo = -1e308\nhi = 1e308\n", "finite hi − lo"),
+        (
+            "lo = 0.0\nhi = 2.0\ninteger = true\nmode = \"scale\"\n",
+            "mode = \"scale\" is not allowed with integer",
+        ),
+        (
+            "lo = 0.0\nhi = 2.0\nmode = \"scale\"\n[[fixed]]\nkey = \"disturbances.recoil[0].severity\"\nvalue = 0.0\n",
+            "mode = \"scale\" of the base value 0",
+        ),
     ];
     for (body, expect) in cases {
         let e = MarginSpec::from_toml(&format!("{head}{body}"), "m.toml")
