@@ -100,6 +100,32 @@ fn bad_sweep_exits_2() {
     assert!(!tmp.path().join("o").exists());
 }
 
+#[test]
+fn an_output_that_cannot_be_written_exits_1() {
+    // Exit code 1 is for outputs that could not be written, 2 for invalid input only: a
+    // directory in the way of summary.json's temporary file makes its write fail after the
+    // runs (the same mapping as `pmabc margin`'s).
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("s.toml");
+    std::fs::write(
+        &file,
+        short_s1(
+            "base = \"S1\"\nruns = 2\nseed = 1",
+            [0.5, 0.1, 0.3, 0.2],
+            "",
+        ),
+    )
+    .unwrap();
+    let out_dir = tmp.path().join("o");
+    std::fs::create_dir_all(out_dir.join("summary.json.partial")).unwrap();
+    let out = pmabc(&["sweep", file.to_str().unwrap()], &out_dir);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("summary.json"), "{err}");
+    // The runs themselves were written.
+    assert_eq!(rows(&out_dir).len(), 2);
+}
+
 /// A sweep file over S1 shortened to `d[0]` s with its pick-up, drop and shot moved inside it
 /// (at `d[1]`, `d[2]`, `d[3]` s): `head` (base, runs, seed, …) first, then those fixed keys,
 /// then `rest` (more `[[fixed]]` or `[[param]]` tables).

@@ -49,8 +49,8 @@ use crate::claims::bounded;
 use crate::config::SimConfig;
 use crate::scenario::{Overrides, Scenario};
 use crate::sweep::{
-    apply_fixed, check_refine, fly, get, invalid, load_base, parse_path, set, FixedSpec, Mode, Seg,
-    SweepError,
+    apply_fixed, check_refine, fly, get, invalid, load_base, parse_path, set, write_out, FixedSpec,
+    Mode, Seg, SweepError,
 };
 use pmabc_core::control::Preset;
 use rayon::prelude::*;
@@ -749,15 +749,6 @@ pub fn run_margin(
     let json = serde_json::to_vec_pretty(&summary).expect("serialisable");
     write_out(&out.join("summary.json"), &json)?;
     Ok(summary)
-}
-
-/// [`crate::output::write_atomic`], its failure an output error ([`SweepError::Io`]: the
-/// CLI's exit code 1), not an invalid input.
-fn write_out(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
-    crate::output::write_atomic(path, bytes).map_err(|e| match e {
-        crate::output::OutputError::Io { path, source } => SweepError::Io { path, source },
-        other => invalid(&path.to_string_lossy(), other.to_string()),
-    })
 }
 
 #[cfg(test)]

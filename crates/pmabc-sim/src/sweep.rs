@@ -389,6 +389,15 @@ pub(crate) fn invalid(origin: &str, message: impl Into<String>) -> SweepError {
     }
 }
 
+/// [`crate::output::write_atomic`] for a sweep's or a search's outputs: its failure is an
+/// output error ([`SweepError::Io`]: the CLI's exit code 1), not an invalid input.
+pub(crate) fn write_out(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
+    crate::output::write_atomic(path, bytes).map_err(|e| match e {
+        crate::output::OutputError::Io { path, source } => SweepError::Io { path, source },
+        other => invalid(&path.to_string_lossy(), other.to_string()),
+    })
+}
+
 /// A file's `refine` must be at most [`MAX_REFINE`].
 pub(crate) fn check_refine(refine: u32, origin: &str) -> Result<(), SweepError> {
     if refine > MAX_REFINE {
@@ -1057,8 +1066,7 @@ pub fn run_sweep(
     } else {
         (Default::default(), 0)
     };
-    crate::output::write_atomic(&id_path, format!("{id}\n").as_bytes())
-        .map_err(|e| invalid(FINGERPRINT_FILE, e.to_string()))?;
+    write_out(&id_path, format!("{id}\n").as_bytes())?;
     if !opts.resume {
         for stale in [
             csv.clone(),
@@ -1130,8 +1138,7 @@ pub fn run_sweep(
         start.elapsed().as_secs_f64(),
     )?;
     let json = serde_json::to_vec_pretty(&summary).expect("serialisable");
-    crate::output::write_atomic(&out.join("summary.json"), &json)
-        .map_err(|e| invalid("summary.json", e.to_string()))?;
+    write_out(&out.join("summary.json"), &json)?;
     Ok(summary)
 }
 
