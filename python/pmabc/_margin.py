@@ -9,7 +9,7 @@ from typing import Any, Dict, Optional, Union
 import numpy as np
 
 from . import _pmabc as _native
-from ._sweep import SweepLike, _column, finish, sweep_source
+from ._sweep import SweepLike, _column, check_jobs, finish, sweep_source
 
 MarginResult = Dict[str, Any]
 """The columns of ``margin.csv`` as numpy arrays, one entry per flight in the file's order
@@ -70,6 +70,7 @@ def margin(
     Raises:
         ScenarioError: the file or its base scenario was rejected (nothing is written).
     """
+    check_jobs(jobs)
     text, origin = sweep_source(margin, "margin")
     _native.margin_load(text, origin, refine)  # reject a bad file before creating any directory
     out_dir = os.fspath(out) if out is not None else tempfile.mkdtemp(prefix="pmabc-margin-")

@@ -25,6 +25,12 @@ as uint64, exactly; other numeric columns as float64 with NaN for empty cells, t
 is importable, ``"frame"`` (the same table as a ``pandas.DataFrame``)."""
 
 
+def check_jobs(jobs: Optional[int]) -> None:
+    """Refuse ``jobs < 1`` as ``--jobs 0`` is refused (the native pool would quietly use 1)."""
+    if jobs is not None and jobs < 1:
+        raise ScenarioError(f"jobs = {jobs} is not allowed (must be >= 1, or None for every core)")
+
+
 def sweep_source(s: SweepLike, kind: str = "sweep") -> Tuple[str, str]:
     """Sweep (or margin search) text and its origin. A relative ``base`` path in it resolves
     against the file's folder, or the working directory for text and dicts."""
@@ -118,6 +124,7 @@ def sweep(
     Raises:
         ScenarioError: the sweep or its base scenario was rejected.
     """
+    check_jobs(jobs)
     text, origin = sweep_source(sweep)
     _native.sweep_load(text, origin)  # reject a bad sweep before creating any directory
     out_dir = os.fspath(out) if out is not None else tempfile.mkdtemp(prefix="pmabc-sweep-")

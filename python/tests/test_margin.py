@@ -48,3 +48,11 @@ def test_a_bad_file_is_refused_before_anything_is_written(tmp_path: Path) -> Non
     with pytest.raises(pmabc.ScenarioError, match=r"points = 0"):
         pmabc.margin({**MARGIN, "points": 0}, out=out)
     assert not out.exists()
+
+
+def test_jobs_below_one_are_refused_as_on_the_command_line(tmp_path: Path) -> None:
+    for run in (pmabc.margin, pmabc.sweep):
+        arg = MARGIN if run is pmabc.margin else {"base": "S0", "runs": 1}
+        with pytest.raises(pmabc.ScenarioError, match=r"jobs = 0 is not allowed"):
+            run(arg, out=tmp_path / "out", jobs=0)
+    assert not (tmp_path / "out").exists()
