@@ -529,8 +529,14 @@ impl MarginSpec {
         for c in &spec.choices {
             for (end, x) in [("lo", lo), ("hi", hi)] {
                 spec.config(c, x).map_err(|e| {
+                    // serde names the type it wanted; a search flies floats unless told.
+                    let hint = if !spec.file.integer && e.contains("floating point") {
+                        " (the key takes whole numbers: set integer = true)"
+                    } else {
+                        ""
+                    };
                     bad(format!(
-                        "{end} = {x} under controller {:?} gives an invalid scenario: {e}",
+                        "{end} = {x} under controller {:?} gives an invalid scenario: {e}{hint}",
                         c.label
                     ))
                 })?;

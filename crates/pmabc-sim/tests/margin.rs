@@ -255,6 +255,18 @@ fn bad_files_are_refused_naming_the_field() {
     .unwrap()
     .to_string();
     assert!(e.contains("index 2 out of range"), "{e}");
+    // A whole-number key searched as floats says how to search it.
+    let e = MarginSpec::from_toml(
+        "base = \"S1\"\nkey = \"sensors.latency\"\nlo = 0.0\nhi = 4.0\n[[fixed]]\nkey = \"sensors.rate_hz\"\nvalue = 2000.0\n",
+        "m.toml",
+    )
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(
+        e.contains("sensors.latency") && e.contains("set integer = true"),
+        "{e}"
+    );
     assert!(builtin("S1").is_some());
 }
 
