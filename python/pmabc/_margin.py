@@ -9,7 +9,7 @@ from typing import Any, Dict, Optional, Union
 import numpy as np
 
 from . import _pmabc as _native
-from ._sweep import SweepLike, _column, check_jobs, finish, sweep_source
+from ._sweep import SweepLike, _column, check_jobs, finish, read_cells, sweep_source
 
 MarginResult = Dict[str, Any]
 """The columns of ``margin.csv`` as numpy arrays, one entry per flight in the file's order
@@ -23,10 +23,7 @@ _TEXT_COLUMNS = ("controller", "status", "step_check")
 
 
 def _read_margin_csv(path: str) -> Dict[str, np.ndarray]:
-    with open(path, encoding="utf-8") as f:
-        lines = f.read().splitlines()
-    header = lines[0].split(",")
-    rows = [line.split(",") for line in lines[1:] if line]
+    header, rows = read_cells(path)
     cols = list(zip(*rows)) if rows else [()] * len(header)
     out: Dict[str, np.ndarray] = {}
     for name, c in zip(header, cols):

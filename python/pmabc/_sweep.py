@@ -62,12 +62,16 @@ def _column(cells: List[str], name: str = "") -> np.ndarray:
         return np.array(cells, dtype=str)
 
 
-def read_runs(path: str) -> Dict[str, np.ndarray]:
-    """``runs.csv`` as one numpy array per column, rows sorted by run id."""
+def read_cells(path: str) -> Tuple[List[str], List[List[str]]]:
+    """A CSV written by pmabc (no quoting): its header and its rows as cells."""
     with open(path, encoding="utf-8") as f:
         lines = f.read().splitlines()
-    header = lines[0].split(",")
-    rows = [line.split(",") for line in lines[1:] if line]
+    return lines[0].split(","), [line.split(",") for line in lines[1:] if line]
+
+
+def read_runs(path: str) -> Dict[str, np.ndarray]:
+    """``runs.csv`` as one numpy array per column, rows sorted by run id."""
+    header, rows = read_cells(path)
     rows.sort(key=lambda r: int(r[0]))
     cols = list(zip(*rows)) if rows else [()] * len(header)
     return {name: _column(list(c), name) for name, c in zip(header, cols)}

@@ -10,7 +10,7 @@ use anyhow::anyhow;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use pmabc_sim::margin::{run_margin, MarginFile, MarginSpec, Verdict};
-use pmabc_sim::sweep::{SweepError, MAX_REFINE};
+use pmabc_sim::sweep::SweepError;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -43,12 +43,8 @@ pub fn run(a: MarginArgs) -> Result<ExitCode, Failure> {
     let origin = a.margin.to_string_lossy();
     let mut file: MarginFile =
         toml::from_str(&text).map_err(|e| Failure::Input(format!("{origin}: {e}")))?;
+    // Validated with the file's own value (sweep::check_refine, via MarginSpec::load).
     if let Some(k) = a.refine {
-        if k > MAX_REFINE {
-            return Err(Failure::Input(format!(
-                "--refine {k} is not allowed (must be 0..={MAX_REFINE})"
-            )));
-        }
         file.refine = k;
     }
     let spec = MarginSpec::load(file, &origin).map_err(|e| Failure::Input(e.to_string()))?;

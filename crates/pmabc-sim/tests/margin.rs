@@ -239,30 +239,24 @@ fn bad_files_are_refused_naming_the_field() {
             "mode = \"scale\" of the base value 0",
         ),
     ];
-    for (body, expect) in cases {
-        let e = MarginSpec::from_toml(&format!("{head}{body}"), "m.toml")
+    let refusal = |text: &str| {
+        MarginSpec::from_toml(text, "m.toml")
             .err()
-            .unwrap_or_else(|| panic!("accepted: {body}"))
-            .to_string();
+            .unwrap_or_else(|| panic!("accepted: {text}"))
+            .to_string()
+    };
+    for (body, expect) in cases {
+        let e = refusal(&format!("{head}{body}"));
         assert!(e.contains(expect), "{body:?}: {e}");
         assert!(e.starts_with("m.toml: "), "{e}");
     }
-    let e = MarginSpec::from_toml(
-        "base = \"S1\"\nkey = \"disturbances.recoil[2].severity\"\nlo = 0.0\nhi = 1.0\n",
-        "m.toml",
-    )
-    .err()
-    .unwrap()
-    .to_string();
+    let e =
+        refusal("base = \"S1\"\nkey = \"disturbances.recoil[2].severity\"\nlo = 0.0\nhi = 1.0\n");
     assert!(e.contains("index 2 out of range"), "{e}");
     // A whole-number key searched as floats says how to search it.
-    let e = MarginSpec::from_toml(
+    let e = refusal(
         "base = \"S1\"\nkey = \"sensors.latency\"\nlo = 0.0\nhi = 4.0\n[[fixed]]\nkey = \"sensors.rate_hz\"\nvalue = 2000.0\n",
-        "m.toml",
-    )
-    .err()
-    .unwrap()
-    .to_string();
+    );
     assert!(
         e.contains("sensors.latency") && e.contains("set integer = true"),
         "{e}"
