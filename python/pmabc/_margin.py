@@ -16,10 +16,14 @@ MarginResult = Dict[str, Any]
 (by controller, round and value): ``controller``, ``status`` and ``step_check`` as str
 arrays, ``survived`` and ``bounded`` as bool, the others as float64; plus ``"summary"``
 (``summary.json`` as a dict: the bracket per controller), ``"dir"`` and, when pandas is
-importable, ``"frame"``."""
+importable, ``"frame"``. A campaign (``runs`` >= 1) adds a first column ``run`` and
+``"margins"``: the columns of ``margins.csv``, one entry per run and controller (``run``,
+``seed`` as uint64, the sampled keys, ``controller``, ``verdict``, ``survived`` and ``failed``
+as float64 with NaN for a side the search did not find, ``rounds``, ``evaluations``,
+``non_monotone``, ``step_caused``); ``summary["campaign"]`` has the quantiles."""
 
 _BOOL_COLUMNS = ("survived", "bounded")
-_TEXT_COLUMNS = ("controller", "status", "step_check")
+_TEXT_COLUMNS = ("controller", "status", "step_check", "verdict")
 
 
 def _read_margin_csv(path: str) -> Dict[str, np.ndarray]:
@@ -27,7 +31,7 @@ def _read_margin_csv(path: str) -> Dict[str, np.ndarray]:
     cols = list(zip(*rows)) if rows else [()] * len(header)
     out: Dict[str, np.ndarray] = {}
     for name, c in zip(header, cols):
-        if name in _BOOL_COLUMNS:
+        if name in _BOOL_COLUMNS and "verdict" not in header:
             out[name] = np.array([v == "1" for v in c], dtype=bool)
         elif name in _TEXT_COLUMNS:
             out[name] = np.array(list(c), dtype=str)
@@ -54,7 +58,8 @@ def margin(
     Args:
         margin: a margin file path, its TOML text, or a dict (``base``, ``key``, ``lo``,
             ``hi``, optional ``tol``, ``points``, ``integer``, ``criterion``, ``refine``,
-            ``controllers``, ``fixed = [{"key": ..., "value": ...}]``).
+            ``controllers``, ``fixed = [{"key": ..., "value": ...}]``; for a campaign
+            ``runs``, ``seed`` and ``param``, as in :func:`pmabc.sweep`).
         out: directory for ``margin.csv`` and ``summary.json``; a new temporary directory
             when omitted (its path is in the result's ``"dir"``).
         jobs: worker threads (default: every core).
@@ -72,4 +77,8 @@ def margin(
     _native.margin_load(text, origin, refine)  # reject a bad file before creating any directory
     out_dir = os.fspath(out) if out is not None else tempfile.mkdtemp(prefix="pmabc-margin-")
     _native.margin_run(text, origin, out_dir, jobs, refine)
-    return finish(_read_margin_csv(os.path.join(out_dir, "margin.csv")), out_dir)
+    result = finish(_read_margin_csv(os.path.join(out_dir, "margin.csv")), out_dir)
+    table = os.path.join(out_dir, "margins.csv")
+    if "campaign" in result["summary"] and os.path.exists(table):
+        result["margins"] = _read_margin_csv(table)
+    return result

@@ -1,6 +1,8 @@
 //! `pmabc margin`: how far one scenario field can be pushed before each controller fails,
 //! found by multisection on every core (`pmabc_sim::margin`): `DIR/margin.csv` (every flight)
-//! and `DIR/summary.json` (the bracket per controller), and a table on standard output.
+//! and `DIR/summary.json` (the bracket per controller), and a table on standard output. A
+//! campaign file (`runs` ≥ 1, `[[param]]`) searches every run of a Monte Carlo sweep and adds
+//! `DIR/margins.csv` (one bracket per run and controller) and the distribution of margins.
 //!
 //! Exit codes: 0 the search ran (whatever the margins: they are data); 1 an output could not
 //! be written; 2 invalid input (nothing is written).
@@ -9,7 +11,7 @@ use crate::Failure;
 use anyhow::anyhow;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use pmabc_sim::margin::{run_margin, MarginFile, MarginSpec, Verdict};
+use pmabc_sim::margin::{run_margin, Bound, Direction, MarginFile, MarginSpec, Verdict};
 use pmabc_sim::sweep::SweepError;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -68,6 +70,80 @@ pub fn run(a: MarginArgs) -> Result<ExitCode, Failure> {
         s.tol,
         s.wall_s
     );
+    if let Some(c) = &s.campaign {
+        say!(
+            "campaign of {} runs (seed {}), sampled: {}",
+            c.runs,
+            c.seed,
+            if c.params.is_empty() {
+                "only the seed".to_string()
+            } else {
+                c.params.join(", ")
+            }
+        );
+        say!(
+            "{:<12} {:>9} {:>9} {:>9} {:>9}  {:<16} quantiles of the margin (p5 p25 p50 p75 p95)",
+            "controller",
+            "bracketed",
+            "survives",
+            "fails",
+            "invalid",
+            "direction"
+        );
+        for st in &c.controllers {
+            let q: Vec<String> = st
+                .quantiles
+                .iter()
+                .map(|q| match q.bound {
+                    Bound::Exact => format!("{}", q.value),
+                    Bound::AtMost => format!("<={}", q.value),
+                    Bound::AtLeast => format!(">={}", q.value),
+                })
+                .collect();
+            let direction = match st.direction {
+                Direction::LargestSurvived => "largest taken",
+                Direction::SmallestNeeded => "smallest needed",
+                Direction::Mixed => "mixed",
+                Direction::Unknown => "unknown",
+            };
+            let mut note = Vec::new();
+            if st.non_monotone_runs > 0 {
+                note.push(format!("{} run(s) not monotone", st.non_monotone_runs));
+            }
+            if st.step_caused > 0 {
+                note.push(format!(
+                    "{} failure(s) the step caused: raise --refine",
+                    st.step_caused
+                ));
+            }
+            say!(
+                "{:<12} {:>9} {:>9} {:>9} {:>9}  {:<16} {}{}",
+                st.controller,
+                st.bracketed,
+                st.survives_range,
+                st.fails_range,
+                st.invalid,
+                direction,
+                if q.is_empty() {
+                    "-".to_string()
+                } else {
+                    q.join(" ")
+                },
+                if note.is_empty() {
+                    String::new()
+                } else {
+                    format!("  ({})", note.join("; "))
+                }
+            );
+        }
+        say!(
+            "wrote {}, {} and {}",
+            a.out.join("margin.csv").display(),
+            a.out.join("margins.csv").display(),
+            a.out.join("summary.json").display()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
     say!(
         "{:<12} {:<15} {:>14} {:>14} {:>8}  note",
         "controller",

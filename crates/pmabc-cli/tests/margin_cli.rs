@@ -129,3 +129,50 @@ fn the_shipped_margin_files_load() {
     }
     assert!(n >= 2);
 }
+
+#[test]
+fn a_campaign_writes_one_bracket_per_run_and_controller() {
+    let tmp = tempfile::tempdir().unwrap();
+    let search = "base = \"S1\"\nkey = \"limits.rate\"\nlo = 0.5\nhi = 100.0\ntol = 0.5\n\
+                  criterion = \"completed\"\ncontrollers = [\"corrected\", \"pid\"]\n\
+                  [[fixed]]\nkey = \"duration\"\nvalue = 1.0\n[[fixed]]\nkey = \"events.payload\"\nvalue = []\n";
+    let campaign = format!(
+        "runs = 3\nseed = 4\n{search}[[param]]\nkey = \"disturbances.recoil[0].severity\"\n\
+         dist = {{ kind = \"uniform\", lo = 0.2, hi = 1.5 }}\n"
+    );
+    let file = write(tmp.path(), "c.toml", &campaign);
+    let out = tmp.path().join("out");
+    let o = pmabc(&["margin", &file, "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    assert!(stdout.contains("campaign of 3 runs (seed 4)"), "{stdout}");
+    let table = std::fs::read_to_string(out.join("margins.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = table
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 6);
+    let header: Vec<&str> = table.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (controller, verdict) = (col("controller"), col("verdict"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    // The summary's counts are the table's, controller by controller.
+    for st in summary["campaign"]["controllers"].as_array().unwrap() {
+        let c = st["controller"].as_str().unwrap();
+        let n = rows
+            .iter()
+            .filter(|r| r[controller] == c && r[verdict] == "bracketed")
+            .count() as u64;
+        assert_eq!(st["bracketed"].as_u64(), Some(n), "{st}");
+        assert_eq!(st["runs"].as_u64(), Some(3), "{st}");
+    }
+    // A search on the base scenario into the same directory leaves no campaign table behind.
+    let plain = write(tmp.path(), "p.toml", search);
+    let o = pmabc(&["margin", &plain, "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!out.join("margins.csv").exists());
+    let flights = std::fs::read_to_string(out.join("margin.csv")).unwrap();
+    assert!(flights.starts_with("controller,"), "{flights}");
+}

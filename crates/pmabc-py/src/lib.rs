@@ -536,7 +536,8 @@ fn margin_load(text: &str, origin: &str, refine: Option<u32>) -> PyResult<(Strin
     Ok((spec.name.clone(), spec.controllers()))
 }
 
-/// Run a margin search into `out_dir` (`margin.csv`, `summary.json`) as `pmabc margin` does,
+/// Run a margin search into `out_dir` (`margin.csv`, `summary.json`, and a campaign's
+/// `margins.csv`) as `pmabc margin` does,
 /// on `jobs` threads (default every core); returns the summary as JSON text. The GIL is
 /// released while the flights execute.
 #[pyfunction]

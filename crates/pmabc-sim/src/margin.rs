@@ -49,8 +49,9 @@ use crate::claims::bounded;
 use crate::config::SimConfig;
 use crate::scenario::{Overrides, Scenario};
 use crate::sweep::{
-    apply_fixed, check_refine, fly, get, invalid, load_base, parse_path, set, write_out, FixedSpec,
-    Mode, Seg, SweepError,
+    apply_fixed, build_params, check_refine, csv_value, fly, get, invalid, load_base, parse_path,
+    run_seed, sample_params, set, set_run, write_out, FixedSpec, Mode, Param, ParamSpec, Seg,
+    SweepError,
 };
 use pmabc_core::control::Preset;
 use rayon::prelude::*;
@@ -127,6 +128,20 @@ pub struct MarginFile {
     /// Fixed overrides of the base scenario (e.g. a shorter `duration`).
     #[serde(default)]
     pub fixed: Vec<FixedSpec>,
+    /// Monte Carlo campaign \[1\]: with `runs` ≥ 1 the search is made once per run, on the
+    /// base scenario with run i's draws of `param` and run i's seed (as a sweep's run i), so
+    /// the result is a distribution of margins over randomised flights. Default 0: one search
+    /// on the base scenario itself (its own seed).
+    #[serde(default)]
+    pub runs: u64,
+    /// Master seed of a campaign (default 0): run i's draws and seed depend only on
+    /// (seed, i), as in sweeps.
+    #[serde(default)]
+    pub seed: u64,
+    /// Randomised fields of a campaign, as a sweep's `[[param]]` (distributions `uniform`,
+    /// `normal`, `choice`; modes `set`, `scale`, `add`). Needs `runs` ≥ 1.
+    #[serde(default)]
+    pub param: Vec<ParamSpec>,
 }
 
 fn default_points() -> u32 {
@@ -151,6 +166,9 @@ pub const MAX_POINTS: u32 = 64;
 struct Choice {
     label: String,
     overrides: Overrides,
+    /// The key's value in the base scenario under this controller (what `scale` multiplies
+    /// and `add` shifts): a controller's own settings differ from the base scenario's.
+    base_value: Option<f64>,
 }
 
 /// A loaded, validated margin search.
@@ -162,9 +180,9 @@ pub struct MarginSpec {
     pub file: MarginFile,
     sparse: Value,
     path: Vec<Seg>,
-    base_value: Option<f64>,
     tol: f64,
     choices: Vec<Choice>,
+    params: Vec<Param>,
 }
 
 /// How a search ended.
@@ -326,6 +344,8 @@ pub fn multisection(
 /// One flight of a search (a row of `margin.csv`).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Evaluation {
+    /// Campaign run (`None` for a search on the base scenario).
+    pub run: Option<u64>,
     /// Controller label.
     pub controller: String,
     /// Round (0: the two ends).
@@ -376,10 +396,200 @@ pub struct MarginSummary {
     pub tol: f64,
     /// What survival meant.
     pub criterion: Criterion,
-    /// One entry per controller, in the file's order.
+    /// One entry per controller, in the file's order (a search on the base scenario; empty
+    /// in a campaign, whose per-run margins are in `margins.csv`).
     pub controllers: Vec<ControllerMargin>,
+    /// A campaign's distribution of margins per controller (`runs` ≥ 1 only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub campaign: Option<CampaignSummary>,
     /// Wall time \[s\].
     pub wall_s: f64,
+}
+
+/// The margins of a Monte Carlo campaign (`runs` ≥ 1), per controller.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CampaignSummary {
+    /// Runs.
+    pub runs: u64,
+    /// Master seed.
+    pub seed: u64,
+    /// The sampled keys (the columns of `margins.csv` after `run` and `seed`).
+    pub params: Vec<String>,
+    /// One entry per controller, in the file's order.
+    pub controllers: Vec<CampaignStats>,
+}
+
+/// Which way a margin points, from the runs whose search bracketed a change.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Direction {
+    /// lo survives: the margin is the largest value taken (a disturbance); larger is better.
+    LargestSurvived,
+    /// hi survives: the margin is the smallest value needed (a rate, a limit); smaller is
+    /// better.
+    SmallestNeeded,
+    /// Runs bracketed in both directions: no one distribution of margins.
+    Mixed,
+    /// No run bracketed a change.
+    Unknown,
+}
+
+/// How a quantile of a campaign's margins is known.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Bound {
+    /// A run's margin: the surviving side of its bracket (within `tol` of the change).
+    Exact,
+    /// Below the range: the quantile is at most `lo` (its run's search never left lo's side).
+    AtMost,
+    /// Above the range: the quantile is at least `hi`.
+    AtLeast,
+}
+
+/// One quantile of a campaign's margins.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Quantile {
+    /// Probability \[1\].
+    pub p: f64,
+    /// The margin \[unit of the key\], or the end of the range it lies beyond.
+    pub value: f64,
+    /// Whether `value` is a margin or a bound on one.
+    pub bound: Bound,
+}
+
+/// A campaign's margins of one controller.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CampaignStats {
+    /// Controller label.
+    pub controller: String,
+    /// Runs whose flights were valid scenarios (an invalid draw is left out).
+    pub runs: u64,
+    /// Runs whose search bracketed a change of outcome.
+    pub bracketed: u64,
+    /// Runs that survived the whole range.
+    pub survives_range: u64,
+    /// Runs that failed the whole range.
+    pub fails_range: u64,
+    /// Runs whose draws made an invalid scenario (every flight `invalid`).
+    pub invalid: u64,
+    /// Which way the margins point.
+    pub direction: Direction,
+    /// Runs with a survival on the failing side of the change kept.
+    pub non_monotone_runs: u64,
+    /// Failures the step caused, summed over the runs.
+    pub step_caused: u64,
+    /// Quantiles of the margin over the valid runs (p = 0.05, 0.25, 0.5, 0.75, 0.95; the
+    /// nearest-rank definition: the ⌈p·n⌉-th smallest), with the runs beyond the range
+    /// ranked at its ends; empty when `direction` is `mixed` or `unknown`.
+    pub quantiles: Vec<Quantile>,
+}
+
+/// The probabilities of [`CampaignStats::quantiles`].
+pub const QUANTILES: [f64; 5] = [0.05, 0.25, 0.5, 0.75, 0.95];
+
+/// A campaign's statistics of one controller from its runs' searches (`None`: an invalid
+/// run). With lo surviving a run that fails the whole range has a margin below lo and one
+/// that survives it a margin above hi; with hi surviving (a smallest value needed) the
+/// reverse. Ranked so, the runs beyond the range keep their place in the distribution, and
+/// a quantile that falls on one is reported as a bound on the range's end.
+pub fn campaign_stats(
+    controller: &str,
+    lo: f64,
+    hi: f64,
+    runs: &[Option<&ControllerMargin>],
+) -> CampaignStats {
+    let mut st = CampaignStats {
+        controller: controller.to_string(),
+        runs: 0,
+        bracketed: 0,
+        survives_range: 0,
+        fails_range: 0,
+        invalid: 0,
+        direction: Direction::Unknown,
+        non_monotone_runs: 0,
+        step_caused: 0,
+        quantiles: Vec::new(),
+    };
+    let (mut up, mut down) = (false, false);
+    for m in runs {
+        let Some(m) = m else {
+            st.invalid += 1;
+            continue;
+        };
+        st.runs += 1;
+        st.step_caused += u64::from(m.step_caused);
+        st.non_monotone_runs += u64::from(!m.search.non_monotone.is_empty());
+        match m.search.verdict {
+            Verdict::Bracketed => {
+                st.bracketed += 1;
+                match (m.search.survived, m.search.failed) {
+                    (Some(ok), Some(bad)) if ok < bad => up = true,
+                    _ => down = true,
+                }
+            }
+            Verdict::SurvivesRange => st.survives_range += 1,
+            Verdict::FailsRange => st.fails_range += 1,
+        }
+    }
+    st.direction = match (up, down) {
+        (true, false) => Direction::LargestSurvived,
+        (false, true) => Direction::SmallestNeeded,
+        (true, true) => Direction::Mixed,
+        (false, false) => Direction::Unknown,
+    };
+    let below_is_survival = match st.direction {
+        Direction::LargestSurvived => false,
+        Direction::SmallestNeeded => true,
+        _ => return st,
+    };
+    let mut ranked: Vec<(f64, Bound)> = runs
+        .iter()
+        .flatten()
+        .map(|m| match m.search.verdict {
+            Verdict::Bracketed => (m.search.survived.unwrap_or(f64::NAN), Bound::Exact),
+            v => {
+                if (v == Verdict::SurvivesRange) == below_is_survival {
+                    (lo, Bound::AtMost)
+                } else {
+                    (hi, Bound::AtLeast)
+                }
+            }
+        })
+        .collect();
+    // Below the range first, above it last, whatever lo and hi are numerically.
+    let rank = |b: Bound| match b {
+        Bound::AtMost => 0,
+        Bound::Exact => 1,
+        Bound::AtLeast => 2,
+    };
+    ranked.sort_by(|a, b| rank(a.1).cmp(&rank(b.1)).then(a.0.total_cmp(&b.0)));
+    let n = ranked.len();
+    st.quantiles = QUANTILES
+        .iter()
+        .map(|&p| {
+            // Nearest rank: the ⌈p·n⌉-th smallest (1-based), at least the first.
+            let k = ((p * n as f64).ceil() as usize).clamp(1, n) - 1;
+            Quantile {
+                p,
+                value: ranked[k].0,
+                bound: ranked[k].1,
+            }
+        })
+        .collect();
+    st
+}
+
+/// A controller as it flies: the preset's name for PMABC, else the kind's (`pid`, `se3`).
+fn controller_label(s: &Scenario) -> String {
+    match s.controller.kind {
+        crate::scenario::schema::ControllerKind::Pmabc => s.preset().name().to_string(),
+        k => k.name().to_string(),
+    }
+}
+
+/// A numeric value at `path` of a scenario's explicit tree.
+fn numeric(explicit: &Value, path: &[Seg]) -> Option<f64> {
+    get(explicit, path).and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
 }
 
 impl MarginSpec {
@@ -453,24 +663,39 @@ impl MarginSpec {
             ))
         })?;
         let (sparse, base) = apply_fixed(&base, &file.fixed, origin)?;
-        let explicit =
-            Value::try_from(base.explicit()).map_err(|e| bad(format!("base scenario: {e}")))?;
-        let base_value = get(&explicit, &path)
-            .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)));
-        if file.mode != Mode::Set && base_value.is_none() {
+        let explicit_of = |s: &Scenario| {
+            Value::try_from(s.explicit()).map_err(|e| bad(format!("base scenario: {e}")))
+        };
+        let explicit = explicit_of(&base)?;
+        // A campaign's draws: checked as a sweep checks its own.
+        if !file.param.is_empty() && file.runs == 0 {
             return Err(bad(format!(
-                "key = {:?}: mode = {:?} needs a numeric base value, and the base scenario has none at this key",
-                file.key,
-                mode_name(file.mode)
+                "param: {} randomised field(s) need runs >= 1 (a campaign of runs; runs = 0 is one search on the base scenario)",
+                file.param.len()
             )));
         }
-        if file.mode == Mode::Scale && base_value == Some(0.0) {
+        let params = build_params(&file.param, &explicit, origin)?;
+        if let Some(n) = file.param.iter().position(|p| p.key == file.key) {
             return Err(bad(format!(
-                "key = {:?}: mode = \"scale\" of the base value 0 gives 0 at every value of [lo, hi] (use mode = \"set\" or \"add\")",
+                "param[{n}] (key = {:?}): the searched key cannot also be sampled",
                 file.key
             )));
         }
+        if !file.controllers.is_empty() {
+            if let Some(n) = file
+                .param
+                .iter()
+                .position(|p| matches!(p.key.as_str(), "controller.kind" | "controller.preset"))
+            {
+                return Err(bad(format!(
+                    "param[{n}] (key = {:?}): every run is searched under each of `controllers`, which replace the controller (sample its settings, or list the controllers)",
+                    file.param[n].key
+                )));
+            }
+        }
         let mut choices = Vec::new();
+        // What each label flies, to refuse one controller under two labels.
+        let mut flown: Vec<(String, String)> = Vec::new();
         for (n, c) in file.controllers.iter().enumerate() {
             let name = c.to_ascii_lowercase();
             let overrides = if let Some(p) = Preset::from_name(&name) {
@@ -494,20 +719,44 @@ impl MarginSpec {
             if choices.iter().any(|d: &Choice| d.label == name) {
                 return Err(bad(format!("controllers[{n}] = {c:?} is listed twice")));
             }
+            let mut s = base.clone();
+            s.apply_overrides(&overrides)
+                .map_err(|e| bad(format!("controllers[{n}] = {c:?}: {e}")))?;
+            let what = controller_label(&s);
+            if let Some((other, _)) = flown.iter().find(|(_, w)| *w == what) {
+                return Err(bad(format!(
+                    "controllers[{n}] = {c:?} flies the same controller as {other:?} ({what}): list it once"
+                )));
+            }
+            flown.push((name.clone(), what));
             choices.push(Choice {
                 label: name,
                 overrides,
+                base_value: numeric(&explicit_of(&s)?, &path),
             });
         }
         if choices.is_empty() {
-            let label = match base.controller.kind {
-                crate::scenario::schema::ControllerKind::Pmabc => base.preset().name().to_string(),
-                k => k.name().to_string(),
-            };
             choices.push(Choice {
-                label,
+                label: controller_label(&base),
                 overrides: Overrides::default(),
+                base_value: numeric(&explicit, &path),
             });
+        }
+        for c in &choices {
+            if file.mode != Mode::Set && c.base_value.is_none() {
+                return Err(bad(format!(
+                    "key = {:?}: mode = {:?} needs a numeric base value, and the base scenario has none at this key (under controller {:?})",
+                    file.key,
+                    mode_name(file.mode),
+                    c.label
+                )));
+            }
+            if file.mode == Mode::Scale && c.base_value == Some(0.0) {
+                return Err(bad(format!(
+                    "key = {:?}: mode = \"scale\" of the base value 0 (under controller {:?}) gives 0 at every value of [lo, hi] (use mode = \"set\" or \"add\")",
+                    file.key, c.label
+                )));
+            }
         }
         let name = file.name.clone().unwrap_or_else(|| {
             Path::new(origin)
@@ -522,24 +771,39 @@ impl MarginSpec {
             file,
             sparse,
             path,
-            base_value,
             tol,
             choices,
+            params,
         };
-        for c in &spec.choices {
-            for (end, x) in [("lo", lo), ("hi", hi)] {
-                spec.config(c, x).map_err(|e| {
-                    // serde names the type it wanted; a search flies floats unless told.
-                    let hint = if !spec.file.integer && e.contains("floating point") {
-                        " (the key takes whole numbers: set integer = true)"
-                    } else {
-                        ""
-                    };
-                    bad(format!(
-                        "{end} = {x} under controller {:?} gives an invalid scenario: {e}{hint}",
-                        c.label
-                    ))
-                })?;
+        // Both ends under every controller must give a valid scenario. In a campaign one
+        // unlucky draw need not (it becomes a run whose flights are all `invalid`, as in
+        // sweeps): the first of the first 16 runs whose ends all resolve is the check.
+        let check = |run: Option<u64>| -> Result<(), SweepError> {
+            for c in &spec.choices {
+                for (end, x) in [("lo", lo), ("hi", hi)] {
+                    spec.config(c, run, x).map_err(|e| {
+                        // serde names the type it wanted; a search flies floats unless told.
+                        let hint = if !spec.file.integer && e.contains("floating point") {
+                            " (the key takes whole numbers: set integer = true)"
+                        } else {
+                            ""
+                        };
+                        let at = run.map_or(String::new(), |i| format!(" in run {i}"));
+                        bad(format!(
+                            "{end} = {x} under controller {:?} gives an invalid scenario{at}: {e}{hint}",
+                            c.label
+                        ))
+                    })?;
+                }
+            }
+            Ok(())
+        };
+        if spec.file.runs == 0 {
+            check(None)?;
+        } else {
+            let probe = spec.file.runs.min(16);
+            if !(0..probe).any(|i| check(Some(i)).is_ok()) {
+                check(Some(0))?;
             }
         }
         Ok(spec)
@@ -567,24 +831,44 @@ impl MarginSpec {
             rounds += 1;
         }
         let per = 2 + rounds * u64::from(f.points);
-        per * self.choices.len() as u64
+        per * self.choices.len() as u64 * self.file.runs.max(1)
+    }
+
+    /// A campaign's number of runs (0: one search on the base scenario).
+    pub fn runs(&self) -> u64 {
+        self.file.runs
+    }
+
+    /// The sampled values of campaign run `i`, in `param` order (as a sweep's run i).
+    pub fn sample(&self, i: u64) -> Vec<Value> {
+        sample_params(&self.params, self.file.seed, i)
     }
 
     /// The resolved configuration of controller `label` at value `x` (before `mode`).
     pub fn config_for(&self, label: &str, x: f64) -> Result<SimConfig, String> {
+        self.config_for_run(label, None, x)
+    }
+
+    /// The same in campaign run `run` (its draws and its seed; `None`: the base scenario).
+    pub fn config_for_run(
+        &self,
+        label: &str,
+        run: Option<u64>,
+        x: f64,
+    ) -> Result<SimConfig, String> {
         let c = self
             .choices
             .iter()
             .find(|c| c.label == label)
             .ok_or_else(|| format!("no controller {label:?} in this search"))?;
-        self.config(c, x)
+        self.config(c, run, x)
     }
 
-    fn config(&self, c: &Choice, x: f64) -> Result<SimConfig, String> {
+    fn config(&self, c: &Choice, run: Option<u64>, x: f64) -> Result<SimConfig, String> {
         let v = match self.file.mode {
             Mode::Set => x,
-            Mode::Scale => self.base_value.unwrap_or(0.0) * x,
-            Mode::Add => self.base_value.unwrap_or(0.0) + x,
+            Mode::Scale => c.base_value.unwrap_or(0.0) * x,
+            Mode::Add => c.base_value.unwrap_or(0.0) + x,
         };
         let value = if self.file.integer {
             Value::Integer(v as i64)
@@ -592,18 +876,25 @@ impl MarginSpec {
             Value::Float(v)
         };
         let mut tree = self.sparse.clone();
+        if let Some(i) = run {
+            set_run(&mut tree, &self.params, &self.sample(i), self.file.seed, i)?;
+        }
         set(&mut tree, &self.path, value).map_err(|e| format!("{}: {e}", self.file.key))?;
         let mut s: Scenario = tree
             .try_into()
             .map_err(|e: toml::de::Error| e.to_string())?;
         s.apply_overrides(&c.overrides).map_err(|e| e.to_string())?;
         let mut cfg = s.resolve().map_err(|e| e.to_string())?;
-        cfg.name = format!("{}:{}@{x}", self.name, c.label);
+        cfg.name = match run {
+            None => format!("{}:{}@{x}", self.name, c.label),
+            Some(i) => format!("{}#{i}:{}@{x}", self.name, c.label),
+        };
         Ok(cfg)
     }
 
-    fn evaluate(&self, c: &Choice, round: u32, x: f64) -> Evaluation {
+    fn evaluate(&self, c: &Choice, run: Option<u64>, round: u32, x: f64) -> Evaluation {
         let mut e = Evaluation {
+            run,
             controller: c.label.clone(),
             round,
             value: x,
@@ -617,7 +908,7 @@ impl MarginSpec {
         };
         // Both ends were checked at load; a value between them that makes the scenario
         // invalid (a constraint that is not an interval) counts as a failure.
-        if let Ok(cfg) = self.config(c, x) {
+        if let Ok(cfg) = self.config(c, run, x) {
             let fl = fly(&cfg, self.file.refine);
             let o = &fl.outcome;
             e.bounded = bounded(o);
@@ -638,6 +929,7 @@ impl MarginSpec {
     fn search(
         &self,
         c: &Choice,
+        run: Option<u64>,
         progress: &(dyn Fn() + Sync),
     ) -> (ControllerMargin, Vec<Evaluation>) {
         let f = &self.file;
@@ -646,7 +938,7 @@ impl MarginSpec {
             let evals: Vec<Evaluation> = xs
                 .par_iter()
                 .map(|&x| {
-                    let e = self.evaluate(c, round, x);
+                    let e = self.evaluate(c, run, round, x);
                     progress();
                     e
                 })
@@ -672,13 +964,26 @@ impl MarginSpec {
     }
 }
 
-/// The header of `margin.csv`.
+/// The header of `margin.csv` (a campaign's adds a first column, `run`).
 pub const CSV_HEADER: &str =
     "controller,round,value,survived,status,t_end,bounded,step_check,refinements,dt_flown";
 
+/// The columns of a campaign's `margins.csv` after `run`, `seed` and the sampled keys.
+pub const MARGINS_COLUMNS: &str =
+    "controller,verdict,survived,failed,rounds,evaluations,non_monotone,step_caused";
+
+fn verdict_name(v: Verdict) -> &'static str {
+    match v {
+        Verdict::Bracketed => "bracketed",
+        Verdict::SurvivesRange => "survives_range",
+        Verdict::FailsRange => "fails_range",
+    }
+}
+
 fn csv_row(e: &Evaluation) -> String {
+    let run = e.run.map_or(String::new(), |i| format!("{i},"));
     format!(
-        "{},{},{},{},{},{},{},{},{},{}",
+        "{run}{},{},{},{},{},{},{},{},{},{}",
         e.controller,
         e.round,
         e.value,
@@ -696,6 +1001,12 @@ fn csv_row(e: &Evaluation) -> String {
 /// it ended; by controller, round and value) and `summary.json`, each written under a
 /// temporary name and renamed when complete. `jobs` threads (default every core) fly the
 /// controllers and each round's values at once; `progress()` is called after each flight.
+///
+/// A campaign (`runs` ≥ 1) makes the search once per run and controller, all at once:
+/// `margin.csv` gains a first column `run` (rows by run, then as above), `margins.csv` has
+/// one row per run and controller (run, seed, the sampled values, the bracket), and
+/// `summary.json`'s `campaign` the distribution of margins per controller. A run whose draws
+/// make an invalid scenario flies nothing; its rows say `invalid`.
 pub fn run_margin(
     spec: &MarginSpec,
     out: &Path,
@@ -709,17 +1020,35 @@ pub fn run_margin(
     };
     fs::create_dir_all(out).map_err(io(out))?;
     // No file of an earlier search outlives this one, even if it is interrupted.
-    for stale in [out.join("margin.csv"), out.join("summary.json")] {
+    for stale in ["margin.csv", "margins.csv", "summary.json"].map(|f| out.join(f)) {
         match fs::remove_file(&stale) {
             Ok(()) => {}
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
             Err(e) => return Err(io(&stale)(e)),
         }
     }
-    let work = || -> Vec<(ControllerMargin, Vec<Evaluation>)> {
-        spec.choices
+    let campaign = spec.file.runs > 0;
+    // (run, controller) tasks; `None` runs are the base scenario's one search.
+    let tasks: Vec<(Option<u64>, usize)> = if campaign {
+        (0..spec.file.runs)
+            .flat_map(|i| (0..spec.choices.len()).map(move |c| (Some(i), c)))
+            .collect()
+    } else {
+        (0..spec.choices.len()).map(|c| (None, c)).collect()
+    };
+    type Task = Option<(ControllerMargin, Vec<Evaluation>)>;
+    let work = || -> Vec<Task> {
+        tasks
             .par_iter()
-            .map(|c| spec.search(c, progress))
+            .map(|&(run, c)| {
+                let c = &spec.choices[c];
+                // A campaign's unlucky draw: both ends checked as at load.
+                let valid = run.is_none()
+                    || [spec.file.lo, spec.file.hi]
+                        .iter()
+                        .all(|&x| spec.config(c, run, x).is_ok());
+                valid.then(|| spec.search(c, run, progress))
+            })
             .collect()
     };
     let results = match jobs {
@@ -730,28 +1059,92 @@ pub fn run_margin(
             .install(work),
         None => work(),
     };
-    let mut csv = String::from(CSV_HEADER);
+    let mut csv = String::new();
+    if campaign {
+        csv.push_str("run,");
+    }
+    csv.push_str(CSV_HEADER);
     csv.push('\n');
-    let mut margins = Vec::new();
-    for (m, mut rows) in results {
+    for (_, rows) in results.iter().flatten() {
+        let mut rows: Vec<&Evaluation> = rows.iter().collect();
         rows.sort_by(|a, b| a.round.cmp(&b.round).then(a.value.total_cmp(&b.value)));
-        for r in &rows {
+        for r in rows {
             csv.push_str(&csv_row(r));
             csv.push('\n');
         }
-        margins.push(m);
     }
     write_out(&out.join("margin.csv"), csv.as_bytes())?;
-    let summary = MarginSummary {
+    let mut summary = MarginSummary {
         name: spec.name.clone(),
         key: spec.file.key.clone(),
         lo: spec.file.lo,
         hi: spec.file.hi,
         tol: spec.tol,
         criterion: spec.file.criterion,
-        controllers: margins,
-        wall_s: start.elapsed().as_secs_f64(),
+        controllers: Vec::new(),
+        campaign: None,
+        wall_s: 0.0,
     };
+    if campaign {
+        let keys: Vec<String> = spec.file.param.iter().map(|p| p.key.clone()).collect();
+        let mut table = String::from("run,seed");
+        for k in &keys {
+            table.push(',');
+            table.push_str(k);
+        }
+        table.push(',');
+        table.push_str(MARGINS_COLUMNS);
+        table.push('\n');
+        let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
+        for (&(run, c), r) in tasks.iter().zip(&results) {
+            let i = run.expect("a campaign's task has a run");
+            table.push_str(&format!("{i},{}", run_seed(spec.file.seed, i)));
+            for v in spec.sample(i) {
+                table.push(',');
+                table.push_str(&csv_value(&v));
+            }
+            let label = &spec.choices[c].label;
+            match r {
+                None => table.push_str(&format!(",{label},invalid,,,,,,")),
+                Some((m, _)) => table.push_str(&format!(
+                    ",{label},{},{},{},{},{},{},{}",
+                    verdict_name(m.search.verdict),
+                    opt(m.search.survived),
+                    opt(m.search.failed),
+                    m.search.rounds,
+                    m.search.evaluations,
+                    m.search.non_monotone.len(),
+                    m.step_caused
+                )),
+            }
+            table.push('\n');
+        }
+        write_out(&out.join("margins.csv"), table.as_bytes())?;
+        let n = spec.choices.len();
+        let controllers = spec
+            .choices
+            .iter()
+            .enumerate()
+            .map(|(c, choice)| {
+                let runs: Vec<Option<&ControllerMargin>> = results
+                    .iter()
+                    .skip(c)
+                    .step_by(n)
+                    .map(|r| r.as_ref().map(|(m, _)| m))
+                    .collect();
+                campaign_stats(&choice.label, spec.file.lo, spec.file.hi, &runs)
+            })
+            .collect();
+        summary.campaign = Some(CampaignSummary {
+            runs: spec.file.runs,
+            seed: spec.file.seed,
+            params: keys,
+            controllers,
+        });
+    } else {
+        summary.controllers = results.into_iter().flatten().map(|(m, _)| m).collect();
+    }
+    summary.wall_s = start.elapsed().as_secs_f64();
     let json = serde_json::to_vec_pretty(&summary).expect("serialisable");
     write_out(&out.join("summary.json"), &json)?;
     Ok(summary)

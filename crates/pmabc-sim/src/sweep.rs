@@ -326,10 +326,10 @@ pub fn run_seed(seed: u64, i: u64) -> u64 {
 }
 
 #[derive(Clone, Debug)]
-struct Param {
-    spec: ParamSpec,
-    path: Vec<Seg>,
-    base: Option<f64>,
+pub(crate) struct Param {
+    pub(crate) spec: ParamSpec,
+    pub(crate) path: Vec<Seg>,
+    pub(crate) base: Option<f64>,
 }
 
 /// The columns of `runs.csv` after the run id, seed and sampled keys: how the run ended.
@@ -454,6 +454,156 @@ pub(crate) fn apply_fixed(
     Ok((sparse, base))
 }
 
+/// The randomised fields of a file (a sweep's, or a margin campaign's) checked against the
+/// base scenario's explicit form: each key once, a path, a valid distribution, and a numeric
+/// base value where `mode` needs one.
+pub(crate) fn build_params(
+    param: &[ParamSpec],
+    explicit: &Value,
+    origin: &str,
+) -> Result<Vec<Param>, SweepError> {
+    let mut params = Vec::new();
+    let mut keys = std::collections::BTreeSet::new();
+    for (n, p) in param.iter().enumerate() {
+        let key = format!("param[{n}] (key = {:?})", p.key);
+        if !keys.insert(p.key.as_str()) {
+            return Err(invalid(origin, format!("{key}: the key is sampled twice (two columns of one name, and only the last would apply)")));
+        }
+        if p.key == "seed" {
+            return Err(invalid(origin, format!("{key}: a run's seed is derived from the sweep's `seed` and the run id, it cannot be sampled")));
+        }
+        let path = parse_path(&p.key)
+            .ok_or_else(|| invalid(origin, format!("{key}: not a key path like a.b[0].c")))?;
+        match &p.dist {
+            Dist::Uniform { lo, hi } => {
+                if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                    return Err(invalid(
+                        origin,
+                        format!(
+                            "{key}: dist uniform needs finite lo < hi, got lo = {lo}, hi = {hi}"
+                        ),
+                    ));
+                }
+            }
+            Dist::Normal { mean, std, lo, hi } => {
+                if !(mean.is_finite() && std.is_finite() && *std > 0.0) {
+                    return Err(invalid(origin, format!("{key}: dist normal needs a finite mean and std > 0, got mean = {mean}, std = {std}")));
+                }
+                for (name, b) in [("lo", lo), ("hi", hi)] {
+                    if let Some(b) = b {
+                        if b.is_nan() {
+                            return Err(invalid(
+                                origin,
+                                format!(
+                                    "{key}: dist normal truncation {name} = NaN is not a bound"
+                                ),
+                            ));
+                        }
+                    }
+                }
+                if let (Some(l), Some(h)) = (lo, hi) {
+                    if l >= h {
+                        return Err(invalid(
+                            origin,
+                            format!("{key}: dist normal truncation needs lo < hi, got {l} >= {h}"),
+                        ));
+                    }
+                }
+                // The draw is by rejection (exact), with a clamp after 1000 misses; a
+                // truncation that keeps < 5 % of the mass would end on the clamp too often
+                // (P(1000 misses) > 1e-22 from there on) and pile samples on a bound.
+                let cdf = |x: f64| 0.5 * (1.0 + libm::erf((x - mean) / (std * SQRT_2)));
+                let kept = cdf(hi.unwrap_or(f64::INFINITY)) - cdf(lo.unwrap_or(f64::NEG_INFINITY));
+                if kept.is_nan() || kept < 0.05 {
+                    return Err(invalid(
+                        origin,
+                        format!("{key}: dist normal truncation to [{}, {}] keeps {:.3} % of N({mean}, {std}²); at least 5 % is needed (widen the bounds or move the mean)", lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY), 100.0 * kept),
+                    ));
+                }
+            }
+            Dist::Choice { values } => {
+                if values.is_empty() {
+                    return Err(invalid(
+                        origin,
+                        format!("{key}: dist choice needs at least one value"),
+                    ));
+                }
+                if p.mode != Mode::Set {
+                    return Err(invalid(
+                        origin,
+                        format!("{key}: mode must be \"set\" for a choice"),
+                    ));
+                }
+            }
+        }
+        let base_val = get(explicit, &path)
+            .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)));
+        if p.mode != Mode::Set && base_val.is_none() {
+            return Err(invalid(origin, format!("{key}: mode {:?} needs a numeric base value, and the base scenario has none at this key", p.mode)));
+        }
+        params.push(Param {
+            spec: p.clone(),
+            path,
+            base: base_val,
+        });
+    }
+    Ok(params)
+}
+
+/// Run `i`'s values of `params` under the master `seed` (see [`SweepSpec::sample`]).
+pub(crate) fn sample_params(params: &[Param], seed: u64, i: u64) -> Vec<Value> {
+    let run = splitmix64(seed ^ splitmix64(i));
+    params
+        .iter()
+        .map(|p| {
+            let mut rng = ChaCha8Rng::seed_from_u64(splitmix64(run ^ fnv1a(&p.spec.key)));
+            let x = match &p.spec.dist {
+                Dist::Uniform { lo, hi } => lo + (hi - lo) * rng.random::<f64>(),
+                Dist::Normal { mean, std, lo, hi } => {
+                    let n = Normal::new(*mean, *std).expect("validated");
+                    // Rejection keeps the truncated normal exact; give up after 1000 draws
+                    // (only for truncations far in the tails) and clamp.
+                    let mut v = n.sample(&mut rng);
+                    let mut tries = 0;
+                    while (lo.is_some_and(|l| v < l) || hi.is_some_and(|h| v > h)) && tries < 1000 {
+                        v = n.sample(&mut rng);
+                        tries += 1;
+                    }
+                    v.clamp(lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY))
+                }
+                Dist::Choice { values } => {
+                    let k = rng.random_range(0..values.len());
+                    return values[k].clone();
+                }
+            };
+            let v = match p.spec.mode {
+                Mode::Set => x,
+                Mode::Scale => p.base.unwrap_or(0.0) * x,
+                Mode::Add => p.base.unwrap_or(0.0) + x,
+            };
+            Value::Float(v)
+        })
+        .collect()
+}
+
+/// Write run `i`'s sampled `values` of `params` and its seed (derived from the master `seed`
+/// and `i`, [`run_seed`]) into a scenario tree.
+pub(crate) fn set_run(
+    tree: &mut Value,
+    params: &[Param],
+    values: &[Value],
+    seed: u64,
+    i: u64,
+) -> Result<(), String> {
+    for (p, v) in params.iter().zip(values) {
+        set(tree, &p.path, v.clone()).map_err(|e| format!("{}: {e}", p.spec.key))?;
+    }
+    if let Some(t) = tree.as_table_mut() {
+        t.insert("seed".into(), Value::Integer(run_seed(seed, i) as i64));
+    }
+    Ok(())
+}
+
 impl SweepSpec {
     /// Load a sweep from its text; `origin` is the file path (used for messages and to resolve
     /// a relative base scenario path) or `"<string>"`.
@@ -477,89 +627,7 @@ impl SweepSpec {
         let (sparse, base) = apply_fixed(&base, &file.fixed, origin)?;
         let explicit = Value::try_from(base.explicit())
             .map_err(|e| invalid(origin, format!("base scenario: {e}")))?;
-        let mut params = Vec::new();
-        let mut keys = std::collections::BTreeSet::new();
-        for (n, p) in file.param.iter().enumerate() {
-            let key = format!("param[{n}] (key = {:?})", p.key);
-            if !keys.insert(p.key.as_str()) {
-                return Err(invalid(origin, format!("{key}: the key is sampled twice (two columns of one name, and only the last would apply)")));
-            }
-            if p.key == "seed" {
-                return Err(invalid(origin, format!("{key}: a run's seed is derived from the sweep's `seed` and the run id, it cannot be sampled")));
-            }
-            let path = parse_path(&p.key)
-                .ok_or_else(|| invalid(origin, format!("{key}: not a key path like a.b[0].c")))?;
-            match &p.dist {
-                Dist::Uniform { lo, hi } => {
-                    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-                        return Err(invalid(origin, format!("{key}: dist uniform needs finite lo < hi, got lo = {lo}, hi = {hi}")));
-                    }
-                }
-                Dist::Normal { mean, std, lo, hi } => {
-                    if !(mean.is_finite() && std.is_finite() && *std > 0.0) {
-                        return Err(invalid(origin, format!("{key}: dist normal needs a finite mean and std > 0, got mean = {mean}, std = {std}")));
-                    }
-                    for (name, b) in [("lo", lo), ("hi", hi)] {
-                        if let Some(b) = b {
-                            if b.is_nan() {
-                                return Err(invalid(
-                                    origin,
-                                    format!(
-                                        "{key}: dist normal truncation {name} = NaN is not a bound"
-                                    ),
-                                ));
-                            }
-                        }
-                    }
-                    if let (Some(l), Some(h)) = (lo, hi) {
-                        if l >= h {
-                            return Err(invalid(
-                                origin,
-                                format!(
-                                    "{key}: dist normal truncation needs lo < hi, got {l} >= {h}"
-                                ),
-                            ));
-                        }
-                    }
-                    // The draw is by rejection (exact), with a clamp after 1000 misses; a
-                    // truncation that keeps < 5 % of the mass would end on the clamp too often
-                    // (P(1000 misses) > 1e-22 from there on) and pile samples on a bound.
-                    let cdf = |x: f64| 0.5 * (1.0 + libm::erf((x - mean) / (std * SQRT_2)));
-                    let kept =
-                        cdf(hi.unwrap_or(f64::INFINITY)) - cdf(lo.unwrap_or(f64::NEG_INFINITY));
-                    if kept.is_nan() || kept < 0.05 {
-                        return Err(invalid(
-                            origin,
-                            format!("{key}: dist normal truncation to [{}, {}] keeps {:.3} % of N({mean}, {std}²); at least 5 % is needed (widen the bounds or move the mean)", lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY), 100.0 * kept),
-                        ));
-                    }
-                }
-                Dist::Choice { values } => {
-                    if values.is_empty() {
-                        return Err(invalid(
-                            origin,
-                            format!("{key}: dist choice needs at least one value"),
-                        ));
-                    }
-                    if p.mode != Mode::Set {
-                        return Err(invalid(
-                            origin,
-                            format!("{key}: mode must be \"set\" for a choice"),
-                        ));
-                    }
-                }
-            }
-            let base_val = get(&explicit, &path)
-                .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)));
-            if p.mode != Mode::Set && base_val.is_none() {
-                return Err(invalid(origin, format!("{key}: mode {:?} needs a numeric base value, and the base scenario has none at this key", p.mode)));
-            }
-            params.push(Param {
-                spec: p.clone(),
-                path,
-                base: base_val,
-            });
-        }
+        let params = build_params(&file.param, &explicit, origin)?;
         let name = file.name.clone().unwrap_or_else(|| {
             Path::new(origin)
                 .file_stem()
@@ -631,40 +699,7 @@ impl SweepSpec {
     /// of every run as they were, so two sweeps that differ in one factor are paired run by
     /// run (common random numbers).
     pub fn sample(&self, i: u64) -> Vec<Value> {
-        let run = splitmix64(self.file.seed ^ splitmix64(i));
-        self.params
-            .iter()
-            .map(|p| {
-                let mut rng = ChaCha8Rng::seed_from_u64(splitmix64(run ^ fnv1a(&p.spec.key)));
-                let x = match &p.spec.dist {
-                    Dist::Uniform { lo, hi } => lo + (hi - lo) * rng.random::<f64>(),
-                    Dist::Normal { mean, std, lo, hi } => {
-                        let n = Normal::new(*mean, *std).expect("validated");
-                        // Rejection keeps the truncated normal exact; give up after 1000 draws
-                        // (only for truncations far in the tails) and clamp.
-                        let mut v = n.sample(&mut rng);
-                        let mut tries = 0;
-                        while (lo.is_some_and(|l| v < l) || hi.is_some_and(|h| v > h))
-                            && tries < 1000
-                        {
-                            v = n.sample(&mut rng);
-                            tries += 1;
-                        }
-                        v.clamp(lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY))
-                    }
-                    Dist::Choice { values } => {
-                        let k = rng.random_range(0..values.len());
-                        return values[k].clone();
-                    }
-                };
-                let v = match p.spec.mode {
-                    Mode::Set => x,
-                    Mode::Scale => p.base.unwrap_or(0.0) * x,
-                    Mode::Add => p.base.unwrap_or(0.0) + x,
-                };
-                Value::Float(v)
-            })
-            .collect()
+        sample_params(&self.params, self.file.seed, i)
     }
 
     /// The resolved configuration of run `i`, and its sampled values.
@@ -674,15 +709,7 @@ impl SweepSpec {
 
     fn config_with(&self, values: &[Value], i: u64) -> Result<SimConfig, String> {
         let mut tree = self.sparse.clone();
-        for (p, v) in self.params.iter().zip(values) {
-            set(&mut tree, &p.path, v.clone()).map_err(|e| format!("{}: {e}", p.spec.key))?;
-        }
-        if let Some(t) = tree.as_table_mut() {
-            t.insert(
-                "seed".into(),
-                Value::Integer(run_seed(self.file.seed, i) as i64),
-            );
-        }
+        set_run(&mut tree, &self.params, values, self.file.seed, i)?;
         let s: Scenario = tree
             .try_into()
             .map_err(|e: toml::de::Error| e.to_string())?;
@@ -816,7 +843,7 @@ fn fmt(x: f64) -> String {
     format!("{x}")
 }
 
-fn csv_value(v: &Value) -> String {
+pub(crate) fn csv_value(v: &Value) -> String {
     match v {
         Value::Float(x) => fmt(*x),
         Value::Integer(i) => i.to_string(),

@@ -3,9 +3,13 @@
 //! and the refusals.
 
 use pmabc_core::model::idx;
-use pmabc_sim::margin::{multisection, run_margin, MarginSpec, Verdict, CSV_HEADER};
+use pmabc_sim::margin::{
+    campaign_stats, multisection, run_margin, Bound, ControllerMargin, Direction, MarginSpec,
+    Search, Verdict, CSV_HEADER,
+};
 use pmabc_sim::runner::{run, Observer, StepView};
 use pmabc_sim::scenario::builtin;
+use pmabc_sim::sweep::{run_seed, SweepSpec};
 
 /// A predicate with a change at `t`, counting its calls per round.
 fn threshold(t: f64) -> impl FnMut(u32, &[f64]) -> Vec<bool> {
@@ -297,4 +301,255 @@ fn bounded_survival_also_asks_for_m1s_altitude_bound() {
     let completed = MarginSpec::from_toml(&keys("completed"), "<test>").unwrap();
     let s = run_margin(&completed, tmp.path(), None, &|| {}).unwrap();
     assert_eq!(s.controllers[0].search.verdict, Verdict::SurvivesRange);
+}
+
+/// A search's result with the given verdict and bracket (for the campaign statistics).
+fn margin_of(verdict: Verdict, survived: Option<f64>, failed: Option<f64>) -> ControllerMargin {
+    ControllerMargin {
+        controller: "c".into(),
+        search: Search {
+            verdict,
+            survived,
+            failed,
+            rounds: 1,
+            evaluations: 3,
+            non_monotone: Vec::new(),
+        },
+        step_caused: 0,
+    }
+}
+
+#[test]
+fn campaign_quantiles_rank_the_runs_beyond_the_range_at_its_ends() {
+    // Ten runs of a largest-value margin on [0, 100]: one fails the whole range (margin < 0),
+    // six bracket at 10..60, three survive it (margin > 100). Nearest rank ⌈p·10⌉: p5 → 1st
+    // (below the range), p25 → 3rd (20), p50 → 5th (40), p75 → 8th and p95 → 10th (above).
+    let mut runs = vec![
+        margin_of(Verdict::SurvivesRange, Some(100.0), None),
+        margin_of(Verdict::FailsRange, None, Some(0.0)),
+    ];
+    for k in (1..=6).rev() {
+        let x = 10.0 * f64::from(k);
+        runs.push(margin_of(Verdict::Bracketed, Some(x), Some(x + 1.0)));
+    }
+    runs.push(margin_of(Verdict::SurvivesRange, Some(100.0), None));
+    runs.push(margin_of(Verdict::SurvivesRange, Some(100.0), None));
+    let mut refs: Vec<Option<&ControllerMargin>> = runs.iter().map(Some).collect();
+    refs.push(None);
+    let st = campaign_stats("c", 0.0, 100.0, &refs);
+    assert_eq!(
+        (
+            st.runs,
+            st.bracketed,
+            st.fails_range,
+            st.survives_range,
+            st.invalid
+        ),
+        (10, 6, 1, 3, 1)
+    );
+    assert_eq!(st.direction, Direction::LargestSurvived);
+    let q: Vec<(f64, Bound)> = st.quantiles.iter().map(|q| (q.value, q.bound)).collect();
+    assert_eq!(
+        q,
+        vec![
+            (0.0, Bound::AtMost),
+            (20.0, Bound::Exact),
+            (40.0, Bound::Exact),
+            (100.0, Bound::AtLeast),
+            (100.0, Bound::AtLeast)
+        ]
+    );
+    // A smallest value needed (hi survives: survived > failed): surviving the whole range
+    // means needing at most lo, so those runs now rank first.
+    let down = [
+        margin_of(Verdict::Bracketed, Some(50.0), Some(49.0)),
+        margin_of(Verdict::SurvivesRange, Some(100.0), None),
+        margin_of(Verdict::FailsRange, None, Some(0.0)),
+    ];
+    let refs: Vec<Option<&ControllerMargin>> = down.iter().map(Some).collect();
+    let st = campaign_stats("c", 0.0, 100.0, &refs);
+    assert_eq!(st.direction, Direction::SmallestNeeded);
+    let ends = (st.quantiles[0].bound, st.quantiles[4].bound);
+    assert_eq!(ends, (Bound::AtMost, Bound::AtLeast));
+    // p75 of three runs is the ⌈2.25⌉ = 3rd, not the nearest to 2.25.
+    assert_eq!(st.quantiles[3].bound, Bound::AtLeast);
+    assert_eq!(st.quantiles[2].value, 50.0);
+    // A run that needs exactly hi ranks below one that needs more than hi, whatever the
+    // order of the runs: the median of the two is hi itself.
+    let tie = [
+        margin_of(Verdict::FailsRange, None, Some(0.0)),
+        margin_of(Verdict::Bracketed, Some(100.0), Some(99.9)),
+    ];
+    let refs: Vec<Option<&ControllerMargin>> = tie.iter().map(Some).collect();
+    let st = campaign_stats("c", 0.0, 100.0, &refs);
+    assert_eq!(
+        (st.quantiles[2].value, st.quantiles[2].bound),
+        (100.0, Bound::Exact)
+    );
+    // Both directions among the runs: no one distribution.
+    let mixed = [down[0].clone(), runs[2].clone()];
+    let refs: Vec<Option<&ControllerMargin>> = mixed.iter().map(Some).collect();
+    let st = campaign_stats("c", 0.0, 100.0, &refs);
+    assert_eq!(st.direction, Direction::Mixed);
+    assert!(st.quantiles.is_empty());
+}
+
+/// A campaign of `limits.rate` margins over shots of random severity and time.
+fn rate_campaign(runs: u64) -> String {
+    short_s1(&format!(
+        "key = \"limits.rate\"\nlo = 0.5\nhi = 100.0\ntol = 1e-3\ncriterion = \"completed\"\n\
+         controllers = [\"corrected\"]\nruns = {runs}\nseed = 11\n\
+         [[param]]\nkey = \"disturbances.recoil[0].severity\"\ndist = {{ kind = \"uniform\", lo = 0.2, hi = 1.5 }}\n\
+         [[param]]\nkey = \"disturbances.recoil[0].t0\"\ndist = {{ kind = \"uniform\", lo = 0.3, hi = 0.6 }}\n"
+    ))
+}
+
+#[test]
+fn each_campaign_run_brackets_its_own_flights_peak_rate() {
+    // Run i flies the base with run i's draws: its smallest surviving rate limit is the peak
+    // rate of that run's flight without the limit, measured here by an observer.
+    let spec = MarginSpec::from_toml(&rate_campaign(4), "<test>").unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let s = run_margin(&spec, tmp.path(), None, &|| {}).unwrap();
+    assert!(s.controllers.is_empty());
+    let c = s.campaign.as_ref().unwrap();
+    assert_eq!((c.runs, c.controllers[0].bracketed), (4, 4));
+    assert_eq!(c.controllers[0].direction, Direction::SmallestNeeded);
+    let table = std::fs::read_to_string(tmp.path().join("margins.csv")).unwrap();
+    let mut lines = table.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let mut peaks = Vec::new();
+    for (i, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f[col("run")], i.to_string());
+        assert_eq!(f[col("seed")], run_seed(11, i as u64).to_string());
+        let cfg = spec
+            .config_for_run("corrected", Some(i as u64), 100.0)
+            .unwrap();
+        let mut peak = PeakRate(0.0);
+        assert!(run(&cfg, &mut [&mut peak]).unwrap().status.is_ok());
+        let ok: f64 = f[col("survived")].parse().unwrap();
+        let bad: f64 = f[col("failed")].parse().unwrap();
+        assert!(
+            bad < peak.0 && peak.0 <= ok && ok - bad <= 1e-3,
+            "run {i}: [{bad}, {ok}] must hold {}",
+            peak.0
+        );
+        peaks.push(peak.0);
+    }
+    assert_eq!(peaks.len(), 4);
+    // The draws matter: the runs' margins are not one margin four times.
+    let spread = peaks.iter().cloned().fold(f64::MIN, f64::max)
+        - peaks.iter().cloned().fold(f64::MAX, f64::min);
+    assert!(spread > 0.1, "peaks {peaks:?}");
+    // margin.csv: a first column `run`, every flight of every run.
+    let flights = std::fs::read_to_string(tmp.path().join("margin.csv")).unwrap();
+    assert_eq!(flights.lines().next().unwrap(), format!("run,{CSV_HEADER}"));
+}
+
+#[test]
+fn a_campaign_draws_what_the_sweep_of_the_same_seed_draws() {
+    // Run i's values are the sweep's run i's (same seed, same [[param]]), so a margin
+    // campaign pairs run by run with a sweep of its base (common random numbers).
+    let spec = MarginSpec::from_toml(&rate_campaign(5), "<test>").unwrap();
+    let sweep = SweepSpec::from_toml(
+        "base = \"S1\"\nruns = 5\nseed = 11\n\
+         [[param]]\nkey = \"disturbances.recoil[0].severity\"\ndist = { kind = \"uniform\", lo = 0.2, hi = 1.5 }\n\
+         [[param]]\nkey = \"disturbances.recoil[0].t0\"\ndist = { kind = \"uniform\", lo = 0.3, hi = 0.6 }\n",
+        "<test>",
+    )
+    .unwrap();
+    for i in 0..5 {
+        assert_eq!(spec.sample(i), sweep.sample(i));
+        let (m, w) = (
+            spec.config_for_run("corrected", Some(i), 100.0).unwrap(),
+            sweep.config(i).unwrap(),
+        );
+        assert_eq!(
+            (m.seed, m.disturbances.recoil),
+            (w.seed, w.disturbances.recoil)
+        );
+    }
+}
+
+#[test]
+fn a_campaign_is_the_same_on_one_thread_and_two() {
+    let text = short_s1(
+        "key = \"disturbances.recoil[0].severity\"\nlo = 0.0\nhi = 128.0\ntol = 8.0\n\
+         controllers = [\"corrected\", \"pid\"]\ncriterion = \"completed\"\nruns = 3\nseed = 5\n\
+         [[param]]\nkey = \"disturbances.recoil[0].t0\"\ndist = { kind = \"uniform\", lo = 0.3, hi = 0.6 }\n",
+    );
+    let spec = MarginSpec::from_toml(&text, "<test>").unwrap();
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let sa = run_margin(&spec, a.path(), Some(1), &|| {}).unwrap();
+    let sb = run_margin(&spec, b.path(), Some(2), &|| {}).unwrap();
+    for f in ["margin.csv", "margins.csv"] {
+        let read = |d: &tempfile::TempDir| std::fs::read(d.path().join(f)).unwrap();
+        assert_eq!(read(&a), read(&b), "{f}");
+    }
+    assert_eq!(sa.campaign, sb.campaign);
+    // The progress bar's bound holds every flight of the campaign.
+    let flights = std::fs::read_to_string(a.path().join("margin.csv"))
+        .unwrap()
+        .lines()
+        .count() as u64
+        - 1;
+    assert!(flights <= spec.max_evaluations(), "{flights}");
+}
+
+#[test]
+fn scale_multiplies_each_controllers_own_value() {
+    // `practical` flies a nominal prior scaled by 0.95 where `corrected` flies 1.0 (spec
+    // §6.1): at a factor of 1 each controller must fly its own unmodified configuration,
+    // not the base scenario's value.
+    let text =
+        "base = \"S1\"\nkey = \"controller.prior_scale\"\nmode = \"scale\"\nlo = 0.5\nhi = 2.0\n\
+                controllers = [\"corrected\", \"practical\"]\n";
+    let spec = MarginSpec::from_toml(text, "<test>").unwrap();
+    for (label, preset) in [
+        ("corrected", pmabc_core::control::Preset::Corrected),
+        ("practical", pmabc_core::control::Preset::Practical),
+    ] {
+        let mut own = builtin("S1").unwrap().scenario();
+        own.controller.preset = Some(preset);
+        let mut want = own.resolve().unwrap();
+        let got = spec.config_for(label, 1.0).unwrap();
+        want.name = got.name.clone();
+        assert_eq!(got, want, "{label}");
+    }
+}
+
+#[test]
+fn bad_campaigns_are_refused_naming_the_field() {
+    let head = "base = \"S1\"\nkey = \"disturbances.recoil[0].severity\"\nlo = 0.0\nhi = 1.0\n";
+    let param = |key: &str| {
+        format!("[[param]]\nkey = \"{key}\"\ndist = {{ kind = \"uniform\", lo = 0.5, hi = 1.0 }}\n")
+    };
+    let cases = [
+        (param("disturbances.recoil[0].t0"), "need runs >= 1"),
+        (
+            format!("runs = 2\n{}", param("disturbances.recoil[0].severity")),
+            "the searched key cannot also be sampled",
+        ),
+        (
+            "runs = 2\ncontrollers = [\"abc\"]\n[[param]]\nkey = \"controller.preset\"\ndist = { kind = \"choice\", values = [\"abc\", \"corrected\"] }\n".to_string(),
+            "param[0] (key = \"controller.preset\")",
+        ),
+        (
+            format!("runs = 2\n{}", param("disturbances.recoil[0].nope")),
+            "in run 0",
+        ),
+        (
+            "controllers = [\"pmabc\", \"corrected\"]\n".to_string(),
+            "flies the same controller as \"pmabc\"",
+        ),
+    ];
+    for (body, expect) in cases {
+        let e = MarginSpec::from_toml(&format!("{head}{body}"), "m.toml")
+            .err()
+            .unwrap_or_else(|| panic!("accepted: {body}"))
+            .to_string();
+        assert!(e.contains(expect), "{body:?}: {e}");
+    }
 }
