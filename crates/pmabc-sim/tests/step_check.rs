@@ -318,3 +318,139 @@ fn a_sampled_loop_is_checked_over_its_sampling_periods() {
     assert_eq!(check.verdict, StepVerdict::Inconclusive, "{check:?}");
     assert!(check.horizon >= t_stop + 3.0 * 4e-3 - 1e-12, "{check:?}");
 }
+
+/// The sensors of the 250 Hz flight of tools/reference/README.md ("Aside for the step
+/// check"): a sample-and-hold controller at 250 Hz with the section latency `ls` (controller
+/// samples), the rates on their own 1 kHz clock `lg` of their samples late, and the attitude
+/// on a 400 Hz clock, whose ticks fall between the controller's.
+fn sampled_250(ls: usize, lg: usize) -> pmabc_sim::sensors::SensorConfig {
+    use pmabc_sim::sensors::{GroupClock, SensorConfig};
+    let mut s = SensorConfig {
+        rate_hz: Some(250.0),
+        latency: ls,
+        ..SensorConfig::default()
+    };
+    s.clocks[3] = Some(GroupClock {
+        sample_hz: 1000.0,
+        latency: lg,
+    });
+    s.clocks[2] = Some(GroupClock {
+        sample_hz: 400.0,
+        latency: 0,
+    });
+    s
+}
+
+#[test]
+fn a_sampled_controller_and_its_groups_sample_at_the_same_instants_at_every_step() {
+    use pmabc_sim::closed_loop::Environment;
+    use pmabc_sim::sensors::Sensors;
+    // The definition (sensors.rs): the controller samples at t = j/250 s, each group at
+    // t = i/sample_hz_g s, and at its sample the controller reads each group's latest sample
+    // at or before that instant (the groups tick first), `lg` of the group's own samples back,
+    // and the rest of the state `ls` controller samples back (the first sample while fewer
+    // exist). So the instants and what is held there are functions of time alone, the same at
+    // dt = 1e-4 s and at dt/2, dt/4, dt/8 (the step check flies dt/4). The true state is the
+    // time in units of the finest step, so every held value says when it was sampled.
+    let fine = 1e-4 / 8.0;
+    // Periods in units of the finest step: 4 ms, 1 ms, 2.5 ms.
+    let (p_ctrl, p_rate, p_att) = (320u64, 80u64, 200u64);
+    for (ls, lg) in [(0, 0), (1, 2)] {
+        let cfg = sampled_250(ls, lg);
+        let samples = |dt: f64| {
+            let per = (dt / fine).round() as u64;
+            let mut s = Sensors::new(&cfg, dt, 3);
+            let mut env = Environment::default();
+            let steps = (0.05 / dt).round() as u64;
+            (0..=steps)
+                .filter_map(|k| {
+                    let n = k * per;
+                    let sampled = s.begin_step(k, &[n as f64; 12], &mut env);
+                    sampled.then(|| (n, env.measured.expect("a sample sets the measurement")))
+                })
+                .collect::<Vec<_>>()
+        };
+        let coarse = samples(1e-4);
+        for j in [2.0, 4.0, 8.0] {
+            assert_eq!(samples(1e-4 / j), coarse, "dt/{j}, latencies ({ls}, {lg})");
+        }
+        assert_eq!(coarse.len(), 13, "t = 0, 4, …, 48 ms");
+        let back = |n: u64, periods: usize, p: u64| n.saturating_sub(periods as u64 * p);
+        for (j, (n, m)) in coarse.iter().enumerate() {
+            assert_eq!(*n, j as u64 * p_ctrl, "the controller's sample {j}");
+            for i in [idx::DPHI, idx::DTHETA, idx::DPSI] {
+                assert_eq!(m[i], back(*n, lg, p_rate) as f64, "rate at {n}");
+            }
+            for i in [idx::PHI, idx::THETA, idx::PSI] {
+                // The latest 400 Hz tick: 0, 2.5, 7.5, 10, 15, … ms at 0, 4, 8, 12, 16 ms.
+                assert_eq!(m[i], (n - n % p_att) as f64, "attitude at {n}");
+            }
+            for i in [idx::X, idx::VX, idx::Z, idx::VZ] {
+                assert_eq!(m[i], back(*n, ls, p_ctrl) as f64, "state {i} at {n}");
+            }
+        }
+    }
+}
+
+/// The plant state at the last step a run observed.
+#[derive(Default)]
+struct EndState(Option<[f64; 12]>);
+impl Observer for EndState {
+    fn observe(&mut self, v: &StepView<'_>) {
+        self.0 = Some(*v.x);
+    }
+}
+
+#[test]
+fn a_smooth_law_in_the_250_hz_sampled_loop_converges_at_rk4s_order() {
+    // The 250 Hz flight of tools/reference/README.md with the non-adaptive backstepping law,
+    // whose right-hand side is smooth (no sign terms, no projection): between the samples RK4
+    // integrates a smooth ODE whose inputs change only at the sample instants, so if those
+    // instants and the held values are the same at every step (the test above), the state at a
+    // fixed time converges at RK4's fourth order, the difference falling ~16-fold per halving
+    // of dt. A sample one step off at the finer steps would leave an O(dt) difference (a
+    // 2-fold fall). The loop diverges at 250 Hz (the samples are too slow for these gains),
+    // and that stop, being the solution's, is found at every step (`converged`).
+    let src = pmabc_sim::scenario::builtin("S1").unwrap().source;
+    let text = src.replace(
+        "kind = \"pmabc\"\npreset = \"corrected\"",
+        "kind = \"backstepping\"",
+    ) + "\n[sensors]\nrate_hz = 250.0\nrate = { sample_hz = 1000.0 }\n";
+    assert!(text.contains("\"backstepping\""));
+    let base = pmabc_sim::scenario::load(&text, "test", &Default::default())
+        .unwrap()
+        .config;
+    let at = |dt: f64, duration: f64| {
+        let mut c = base.clone();
+        c.dt = dt;
+        c.duration = duration;
+        let mut end = EndState::default();
+        let r = run(&c, &mut [&mut end]).unwrap();
+        (c, r.status, end.0.unwrap())
+    };
+    // 30 ms: seven samples in, before the over-spin (|φ̇| of a few rad/s).
+    let x: Vec<[f64; 12]> = [1e-4, 5e-5, 2.5e-5]
+        .iter()
+        .map(|&dt| {
+            let (_, s, x) = at(dt, 0.03);
+            assert!(s.is_ok(), "{s}");
+            x
+        })
+        .collect();
+    let gap =
+        |a: &[f64; 12], b: &[f64; 12]| (0..12).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max);
+    let (g1, g2) = (gap(&x[0], &x[1]), gap(&x[1], &x[2]));
+    eprintln!(
+        "dt → dt/2: {g1:e}, dt/2 → dt/4: {g2:e}, ratio {:.1}",
+        g1 / g2
+    );
+    assert!(
+        g1 > 0.0 && g1 / g2 > 10.0 && g1 / g2 < 25.0,
+        "{g1:e} / {g2:e}"
+    );
+
+    let (c, stop, _) = at(1e-4, 0.1);
+    assert_eq!(stop.kind(), "over_spin", "{stop}");
+    let check = check_step(&c, &stop).unwrap();
+    assert_eq!(check.verdict, StepVerdict::Converged, "{check:?}");
+}
