@@ -82,11 +82,19 @@ pub enum StepVerdict {
     /// smaller `dt`.
     StepSize,
     /// At dt/4 the flight stops the same way at the same time: the step resolved the
-    /// closed loop's solution, and the stop is that solution's.
+    /// closed loop's solution, and the stop is that solution's. The time is then resolved to
+    /// about the two flights' difference only where RK4 has its order; on a law with sign
+    /// terms (the DI term's oracle sgn(β̃)) it converges at first order and erratically, so
+    /// the agreement bounds less (docs/scenarios.md, "Was it the step?": S1 at 250 Hz under
+    /// `corrected` is `converged` at 3.125e-6 s at 38.5 ms, 1.2 ms from its limit).
     Converged,
     /// At dt/4 the flight stops otherwise (another kind, or another time): the solution is
     /// sensitive to the step (chattering sign terms) or the step is still too large; neither
-    /// is shown.
+    /// is shown. (Measured, docs/scenarios.md: S1 under `corrected` with a 250 Hz
+    /// sample-and-hold controller stops at 45.1 ms at 1e-4 s and 44.4 ms at dt/4, and the
+    /// stop converges, to 37.3 ms, only below 4e-7 s: the DI term's chattering, latched at
+    /// each sample and amplified by the diverging loop; the sample clocks are the same at
+    /// every step.)
     Inconclusive,
     /// Not flown: the sensors draw their noise or count their latency per integration step
     /// (neither `sensors.rate_hz` nor `sensors.sample_hz`;
