@@ -38,6 +38,29 @@ def sweep_run(
     runs: Optional[int] = None,
     resume: bool = False,
 ) -> str: ...
+def margin_load(text: str, origin: str, refine: Optional[int] = None) -> Tuple[str, List[str]]: ...
+def margin_run(
+    text: str,
+    origin: str,
+    out_dir: str,
+    jobs: Optional[int] = None,
+    refine: Optional[int] = None,
+) -> str: ...
+def margin_campaign_load(
+    text: str, origin: str, refine: Optional[int] = None
+) -> Tuple[int, str]: ...
+def margin_campaign_runs(
+    text: str, origin: str, base_toml: str, ids: Sequence[int], refine: Optional[int] = None
+) -> List[Tuple[int, List[str], List[str]]]: ...
+def margin_campaign_write(
+    text: str,
+    origin: str,
+    base_toml: str,
+    out_dir: str,
+    runs: Sequence[Tuple[int, Sequence[str], Sequence[str]]],
+    wall_s: float,
+    refine: Optional[int] = None,
+) -> str: ...
 
 class Controller:
     def __init__(self, settings_json: str, max_step: float) -> None: ...

@@ -1,5 +1,7 @@
-"""Monte Carlo sweeps on Ray: the same sweep as :func:`pmabc.sweep` (and ``pmabc sweep``),
-split into chunks of run ids that run as Ray tasks, merged into one ``runs.csv``.
+"""Monte Carlo sweeps and margin campaigns on Ray: the same sweep as :func:`pmabc.sweep`
+(and ``pmabc sweep``), or the same campaign of failure margins as :func:`pmabc.margin` (a
+margin file with ``runs`` >= 1), split into chunks of run ids that run as Ray tasks, merged
+into one ``runs.csv`` (or ``margin.csv`` and ``margins.csv``).
 
 Every row depends only on the sweep and its run id (run ``i`` is seeded by ``(seed, i)``), so
 the merged file, sorted by run id, is identical to the local sweep's for the same seed,
@@ -12,6 +14,7 @@ Example::
     import pmabc.ray
     res = pmabc.ray.sweep("examples/sweeps/paper.toml", chunk=25)   # local Ray
     res = pmabc.ray.sweep("sweep.toml", address="auto")              # an existing cluster
+    res = pmabc.ray.margin("campaign.toml", chunk=4)                 # margins per run
 """
 
 from __future__ import annotations
@@ -24,7 +27,41 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 from ._sweep import SweepLike, SweepResult, finish, read_runs, sweep_source
 
-__all__ = ["sweep"]
+__all__ = ["sweep", "margin"]
+
+
+class _Ray:
+    """Ray for one call: initialised here unless it already is (then left as it was), and
+    shut down afterwards if ``shutdown`` says so (default: only if it was started here)."""
+
+    def __init__(
+        self, address: Optional[str], num_cpus: Optional[int], shutdown: Optional[bool]
+    ) -> None:
+        import ray
+
+        self.ray = ray
+        self.started = False
+        self.shutdown = shutdown
+        if not ray.is_initialized():
+            kw: Dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
+            if address is not None:
+                kw["address"] = address
+            elif num_cpus is not None:
+                kw["num_cpus"] = num_cpus
+            ray.init(**kw)
+            self.started = True
+
+    def __enter__(self) -> Any:
+        return self.ray
+
+    def __exit__(self, *exc: Any) -> None:
+        if self.shutdown or (self.shutdown is None and self.started):
+            self.ray.shutdown()
+
+
+def _check_chunk(chunk: int) -> None:
+    if chunk < 1:
+        raise ValueError(f"chunk = {chunk} is not allowed (must be >= 1)")
 
 
 def _rows(text: str, origin: str, base: str, ids: Sequence[int]) -> List[Tuple[int, str]]:
@@ -63,28 +100,16 @@ def sweep(
         As :func:`pmabc.sweep`; ``summary["executed"]`` counts the runs done on Ray and
         ``summary["wall_s"]`` is the wall time of the whole distributed sweep.
     """
-    import ray
-
     from . import _pmabc as _native
 
-    if chunk < 1:
-        raise ValueError(f"chunk = {chunk} is not allowed (must be >= 1)")
+    _check_chunk(chunk)
     text, origin = sweep_source(sweep)
     _name, n_file, header, base = _native.sweep_load(text, origin)
     n = n_file if runs is None else int(runs)
     if n < 1:
         raise ValueError(f"runs = {n} is not allowed (must be >= 1)")
-    started = False
-    if not ray.is_initialized():
-        kw: Dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
-        if address is not None:
-            kw["address"] = address
-        elif num_cpus is not None:
-            kw["num_cpus"] = num_cpus
-        ray.init(**kw)
-        started = True
     t0 = time.perf_counter()
-    try:
+    with _Ray(address, num_cpus, shutdown) as ray:
         task = ray.remote(_rows)
         ids = list(range(n))
         pending = [
@@ -95,9 +120,6 @@ def sweep(
             done, pending = ray.wait(pending, num_returns=1)
             for i, row in ray.get(done[0]):
                 rows[int(i)] = row
-    finally:
-        if shutdown or (shutdown is None and started):
-            ray.shutdown()
     wall = time.perf_counter() - t0
     out_dir = os.fspath(out) if out is not None else tempfile.mkdtemp(prefix="pmabc-ray-sweep-")
     os.makedirs(out_dir, exist_ok=True)
@@ -128,3 +150,72 @@ def sweep(
     with open(spath, "w", encoding="utf-8") as f:
         json.dump(summary, f, indent=2)
     return finish(read_runs(csv), out_dir)
+
+
+def _margin_runs(
+    text: str, origin: str, base: str, ids: Sequence[int], refine: Optional[int]
+) -> List[Tuple[int, List[str], List[str]]]:
+    """One chunk of a margin campaign: each run's rows (runs inside the Ray worker)."""
+    from . import _pmabc as _native
+
+    return list(_native.margin_campaign_runs(text, origin, base, list(ids), refine))
+
+
+def margin(
+    margin: SweepLike,
+    address: Optional[str] = None,
+    chunk: int = 4,
+    *,
+    out: Optional[Union[str, "os.PathLike[str]"]] = None,
+    refine: Optional[int] = None,
+    num_cpus: Optional[int] = None,
+    shutdown: Optional[bool] = None,
+) -> Dict[str, Any]:
+    """Run a margin campaign (a margin file with ``runs`` >= 1) as Ray tasks of ``chunk``
+    runs each; every run is searched under every controller inside its task. The files are
+    those of :func:`pmabc.margin` (and ``pmabc margin``) byte for byte, apart from
+    ``summary.json``'s ``wall_s`` (the distributed campaign's).
+
+    Args:
+        margin: a margin file path, its TOML text, or a dict (as for :func:`pmabc.margin`).
+        address, num_cpus, shutdown: as for :func:`sweep`.
+        chunk: run ids per task (>= 1). A run costs ``evaluations`` flights per controller.
+        out: directory for ``margin.csv``, ``margins.csv`` and ``summary.json``; a new
+            temporary directory when omitted.
+        refine: replaces the file's ``refine`` (0..=4).
+
+    Returns:
+        As :func:`pmabc.margin` for a campaign.
+
+    Raises:
+        ScenarioError: the file was rejected, or it is not a campaign (``runs`` = 0: a single
+            search has no runs to distribute; use :func:`pmabc.margin`).
+    """
+    from . import _pmabc as _native
+    from ._margin import _read_margin_csv
+
+    _check_chunk(chunk)
+    text, origin = sweep_source(margin, "margin")
+    n, base = _native.margin_campaign_load(text, origin, refine)
+    if n < 1:
+        raise _native.ScenarioError(
+            f"{origin}: runs = 0 is one search on the base scenario, with nothing to distribute "
+            "(set runs >= 1 for a campaign, or use pmabc.margin)"
+        )
+    t0 = time.perf_counter()
+    with _Ray(address, num_cpus, shutdown) as ray:
+        task = ray.remote(_margin_runs)
+        ids = list(range(n))
+        pending = [
+            task.remote(text, origin, base, ids[i : i + chunk], refine) for i in range(0, n, chunk)
+        ]
+        runs: List[Tuple[int, List[str], List[str]]] = []
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            runs.extend(ray.get(done[0]))
+    wall = time.perf_counter() - t0
+    out_dir = os.fspath(out) if out is not None else tempfile.mkdtemp(prefix="pmabc-ray-margin-")
+    _native.margin_campaign_write(text, origin, base, out_dir, runs, wall, refine)
+    result = finish(_read_margin_csv(os.path.join(out_dir, "margin.csv")), out_dir)
+    result["margins"] = _read_margin_csv(os.path.join(out_dir, "margins.csv"))
+    return result

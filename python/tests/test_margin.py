@@ -56,3 +56,69 @@ def test_jobs_below_one_are_refused_as_on_the_command_line(tmp_path: Path) -> No
         with pytest.raises(pmabc.ScenarioError, match=r"jobs = 0 is not allowed"):
             run(arg, out=tmp_path / "out", jobs=0)
     assert not (tmp_path / "out").exists()
+
+
+def test_a_campaign_brackets_each_runs_own_peak_rate(tmp_path: Path) -> None:
+    # Run i flies S1 with run i's draw of the shot's severity (and run i's seed): its
+    # smallest surviving rate limit is the peak rate of that flight, flown here with the
+    # severity read from margins.csv.
+    campaign = {
+        **MARGIN,
+        "runs": 3,
+        "seed": 9,
+        "param": [
+            {
+                "key": "disturbances.recoil[0].severity",
+                "dist": {"kind": "uniform", "lo": 0.2, "hi": 1.5},
+            }
+        ],
+    }
+    res = pmabc.margin(campaign, out=tmp_path, jobs=2)
+    table = res["margins"]
+    assert list(table["run"]) == [0, 1, 2] and table["seed"].dtype == np.uint64
+    assert set(table["verdict"]) == {"bracketed"}
+    stats = res["summary"]["campaign"]["controllers"][0]
+    assert stats["direction"] == "smallest_needed" and stats["bracketed"] == 3
+    for i in range(3):
+        scenario = pmabc.scenario("S1")
+        scenario["duration"] = 1.0
+        scenario["events"]["payload"] = []
+        scenario["disturbances"]["recoil"][0]["severity"] = float(
+            table["disturbances.recoil[0].severity"][i]
+        )
+        flight = pmabc.simulate(scenario, log_every=1)
+        peak = max(float(np.max(np.abs(flight[c]))) for c in ("dphi", "dtheta", "dpsi"))
+        assert table["failed"][i] < peak <= table["survived"][i], (i, peak)
+    # Every flight of the campaign, with its run.
+    assert set(res["run"]) == {0, 1, 2}
+    assert len(res["run"]) == int(table["evaluations"].sum())
+
+
+def test_a_campaign_on_a_local_two_cpu_ray_equals_the_local_campaign(tmp_path: Path) -> None:
+    pytest.importorskip("ray")
+    import pmabc.ray
+
+    campaign = {
+        **MARGIN,
+        "tol": 0.5,
+        "controllers": ["corrected", "pid"],
+        "runs": 3,
+        "seed": 2,
+        "param": [
+            {
+                "key": "disturbances.recoil[0].severity",
+                "dist": {"kind": "uniform", "lo": 0.2, "hi": 1.5},
+            }
+        ],
+    }
+    local = pmabc.margin(campaign, out=tmp_path / "local", jobs=2)
+    dist = pmabc.ray.margin(campaign, chunk=2, out=tmp_path / "ray", num_cpus=2)
+    for f in ("margin.csv", "margins.csv"):
+        assert (tmp_path / "ray" / f).read_bytes() == (tmp_path / "local" / f).read_bytes(), f
+    s_local, s_ray = dict(local["summary"]), dict(dist["summary"])
+    s_local.pop("wall_s")
+    s_ray.pop("wall_s")
+    assert s_ray == s_local
+    assert len(dist["margins"]["run"]) == 6
+    with pytest.raises(pmabc.ScenarioError, match=r"runs = 0 is one search"):
+        pmabc.ray.margin(MARGIN, out=tmp_path / "none")

@@ -19,7 +19,7 @@ use pmabc_core::model::{
     plant, ExternalInputs, Mixer, OmegaPhiDef, PlantOptions, VehicleParams, YAccelSign, NX,
 };
 use pmabc_sim::log::{TraceRecorder, COLUMNS};
-use pmabc_sim::margin::{run_margin, MarginFile, MarginSpec};
+use pmabc_sim::margin::{run_margin, write_campaign, CampaignRun, MarginFile, MarginSpec};
 use pmabc_sim::metrics::Metrics;
 use pmabc_sim::output::RunSummary;
 use pmabc_sim::runner::{run, Observer};
@@ -518,14 +518,93 @@ fn sweep_run(
     serde_json::to_string(&summary).map_err(value_err)
 }
 
-/// A margin search (`pmabc_sim::margin`) from its text, with `refine` replacing the file's.
-fn margin_spec(text: &str, origin: &str, refine: Option<u32>) -> PyResult<MarginSpec> {
+/// A margin file's text parsed, with `refine` replacing the file's.
+fn margin_file(text: &str, origin: &str, refine: Option<u32>) -> PyResult<MarginFile> {
     let mut file: MarginFile =
         toml::from_str(text).map_err(|e| sweep_err(format!("{origin}: {e}")))?;
     if let Some(k) = refine {
         file.refine = k;
     }
-    MarginSpec::load(file, origin).map_err(sweep_err)
+    Ok(file)
+}
+
+/// A margin search (`pmabc_sim::margin`) from its text, with `refine` replacing the file's.
+fn margin_spec(text: &str, origin: &str, refine: Option<u32>) -> PyResult<MarginSpec> {
+    MarginSpec::load(margin_file(text, origin, refine)?, origin).map_err(sweep_err)
+}
+
+/// The same over the base scenario `base_toml` (from [`margin_campaign_load`]), as a worker
+/// without the base file rebuilds it.
+fn margin_spec_over(
+    text: &str,
+    origin: &str,
+    refine: Option<u32>,
+    base_toml: &str,
+) -> PyResult<MarginSpec> {
+    let base = Scenario::from_toml(base_toml).map_err(|e| sweep_err(format!("base: {e}")))?;
+    MarginSpec::new(margin_file(text, origin, refine)?, base, origin).map_err(sweep_err)
+}
+
+/// Check a margin campaign without flying it; returns (its number of runs, 0 for a search
+/// on the base scenario, and the base scenario as TOML text for workers elsewhere).
+#[pyfunction]
+#[pyo3(signature = (text, origin, refine = None))]
+fn margin_campaign_load(text: &str, origin: &str, refine: Option<u32>) -> PyResult<(u64, String)> {
+    let spec = margin_spec(text, origin, refine)?;
+    let base = toml::to_string(&spec.base).map_err(value_err)?;
+    Ok((spec.runs(), base))
+}
+
+/// A campaign run as text: (run, its `margins.csv` cells per controller, its flights'
+/// `margin.csv` lines).
+type RunText = (u64, Vec<String>, Vec<String>);
+
+/// The runs `ids` of a margin campaign (`MarginSpec::campaign_runs`), each as (run, its
+/// `margins.csv` cells per controller, its flights' `margin.csv` lines), deterministic in the
+/// file and the id. The GIL is released while the flights execute.
+#[pyfunction]
+#[pyo3(signature = (text, origin, base_toml, ids, refine = None))]
+fn margin_campaign_runs(
+    py: Python<'_>,
+    text: &str,
+    origin: &str,
+    base_toml: &str,
+    ids: Vec<u64>,
+    refine: Option<u32>,
+) -> PyResult<Vec<RunText>> {
+    let spec = margin_spec_over(text, origin, refine, base_toml)?;
+    let runs = py.detach(|| spec.campaign_runs(&ids, &|| {}));
+    Ok(runs
+        .into_iter()
+        .map(|r| (r.run, r.margins, r.flights))
+        .collect())
+}
+
+/// Write a margin campaign's outputs into `out_dir` from all its runs (as
+/// [`margin_campaign_runs`] returns them, in any order; `pmabc_sim::margin::write_campaign`);
+/// returns the summary as JSON text.
+#[pyfunction]
+#[pyo3(signature = (text, origin, base_toml, out_dir, runs, wall_s, refine = None))]
+fn margin_campaign_write(
+    text: &str,
+    origin: &str,
+    base_toml: &str,
+    out_dir: &str,
+    runs: Vec<RunText>,
+    wall_s: f64,
+    refine: Option<u32>,
+) -> PyResult<String> {
+    let spec = margin_spec_over(text, origin, refine, base_toml)?;
+    let runs: Vec<CampaignRun> = runs
+        .into_iter()
+        .map(|(run, margins, flights)| CampaignRun {
+            run,
+            margins,
+            flights,
+        })
+        .collect();
+    let summary = write_campaign(&spec, Path::new(out_dir), &runs, wall_s).map_err(sweep_err)?;
+    serde_json::to_string(&summary).map_err(value_err)
 }
 
 /// Check a margin search without flying it; returns (name, the controllers' labels).
@@ -575,6 +654,9 @@ fn _pmabc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep_run, m)?)?;
     m.add_function(wrap_pyfunction!(margin_load, m)?)?;
     m.add_function(wrap_pyfunction!(margin_run, m)?)?;
+    m.add_function(wrap_pyfunction!(margin_campaign_load, m)?)?;
+    m.add_function(wrap_pyfunction!(margin_campaign_runs, m)?)?;
+    m.add_function(wrap_pyfunction!(margin_campaign_write, m)?)?;
     m.add_class::<Controller>()?;
     m.add_class::<Plant>()?;
     Ok(())

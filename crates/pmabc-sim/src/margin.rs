@@ -178,6 +178,9 @@ pub struct MarginSpec {
     pub name: String,
     /// The file as parsed.
     pub file: MarginFile,
+    /// The base scenario with the file's `[[fixed]]` overrides (what a worker elsewhere
+    /// rebuilds the search from with [`MarginSpec::new`], without the base file).
+    pub base: Scenario,
     sparse: Value,
     path: Vec<Seg>,
     tol: f64,
@@ -487,17 +490,110 @@ pub struct CampaignStats {
 /// The probabilities of [`CampaignStats::quantiles`].
 pub const QUANTILES: [f64; 5] = [0.05, 0.25, 0.5, 0.75, 0.95];
 
-/// A campaign's statistics of one controller from its runs' searches (`None`: an invalid
-/// run). With lo surviving a run that fails the whole range has a margin below lo and one
-/// that survives it a margin above hi; with hi surviving (a smallest value needed) the
-/// reverse. Ranked so, the runs beyond the range keep their place in the distribution, and
-/// a quantile that falls on one is reported as a bound on the range's end.
-pub fn campaign_stats(
-    controller: &str,
-    lo: f64,
-    hi: f64,
-    runs: &[Option<&ControllerMargin>],
-) -> CampaignStats {
+/// One row of a campaign's `margins.csv` after `run`, `seed` and the sampled values: one
+/// controller's search in one run ([`MARGINS_COLUMNS`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MarginRow {
+    /// Controller label.
+    pub controller: String,
+    /// How the search ended (`None`: the run's draws made an invalid scenario, nothing flown).
+    pub verdict: Option<Verdict>,
+    /// The surviving side of the bracket.
+    pub survived: Option<f64>,
+    /// The failing side of the bracket.
+    pub failed: Option<f64>,
+    /// Rounds after the two ends.
+    pub rounds: u32,
+    /// Values flown.
+    pub evaluations: u32,
+    /// Survivals on the failing side of the change kept ([`Search::non_monotone`]).
+    pub non_monotone: u32,
+    /// Failures the step caused.
+    pub step_caused: u32,
+}
+
+impl MarginRow {
+    /// The row of a search (`None`: an invalid run).
+    pub fn new(controller: &str, m: Option<&ControllerMargin>) -> Self {
+        Self {
+            controller: controller.to_string(),
+            verdict: m.map(|m| m.search.verdict),
+            survived: m.and_then(|m| m.search.survived),
+            failed: m.and_then(|m| m.search.failed),
+            rounds: m.map_or(0, |m| m.search.rounds),
+            evaluations: m.map_or(0, |m| m.search.evaluations),
+            non_monotone: m.map_or(0, |m| m.search.non_monotone.len() as u32),
+            step_caused: m.map_or(0, |m| m.step_caused),
+        }
+    }
+
+    /// As CSV cells ([`MARGINS_COLUMNS`]); numbers in Rust's shortest round-trip form, so
+    /// [`MarginRow::parse`] gives the same row back.
+    pub fn to_csv(&self) -> String {
+        let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
+        match self.verdict {
+            None => format!("{},invalid,,,,,,", self.controller),
+            Some(v) => format!(
+                "{},{},{},{},{},{},{},{}",
+                self.controller,
+                verdict_name(v),
+                opt(self.survived),
+                opt(self.failed),
+                self.rounds,
+                self.evaluations,
+                self.non_monotone,
+                self.step_caused
+            ),
+        }
+    }
+
+    /// Parse [`MarginRow::to_csv`]'s cells.
+    pub fn parse(cells: &str) -> Result<Self, String> {
+        let f: Vec<&str> = cells.split(',').collect();
+        let bad = || format!("not a margins.csv row: {cells:?}");
+        if f.len() != 8 {
+            return Err(bad());
+        }
+        let verdict = match f[1] {
+            "invalid" => None,
+            "bracketed" => Some(Verdict::Bracketed),
+            "survives_range" => Some(Verdict::SurvivesRange),
+            "fails_range" => Some(Verdict::FailsRange),
+            _ => return Err(bad()),
+        };
+        let num = |c: &str| -> Result<Option<f64>, String> {
+            if c.is_empty() {
+                Ok(None)
+            } else {
+                c.parse().map(Some).map_err(|_| bad())
+            }
+        };
+        let int = |c: &str| -> Result<u32, String> {
+            if c.is_empty() && verdict.is_none() {
+                Ok(0)
+            } else {
+                c.parse().map_err(|_| bad())
+            }
+        };
+        Ok(Self {
+            controller: f[0].to_string(),
+            verdict,
+            survived: num(f[2])?,
+            failed: num(f[3])?,
+            rounds: int(f[4])?,
+            evaluations: int(f[5])?,
+            non_monotone: int(f[6])?,
+            step_caused: int(f[7])?,
+        })
+    }
+}
+
+/// A campaign's statistics of one controller from its runs' rows. With lo surviving a run
+/// that fails the whole range has a margin below lo and one that survives it a margin above
+/// hi; with hi surviving (a smallest value needed) the reverse. Ranked so, the runs beyond
+/// the range keep their place in the distribution, and a quantile that falls on one is
+/// reported as a bound on the range's end.
+pub fn campaign_stats(controller: &str, lo: f64, hi: f64, runs: &[&MarginRow]) -> CampaignStats {
     let mut st = CampaignStats {
         controller: controller.to_string(),
         runs: 0,
@@ -511,18 +607,19 @@ pub fn campaign_stats(
         quantiles: Vec::new(),
     };
     let (mut up, mut down) = (false, false);
-    for m in runs {
-        let Some(m) = m else {
-            st.invalid += 1;
-            continue;
-        };
+    let valid: Vec<(&MarginRow, Verdict)> = runs
+        .iter()
+        .filter_map(|m| m.verdict.map(|v| (*m, v)))
+        .collect();
+    st.invalid = (runs.len() - valid.len()) as u64;
+    for &(m, v) in &valid {
         st.runs += 1;
         st.step_caused += u64::from(m.step_caused);
-        st.non_monotone_runs += u64::from(!m.search.non_monotone.is_empty());
-        match m.search.verdict {
+        st.non_monotone_runs += u64::from(m.non_monotone > 0);
+        match v {
             Verdict::Bracketed => {
                 st.bracketed += 1;
-                match (m.search.survived, m.search.failed) {
+                match (m.survived, m.failed) {
                     (Some(ok), Some(bad)) if ok < bad => up = true,
                     _ => down = true,
                 }
@@ -542,11 +639,10 @@ pub fn campaign_stats(
         Direction::SmallestNeeded => true,
         _ => return st,
     };
-    let mut ranked: Vec<(f64, Bound)> = runs
+    let mut ranked: Vec<(f64, Bound)> = valid
         .iter()
-        .flatten()
-        .map(|m| match m.search.verdict {
-            Verdict::Bracketed => (m.search.survived.unwrap_or(f64::NAN), Bound::Exact),
+        .map(|&(m, v)| match v {
+            Verdict::Bracketed => (m.survived.unwrap_or(f64::NAN), Bound::Exact),
             v => {
                 if (v == Verdict::SurvivesRange) == below_is_survival {
                     (lo, Bound::AtMost)
@@ -564,6 +660,9 @@ pub fn campaign_stats(
     };
     ranked.sort_by(|a, b| rank(a.1).cmp(&rank(b.1)).then(a.0.total_cmp(&b.0)));
     let n = ranked.len();
+    if n == 0 {
+        return st;
+    }
     st.quantiles = QUANTILES
         .iter()
         .map(|&p| {
@@ -577,6 +676,20 @@ pub fn campaign_stats(
         })
         .collect();
     st
+}
+
+/// One run of a campaign as text: its [`MarginRow`]s (one per controller, in the file's
+/// order, as [`MarginRow::to_csv`]) and its flights' `margin.csv` lines (by controller,
+/// round, value). Text, so that a run computed elsewhere (a Ray worker) is written exactly
+/// as a local one.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CampaignRun {
+    /// Run id.
+    pub run: u64,
+    /// One row per controller.
+    pub margins: Vec<String>,
+    /// Every flight of the run.
+    pub flights: Vec<String>,
 }
 
 /// A controller as it flies: the preset's name for PMABC, else the kind's (`pid`, `se3`).
@@ -769,6 +882,7 @@ impl MarginSpec {
         let spec = Self {
             name,
             file,
+            base,
             sparse,
             path,
             tol,
@@ -981,9 +1095,8 @@ fn verdict_name(v: Verdict) -> &'static str {
 }
 
 fn csv_row(e: &Evaluation) -> String {
-    let run = e.run.map_or(String::new(), |i| format!("{i},"));
     format!(
-        "{run}{},{},{},{},{},{},{},{},{},{}",
+        "{},{},{},{},{},{},{},{},{},{}",
         e.controller,
         e.round,
         e.value,
@@ -997,84 +1110,59 @@ fn csv_row(e: &Evaluation) -> String {
     )
 }
 
-/// Run a margin search into `out`: `margin.csv` (every flight: controller, round, value, how
-/// it ended; by controller, round and value) and `summary.json`, each written under a
-/// temporary name and renamed when complete. `jobs` threads (default every core) fly the
-/// controllers and each round's values at once; `progress()` is called after each flight.
-///
-/// A campaign (`runs` ≥ 1) makes the search once per run and controller, all at once:
-/// `margin.csv` gains a first column `run` (rows by run, then as above), `margins.csv` has
-/// one row per run and controller (run, seed, the sampled values, the bracket), and
-/// `summary.json`'s `campaign` the distribution of margins per controller. A run whose draws
-/// make an invalid scenario flies nothing; its rows say `invalid`.
-pub fn run_margin(
-    spec: &MarginSpec,
-    out: &Path,
-    jobs: Option<usize>,
-    progress: &(dyn Fn() + Sync),
-) -> Result<MarginSummary, SweepError> {
-    let start = std::time::Instant::now();
-    let io = |p: &Path| {
-        let p = p.to_path_buf();
-        move |source| SweepError::Io { path: p, source }
-    };
-    fs::create_dir_all(out).map_err(io(out))?;
-    // No file of an earlier search outlives this one, even if it is interrupted.
-    for stale in ["margin.csv", "margins.csv", "summary.json"].map(|f| out.join(f)) {
-        match fs::remove_file(&stale) {
-            Ok(()) => {}
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-            Err(e) => return Err(io(&stale)(e)),
-        }
-    }
-    let campaign = spec.file.runs > 0;
-    // (run, controller) tasks; `None` runs are the base scenario's one search.
-    let tasks: Vec<(Option<u64>, usize)> = if campaign {
-        (0..spec.file.runs)
-            .flat_map(|i| (0..spec.choices.len()).map(move |c| (Some(i), c)))
-            .collect()
-    } else {
-        (0..spec.choices.len()).map(|c| (None, c)).collect()
-    };
-    type Task = Option<(ControllerMargin, Vec<Evaluation>)>;
-    let work = || -> Vec<Task> {
-        tasks
+impl MarginSpec {
+    /// The runs `ids` of a campaign, each searched under every controller (all at once on
+    /// the current rayon pool; `progress()` after each flight). Deterministic in the file and
+    /// the ids: a run's text is the same wherever and with whatever others it is computed.
+    /// A run whose draws make an invalid scenario flies nothing (its rows say `invalid`).
+    pub fn campaign_runs(&self, ids: &[u64], progress: &(dyn Fn() + Sync)) -> Vec<CampaignRun> {
+        let tasks: Vec<(u64, usize)> = ids
+            .iter()
+            .flat_map(|&i| (0..self.choices.len()).map(move |c| (i, c)))
+            .collect();
+        let results: Vec<Option<(ControllerMargin, Vec<Evaluation>)>> = tasks
             .par_iter()
-            .map(|&(run, c)| {
-                let c = &spec.choices[c];
+            .map(|&(i, c)| {
+                let c = &self.choices[c];
                 // A campaign's unlucky draw: both ends checked as at load.
-                let valid = run.is_none()
-                    || [spec.file.lo, spec.file.hi]
-                        .iter()
-                        .all(|&x| spec.config(c, run, x).is_ok());
-                valid.then(|| spec.search(c, run, progress))
+                let valid = [self.file.lo, self.file.hi]
+                    .iter()
+                    .all(|&x| self.config(c, Some(i), x).is_ok());
+                valid.then(|| self.search(c, Some(i), progress))
+            })
+            .collect();
+        let n = self.choices.len();
+        ids.iter()
+            .zip(results.chunks(n))
+            .map(|(&run, per)| {
+                let mut out = CampaignRun {
+                    run,
+                    margins: Vec::with_capacity(n),
+                    flights: Vec::new(),
+                };
+                for (c, r) in self.choices.iter().zip(per) {
+                    out.margins
+                        .push(MarginRow::new(&c.label, r.as_ref().map(|(m, _)| m)).to_csv());
+                    if let Some((_, rows)) = r {
+                        out.flights.extend(sorted_rows(rows));
+                    }
+                }
+                out
             })
             .collect()
-    };
-    let results = match jobs {
-        Some(j) => rayon::ThreadPoolBuilder::new()
-            .num_threads(j.max(1))
-            .build()
-            .map_err(|e| invalid("--jobs", e.to_string()))?
-            .install(work),
-        None => work(),
-    };
-    let mut csv = String::new();
-    if campaign {
-        csv.push_str("run,");
     }
-    csv.push_str(CSV_HEADER);
-    csv.push('\n');
-    for (_, rows) in results.iter().flatten() {
-        let mut rows: Vec<&Evaluation> = rows.iter().collect();
-        rows.sort_by(|a, b| a.round.cmp(&b.round).then(a.value.total_cmp(&b.value)));
-        for r in rows {
-            csv.push_str(&csv_row(r));
-            csv.push('\n');
-        }
-    }
-    write_out(&out.join("margin.csv"), csv.as_bytes())?;
-    let mut summary = MarginSummary {
+}
+
+/// A search's flights as `margin.csv` lines, by round and value.
+fn sorted_rows(rows: &[Evaluation]) -> Vec<String> {
+    let mut rows: Vec<&Evaluation> = rows.iter().collect();
+    rows.sort_by(|a, b| a.round.cmp(&b.round).then(a.value.total_cmp(&b.value)));
+    rows.into_iter().map(csv_row).collect()
+}
+
+/// The summary's common fields.
+fn summary_of(spec: &MarginSpec) -> MarginSummary {
+    MarginSummary {
         name: spec.name.clone(),
         key: spec.file.key.clone(),
         lo: spec.file.lo,
@@ -1084,69 +1172,169 @@ pub fn run_margin(
         controllers: Vec::new(),
         campaign: None,
         wall_s: 0.0,
+    }
+}
+
+/// Remove the outputs of an earlier search in `out` (creating `out`), so that none outlives
+/// this one, even if it is interrupted.
+fn clear_out(out: &Path) -> Result<(), SweepError> {
+    let io = |p: &Path| {
+        let p = p.to_path_buf();
+        move |source| SweepError::Io { path: p, source }
     };
-    if campaign {
-        let keys: Vec<String> = spec.file.param.iter().map(|p| p.key.clone()).collect();
-        let mut table = String::from("run,seed");
-        for k in &keys {
-            table.push(',');
-            table.push_str(k);
+    fs::create_dir_all(out).map_err(io(out))?;
+    for stale in ["margin.csv", "margins.csv", "summary.json"].map(|f| out.join(f)) {
+        match fs::remove_file(&stale) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(io(&stale)(e)),
         }
-        table.push(',');
-        table.push_str(MARGINS_COLUMNS);
-        table.push('\n');
-        let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
-        for (&(run, c), r) in tasks.iter().zip(&results) {
-            let i = run.expect("a campaign's task has a run");
-            table.push_str(&format!("{i},{}", run_seed(spec.file.seed, i)));
-            for v in spec.sample(i) {
-                table.push(',');
-                table.push_str(&csv_value(&v));
-            }
-            let label = &spec.choices[c].label;
-            match r {
-                None => table.push_str(&format!(",{label},invalid,,,,,,")),
-                Some((m, _)) => table.push_str(&format!(
-                    ",{label},{},{},{},{},{},{},{}",
-                    verdict_name(m.search.verdict),
-                    opt(m.search.survived),
-                    opt(m.search.failed),
-                    m.search.rounds,
-                    m.search.evaluations,
-                    m.search.non_monotone.len(),
-                    m.step_caused
-                )),
-            }
-            table.push('\n');
-        }
-        write_out(&out.join("margins.csv"), table.as_bytes())?;
-        let n = spec.choices.len();
-        let controllers = spec
-            .choices
+    }
+    Ok(())
+}
+
+fn write_summary(out: &Path, summary: &MarginSummary) -> Result<(), SweepError> {
+    let json = serde_json::to_vec_pretty(summary).expect("serialisable");
+    write_out(&out.join("summary.json"), &json)
+}
+
+/// Write a campaign's outputs into `out` from its runs (every run id of the file once, in
+/// any order; computed here or elsewhere by [`MarginSpec::campaign_runs`]): `margin.csv`
+/// (a first column `run`, by run), `margins.csv` (run, seed, the sampled values and the
+/// [`MarginRow`] per run and controller) and `summary.json` with the campaign's statistics
+/// (`wall_s` as given). Nothing is written if the runs are not exactly the file's.
+pub fn write_campaign(
+    spec: &MarginSpec,
+    out: &Path,
+    runs: &[CampaignRun],
+    wall_s: f64,
+) -> Result<MarginSummary, SweepError> {
+    let n = spec.choices.len();
+    let mut by_id: Vec<&CampaignRun> = runs.iter().collect();
+    by_id.sort_by_key(|r| r.run);
+    let complete = by_id.len() as u64 == spec.file.runs
+        && by_id
             .iter()
             .enumerate()
-            .map(|(c, choice)| {
-                let runs: Vec<Option<&ControllerMargin>> = results
-                    .iter()
-                    .skip(c)
-                    .step_by(n)
-                    .map(|r| r.as_ref().map(|(m, _)| m))
-                    .collect();
-                campaign_stats(&choice.label, spec.file.lo, spec.file.hi, &runs)
-            })
-            .collect();
-        summary.campaign = Some(CampaignSummary {
-            runs: spec.file.runs,
-            seed: spec.file.seed,
-            params: keys,
-            controllers,
-        });
-    } else {
-        summary.controllers = results.into_iter().flatten().map(|(m, _)| m).collect();
+            .all(|(k, r)| r.run == k as u64 && r.margins.len() == n);
+    if !complete {
+        return Err(invalid(
+            &spec.name,
+            format!(
+                "the campaign's results are not its runs 0..{} once each, with {n} controllers each",
+                spec.file.runs
+            ),
+        ));
     }
+    let rows: Vec<Vec<MarginRow>> = by_id
+        .iter()
+        .map(|r| r.margins.iter().map(|m| MarginRow::parse(m)).collect())
+        .collect::<Result<_, _>>()
+        .map_err(|e| invalid(&spec.name, e))?;
+    clear_out(out)?;
+    let mut csv = format!("run,{CSV_HEADER}\n");
+    for r in &by_id {
+        for line in &r.flights {
+            csv.push_str(&format!("{},{line}\n", r.run));
+        }
+    }
+    write_out(&out.join("margin.csv"), csv.as_bytes())?;
+    let keys: Vec<String> = spec.file.param.iter().map(|p| p.key.clone()).collect();
+    let mut table = String::from("run,seed");
+    for k in &keys {
+        table.push(',');
+        table.push_str(k);
+    }
+    table.push(',');
+    table.push_str(MARGINS_COLUMNS);
+    table.push('\n');
+    for r in &by_id {
+        let mut head = format!("{},{}", r.run, run_seed(spec.file.seed, r.run));
+        for v in spec.sample(r.run) {
+            head.push(',');
+            head.push_str(&csv_value(&v));
+        }
+        for m in &r.margins {
+            table.push_str(&format!("{head},{m}\n"));
+        }
+    }
+    write_out(&out.join("margins.csv"), table.as_bytes())?;
+    let controllers = spec
+        .choices
+        .iter()
+        .enumerate()
+        .map(|(c, choice)| {
+            let runs: Vec<&MarginRow> = rows.iter().map(|r| &r[c]).collect();
+            campaign_stats(&choice.label, spec.file.lo, spec.file.hi, &runs)
+        })
+        .collect();
+    let mut summary = summary_of(spec);
+    summary.campaign = Some(CampaignSummary {
+        runs: spec.file.runs,
+        seed: spec.file.seed,
+        params: keys,
+        controllers,
+    });
+    summary.wall_s = wall_s;
+    write_summary(out, &summary)?;
+    Ok(summary)
+}
+
+/// Run a margin search into `out`: `margin.csv` (every flight: controller, round, value, how
+/// it ended; by controller, round and value) and `summary.json`, each written under a
+/// temporary name and renamed when complete. `jobs` threads (default every core) fly the
+/// controllers and each round's values at once; `progress()` is called after each flight.
+///
+/// A campaign (`runs` ≥ 1) makes the search once per run and controller, all at once
+/// ([`MarginSpec::campaign_runs`]), and writes as [`write_campaign`] does.
+pub fn run_margin(
+    spec: &MarginSpec,
+    out: &Path,
+    jobs: Option<usize>,
+    progress: &(dyn Fn() + Sync),
+) -> Result<MarginSummary, SweepError> {
+    let start = std::time::Instant::now();
+    clear_out(out)?;
+    let pool = |f: &(dyn Fn() + Sync)| -> Result<(), SweepError> {
+        match jobs {
+            Some(j) => rayon::ThreadPoolBuilder::new()
+                .num_threads(j.max(1))
+                .build()
+                .map_err(|e| invalid("--jobs", e.to_string()))?
+                .install(f),
+            None => f(),
+        }
+        Ok(())
+    };
+    if spec.file.runs > 0 {
+        let ids: Vec<u64> = (0..spec.file.runs).collect();
+        let runs = std::sync::Mutex::new(Vec::new());
+        pool(&|| *runs.lock().expect("not poisoned") = spec.campaign_runs(&ids, progress))?;
+        let runs = runs.into_inner().expect("not poisoned");
+        return write_campaign(spec, out, &runs, start.elapsed().as_secs_f64());
+    }
+    let results = std::sync::Mutex::new(Vec::new());
+    pool(&|| {
+        let r: Vec<(ControllerMargin, Vec<Evaluation>)> = spec
+            .choices
+            .par_iter()
+            .map(|c| spec.search(c, None, progress))
+            .collect();
+        *results.lock().expect("not poisoned") = r;
+    })?;
+    let results = results.into_inner().expect("not poisoned");
+    let mut csv = format!("{CSV_HEADER}\n");
+    for (_, rows) in &results {
+        for line in sorted_rows(rows) {
+            csv.push_str(&line);
+            csv.push('\n');
+        }
+    }
+    write_out(&out.join("margin.csv"), csv.as_bytes())?;
+    let mut summary = summary_of(spec);
+    summary.controllers = results.into_iter().map(|(m, _)| m).collect();
     summary.wall_s = start.elapsed().as_secs_f64();
-    let json = serde_json::to_vec_pretty(&summary).expect("serialisable");
-    write_out(&out.join("summary.json"), &json)?;
+    write_summary(out, &summary)?;
     Ok(summary)
 }
 

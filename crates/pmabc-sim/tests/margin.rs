@@ -4,8 +4,8 @@
 
 use pmabc_core::model::idx;
 use pmabc_sim::margin::{
-    campaign_stats, multisection, run_margin, Bound, ControllerMargin, Direction, MarginSpec,
-    Search, Verdict, CSV_HEADER,
+    campaign_stats, multisection, run_margin, write_campaign, Bound, ControllerMargin, Direction,
+    MarginRow, MarginSpec, Search, Verdict, CSV_HEADER,
 };
 use pmabc_sim::runner::{run, Observer, StepView};
 use pmabc_sim::scenario::builtin;
@@ -303,9 +303,9 @@ fn bounded_survival_also_asks_for_m1s_altitude_bound() {
     assert_eq!(s.controllers[0].search.verdict, Verdict::SurvivesRange);
 }
 
-/// A search's result with the given verdict and bracket (for the campaign statistics).
-fn margin_of(verdict: Verdict, survived: Option<f64>, failed: Option<f64>) -> ControllerMargin {
-    ControllerMargin {
+/// A campaign row with the given verdict and bracket (for the campaign statistics).
+fn margin_of(verdict: Verdict, survived: Option<f64>, failed: Option<f64>) -> MarginRow {
+    let m = ControllerMargin {
         controller: "c".into(),
         search: Search {
             verdict,
@@ -316,7 +316,11 @@ fn margin_of(verdict: Verdict, survived: Option<f64>, failed: Option<f64>) -> Co
             non_monotone: Vec::new(),
         },
         step_caused: 0,
-    }
+    };
+    let row = MarginRow::new("c", Some(&m));
+    // The row's text gives the row back (a Ray worker's rows are written from it).
+    assert_eq!(MarginRow::parse(&row.to_csv()).unwrap(), row);
+    row
 }
 
 #[test]
@@ -334,8 +338,10 @@ fn campaign_quantiles_rank_the_runs_beyond_the_range_at_its_ends() {
     }
     runs.push(margin_of(Verdict::SurvivesRange, Some(100.0), None));
     runs.push(margin_of(Verdict::SurvivesRange, Some(100.0), None));
-    let mut refs: Vec<Option<&ControllerMargin>> = runs.iter().map(Some).collect();
-    refs.push(None);
+    let invalid = MarginRow::new("c", None);
+    assert_eq!(MarginRow::parse(&invalid.to_csv()).unwrap(), invalid);
+    let mut refs: Vec<&MarginRow> = runs.iter().collect();
+    refs.push(&invalid);
     let st = campaign_stats("c", 0.0, 100.0, &refs);
     assert_eq!(
         (
@@ -366,7 +372,7 @@ fn campaign_quantiles_rank_the_runs_beyond_the_range_at_its_ends() {
         margin_of(Verdict::SurvivesRange, Some(100.0), None),
         margin_of(Verdict::FailsRange, None, Some(0.0)),
     ];
-    let refs: Vec<Option<&ControllerMargin>> = down.iter().map(Some).collect();
+    let refs: Vec<&MarginRow> = down.iter().collect();
     let st = campaign_stats("c", 0.0, 100.0, &refs);
     assert_eq!(st.direction, Direction::SmallestNeeded);
     let ends = (st.quantiles[0].bound, st.quantiles[4].bound);
@@ -380,7 +386,7 @@ fn campaign_quantiles_rank_the_runs_beyond_the_range_at_its_ends() {
         margin_of(Verdict::FailsRange, None, Some(0.0)),
         margin_of(Verdict::Bracketed, Some(100.0), Some(99.9)),
     ];
-    let refs: Vec<Option<&ControllerMargin>> = tie.iter().map(Some).collect();
+    let refs: Vec<&MarginRow> = tie.iter().collect();
     let st = campaign_stats("c", 0.0, 100.0, &refs);
     assert_eq!(
         (st.quantiles[2].value, st.quantiles[2].bound),
@@ -388,7 +394,7 @@ fn campaign_quantiles_rank_the_runs_beyond_the_range_at_its_ends() {
     );
     // Both directions among the runs: no one distribution.
     let mixed = [down[0].clone(), runs[2].clone()];
-    let refs: Vec<Option<&ControllerMargin>> = mixed.iter().map(Some).collect();
+    let refs: Vec<&MarginRow> = mixed.iter().collect();
     let st = campaign_stats("c", 0.0, 100.0, &refs);
     assert_eq!(st.direction, Direction::Mixed);
     assert!(st.quantiles.is_empty());
@@ -551,5 +557,36 @@ fn bad_campaigns_are_refused_naming_the_field() {
             .unwrap_or_else(|| panic!("accepted: {body}"))
             .to_string();
         assert!(e.contains(expect), "{body:?}: {e}");
+    }
+}
+
+#[test]
+fn a_campaign_computed_in_chunks_is_written_as_the_local_one() {
+    // As Ray workers do: runs computed in separate calls, in another order, then written.
+    let text = short_s1(
+        "key = \"disturbances.recoil[0].severity\"\nlo = 0.0\nhi = 128.0\ntol = 8.0\n\
+         controllers = [\"corrected\", \"pid\"]\ncriterion = \"completed\"\nruns = 3\nseed = 5\n\
+         [[param]]\nkey = \"disturbances.recoil[0].t0\"\ndist = { kind = \"uniform\", lo = 0.3, hi = 0.6 }\n",
+    );
+    let spec = MarginSpec::from_toml(&text, "<test>").unwrap();
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    run_margin(&spec, a.path(), None, &|| {}).unwrap();
+    let mut runs = spec.campaign_runs(&[2], &|| {});
+    runs.extend(spec.campaign_runs(&[1, 0], &|| {}));
+    let sb = write_campaign(&spec, b.path(), &runs, 1.0).unwrap();
+    for f in ["margin.csv", "margins.csv"] {
+        let read = |d: &tempfile::TempDir| std::fs::read(d.path().join(f)).unwrap();
+        assert_eq!(read(&a), read(&b), "{f}");
+    }
+    assert_eq!(sb.wall_s, 1.0);
+    // A run missing, or given twice, writes nothing.
+    let c = tempfile::tempdir().unwrap();
+    for wrong in [
+        &runs[..2],
+        &[runs[0].clone(), runs[0].clone(), runs[1].clone()][..],
+    ] {
+        let e = write_campaign(&spec, c.path(), wrong, 0.0).unwrap_err();
+        assert!(e.to_string().contains("once each"), "{e}");
+        assert!(!c.path().join("margin.csv").exists());
     }
 }
