@@ -44,6 +44,14 @@
 //!
 //! The values flown depend only on the file (lo, hi, tol, points), never on the number of
 //! threads, so a search gives the same `margin.csv` on one core or many.
+//!
+//! **Campaigns.** With `runs` ≥ 1 (and a sweep's `[[param]]`, `seed`) the search is made in
+//! every run of a Monte Carlo campaign, run i drawing what run i of a sweep with the same seed
+//! draws ([`crate::sweep::SweepSpec::sample`]), so the answer is a distribution of margins
+//! ([`CampaignStats`]: verdict counts and quantiles, with the runs beyond the range ranked at
+//! its ends). [`MarginSpec::campaign_runs`] computes any subset of runs as exact text and
+//! [`write_campaign`] writes the outputs from all of them, so a campaign split across
+//! machines (Ray tasks) writes the same files as one computed here.
 
 use crate::claims::bounded;
 use crate::config::SimConfig;
