@@ -479,14 +479,19 @@ fn a_campaign_draws_what_the_sweep_of_the_same_seed_draws() {
     }
 }
 
-#[test]
-fn a_campaign_is_the_same_on_one_thread_and_two() {
+/// A small campaign of recoil margins: 3 runs with random firing times, two controllers.
+fn recoil_campaign() -> MarginSpec {
     let text = short_s1(
         "key = \"disturbances.recoil[0].severity\"\nlo = 0.0\nhi = 128.0\ntol = 8.0\n\
          controllers = [\"corrected\", \"pid\"]\ncriterion = \"completed\"\nruns = 3\nseed = 5\n\
          [[param]]\nkey = \"disturbances.recoil[0].t0\"\ndist = { kind = \"uniform\", lo = 0.3, hi = 0.6 }\n",
     );
-    let spec = MarginSpec::from_toml(&text, "<test>").unwrap();
+    MarginSpec::from_toml(&text, "<test>").unwrap()
+}
+
+#[test]
+fn a_campaign_is_the_same_on_one_thread_and_two() {
+    let spec = recoil_campaign();
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let sa = run_margin(&spec, a.path(), Some(1), &|| {}).unwrap();
     let sb = run_margin(&spec, b.path(), Some(2), &|| {}).unwrap();
@@ -563,12 +568,7 @@ fn bad_campaigns_are_refused_naming_the_field() {
 #[test]
 fn a_campaign_computed_in_chunks_is_written_as_the_local_one() {
     // As Ray workers do: runs computed in separate calls, in another order, then written.
-    let text = short_s1(
-        "key = \"disturbances.recoil[0].severity\"\nlo = 0.0\nhi = 128.0\ntol = 8.0\n\
-         controllers = [\"corrected\", \"pid\"]\ncriterion = \"completed\"\nruns = 3\nseed = 5\n\
-         [[param]]\nkey = \"disturbances.recoil[0].t0\"\ndist = { kind = \"uniform\", lo = 0.3, hi = 0.6 }\n",
-    );
-    let spec = MarginSpec::from_toml(&text, "<test>").unwrap();
+    let spec = recoil_campaign();
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     run_margin(&spec, a.path(), None, &|| {}).unwrap();
     let mut runs = spec.campaign_runs(&[2], &|| {});
