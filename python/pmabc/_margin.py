@@ -46,6 +46,7 @@ def margin(
     jobs: Optional[int] = None,
     *,
     refine: Optional[int] = None,
+    resume: bool = False,
 ) -> MarginResult:
     """Search where one scenario field changes each controller's flight from survival to
     failure (or back), as ``pmabc margin`` does, and return every flight and the brackets.
@@ -64,6 +65,8 @@ def margin(
             when omitted (its path is in the result's ``"dir"``).
         jobs: worker threads (default: every core).
         refine: replaces the file's ``refine`` (0..=4).
+        resume: a campaign continues from the runs ``out/campaign.jsonl`` holds (an
+            interrupted campaign keeps every finished chunk of runs), as ``--resume``.
 
     Returns:
         See :data:`MarginResult`; ``result["summary"]["controllers"][i]["survived"]`` and
@@ -76,7 +79,7 @@ def margin(
     text, origin = sweep_source(margin, "margin")
     _native.margin_load(text, origin, refine)  # reject a bad file before creating any directory
     out_dir = os.fspath(out) if out is not None else tempfile.mkdtemp(prefix="pmabc-margin-")
-    _native.margin_run(text, origin, out_dir, jobs, refine)
+    _native.margin_run(text, origin, out_dir, jobs, refine, resume)
     result = finish(_read_margin_csv(os.path.join(out_dir, "margin.csv")), out_dir)
     table = os.path.join(out_dir, "margins.csv")
     if "campaign" in result["summary"] and os.path.exists(table):

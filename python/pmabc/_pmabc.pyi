@@ -45,6 +45,7 @@ def margin_run(
     out_dir: str,
     jobs: Optional[int] = None,
     refine: Optional[int] = None,
+    resume: bool = False,
 ) -> str: ...
 def margin_campaign_load(
     text: str, origin: str, refine: Optional[int] = None

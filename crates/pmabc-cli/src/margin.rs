@@ -11,7 +11,9 @@ use crate::Failure;
 use anyhow::anyhow;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use pmabc_sim::margin::{run_margin, Bound, Direction, MarginFile, MarginSpec, Verdict};
+use pmabc_sim::margin::{
+    run_margin_with, Bound, Direction, MarginFile, MarginOptions, MarginSpec, Verdict,
+};
 use pmabc_sim::sweep::SweepError;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -31,6 +33,10 @@ pub struct MarginArgs {
     /// up to N times (overrides the file's `refine`; 0..=4).
     #[arg(long, value_name = "N")]
     refine: Option<u32>,
+    /// Continue a campaign (`runs` >= 1) from the runs DIR/campaign.jsonl holds: an
+    /// interrupted campaign keeps every finished chunk of runs and flies only the others.
+    #[arg(long)]
+    resume: bool,
 }
 
 /// Run `pmabc margin`.
@@ -55,7 +61,11 @@ pub fn run(a: MarginArgs) -> Result<ExitCode, Failure> {
         ProgressStyle::with_template("{bar:40} {pos} flights (at most {len})  {elapsed}")
             .expect("valid template"),
     );
-    let s = run_margin(&spec, &a.out, a.jobs, &|| bar.inc(1)).map_err(|e| match e {
+    let opts = MarginOptions {
+        jobs: a.jobs,
+        resume: a.resume,
+    };
+    let s = run_margin_with(&spec, &a.out, &opts, &|| bar.inc(1)).map_err(|e| match e {
         SweepError::Invalid { .. } => Failure::Input(e.to_string()),
         SweepError::Io { .. } => Failure::Run(anyhow!(e)),
     })?;

@@ -176,3 +176,85 @@ fn a_campaign_writes_one_bracket_per_run_and_controller() {
     let flights = std::fs::read_to_string(out.join("margin.csv")).unwrap();
     assert!(flights.starts_with("controller,"), "{flights}");
 }
+
+#[test]
+fn a_campaign_killed_and_resumed_equals_an_uninterrupted_one() {
+    use std::time::{Duration, Instant};
+    let tmp = tempfile::tempdir().unwrap();
+    // 24 runs of a cheap search (1 s flights): the record gains a chunk of 4 runs at a time
+    // on one thread.
+    let file = write(
+        tmp.path(),
+        "c.toml",
+        "base = \"S1\"\nkey = \"limits.rate\"\nlo = 0.5\nhi = 100.0\ntol = 0.5\n\
+         criterion = \"completed\"\ncontrollers = [\"corrected\"]\nruns = 24\nseed = 3\n\
+         [[fixed]]\nkey = \"duration\"\nvalue = 1.0\n[[fixed]]\nkey = \"events.payload\"\nvalue = []\n\
+         [[param]]\nkey = \"disturbances.recoil[0].severity\"\n\
+         dist = { kind = \"uniform\", lo = 0.2, hi = 1.5 }\n",
+    );
+    let full = tmp.path().join("full");
+    let o = pmabc(&[
+        "margin",
+        &file,
+        "--out",
+        full.to_str().unwrap(),
+        "--jobs",
+        "2",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let part = tmp.path().join("part");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pmabc"))
+        .args(["margin", &file, "--jobs", "1", "--out"])
+        .arg(&part)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let record = part.join("campaign.jsonl");
+    let lines = || {
+        std::fs::read_to_string(&record)
+            .map(|t| t.lines().count())
+            .unwrap_or(0)
+    };
+    let start = Instant::now();
+    while lines() < 5 && start.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child.kill().unwrap(); // SIGKILL on Unix
+    child.wait().unwrap();
+    let kept = lines();
+    assert!(
+        (5..25).contains(&kept),
+        "killed mid-way: {kept} lines (a fingerprint and runs)"
+    );
+    assert!(!part.join("margins.csv").exists());
+    let o = pmabc(&[
+        "margin",
+        &file,
+        "--out",
+        part.to_str().unwrap(),
+        "--jobs",
+        "2",
+        "--resume",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["margin.csv", "margins.csv", "campaign.jsonl"] {
+        let read = |d: &Path| std::fs::read(d.join(f)).unwrap();
+        assert_eq!(read(&part), read(&full), "{f}");
+    }
+    // --resume of a single search is refused (it keeps no record of runs).
+    let plain = write(
+        tmp.path(),
+        "p.toml",
+        "base = \"S1\"\nkey = \"limits.rate\"\nlo = 0.5\nhi = 100.0\n",
+    );
+    let o = pmabc(&[
+        "margin",
+        &plain,
+        "--out",
+        part.to_str().unwrap(),
+        "--resume",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("resume needs a campaign"));
+}

@@ -19,7 +19,9 @@ use pmabc_core::model::{
     plant, ExternalInputs, Mixer, OmegaPhiDef, PlantOptions, VehicleParams, YAccelSign, NX,
 };
 use pmabc_sim::log::{TraceRecorder, COLUMNS};
-use pmabc_sim::margin::{run_margin, write_campaign, CampaignRun, MarginFile, MarginSpec};
+use pmabc_sim::margin::{
+    run_margin_with, write_campaign, CampaignRun, MarginFile, MarginOptions, MarginSpec,
+};
 use pmabc_sim::metrics::Metrics;
 use pmabc_sim::output::RunSummary;
 use pmabc_sim::runner::{run, Observer};
@@ -620,7 +622,7 @@ fn margin_load(text: &str, origin: &str, refine: Option<u32>) -> PyResult<(Strin
 /// on `jobs` threads (default every core); returns the summary as JSON text. The GIL is
 /// released while the flights execute.
 #[pyfunction]
-#[pyo3(signature = (text, origin, out_dir, jobs = None, refine = None))]
+#[pyo3(signature = (text, origin, out_dir, jobs = None, refine = None, resume = false))]
 fn margin_run(
     py: Python<'_>,
     text: &str,
@@ -628,10 +630,12 @@ fn margin_run(
     out_dir: &str,
     jobs: Option<usize>,
     refine: Option<u32>,
+    resume: bool,
 ) -> PyResult<String> {
     let spec = margin_spec(text, origin, refine)?;
+    let opts = MarginOptions { jobs, resume };
     let summary = py
-        .detach(|| run_margin(&spec, Path::new(out_dir), jobs, &|| {}))
+        .detach(|| run_margin_with(&spec, Path::new(out_dir), &opts, &|| {}))
         .map_err(sweep_err)?;
     serde_json::to_string(&summary).map_err(value_err)
 }

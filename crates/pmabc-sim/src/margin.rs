@@ -57,14 +57,15 @@ use crate::claims::bounded;
 use crate::config::SimConfig;
 use crate::scenario::{Overrides, Scenario};
 use crate::sweep::{
-    apply_fixed, build_params, check_refine, csv_value, fly, get, invalid, load_base, parse_path,
-    run_seed, sample_params, set, set_run, write_out, FixedSpec, Mode, Param, ParamSpec, Seg,
-    SweepError,
+    apply_fixed, build_params, check_refine, csv_value, fly, fnv1a, get, invalid, load_base,
+    parse_path, run_seed, sample_params, set, set_run, write_out, FixedSpec, Mode, Param,
+    ParamSpec, Seg, SweepError,
 };
 use pmabc_core::control::Preset;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::fs;
+use std::io::Write;
 use std::path::Path;
 use toml::Value;
 
@@ -1184,7 +1185,8 @@ fn summary_of(spec: &MarginSpec) -> MarginSummary {
 }
 
 /// Remove the outputs of an earlier search in `out` (creating `out`), so that none outlives
-/// this one, even if it is interrupted.
+/// this one, even if it is interrupted. A campaign's record of finished runs
+/// ([`CAMPAIGN_RUNS_FILE`]) is removed by [`run_margin_with`] unless it resumes.
 fn clear_out(out: &Path) -> Result<(), SweepError> {
     let io = |p: &Path| {
         let p = p.to_path_buf();
@@ -1294,43 +1296,230 @@ pub fn write_campaign(
 /// controllers and each round's values at once; `progress()` is called after each flight.
 ///
 /// A campaign (`runs` ≥ 1) makes the search once per run and controller, all at once
-/// ([`MarginSpec::campaign_runs`]), and writes as [`write_campaign`] does.
+/// ([`MarginSpec::campaign_runs`]), and writes as [`write_campaign`] does; see
+/// [`run_margin_with`] for the record of finished runs and `resume`.
 pub fn run_margin(
     spec: &MarginSpec,
     out: &Path,
     jobs: Option<usize>,
     progress: &(dyn Fn() + Sync),
 ) -> Result<MarginSummary, SweepError> {
-    let start = std::time::Instant::now();
-    clear_out(out)?;
-    let pool = |f: &(dyn Fn() + Sync)| -> Result<(), SweepError> {
-        match jobs {
-            Some(j) => rayon::ThreadPoolBuilder::new()
-                .num_threads(j.max(1))
-                .build()
-                .map_err(|e| invalid("--jobs", e.to_string()))?
-                .install(f),
-            None => f(),
-        }
-        Ok(())
+    run_margin_with(
+        spec,
+        out,
+        &MarginOptions {
+            jobs,
+            resume: false,
+        },
+        progress,
+    )
+}
+
+/// `f` on a pool of `jobs` threads (default: the global pool, every core).
+fn in_pool<R: Send>(jobs: Option<usize>, f: impl FnOnce() -> R + Send) -> Result<R, SweepError> {
+    Ok(match jobs {
+        Some(j) => rayon::ThreadPoolBuilder::new()
+            .num_threads(j.max(1))
+            .build()
+            .map_err(|e| invalid("--jobs", e.to_string()))?
+            .install(f),
+        None => f(),
+    })
+}
+
+/// How [`run_margin_with`] runs.
+#[derive(Clone, Debug, Default)]
+pub struct MarginOptions {
+    /// Worker threads (default: every core).
+    pub jobs: Option<usize>,
+    /// A campaign continues from the runs its [`CAMPAIGN_RUNS_FILE`] holds (those of the
+    /// same file, see [`campaign_fingerprint`]) instead of starting again.
+    pub resume: bool,
+}
+
+/// The record of a campaign's finished runs in its output directory: a first line with the
+/// campaign's [`campaign_fingerprint`], then one JSON line per finished run (its
+/// [`CampaignRun`] text), appended and synced in chunks as runs finish, so that an
+/// interrupted campaign keeps them and `resume` completes it without flying them again. It is
+/// kept after the campaign completes (the outputs are written from it).
+pub const CAMPAIGN_RUNS_FILE: &str = "campaign.jsonl";
+
+/// What a campaign's results depend on: the file (without `runs`, so that a campaign can be
+/// extended by raising it) and its base scenario, hashed (FNV-1a, 64 bits, hex).
+pub fn campaign_fingerprint(spec: &MarginSpec) -> String {
+    let mut file = spec.file.clone();
+    file.runs = 0;
+    let text = format!(
+        "{}\n{}",
+        serde_json::to_string(&file).expect("serialisable"),
+        serde_json::to_string(&spec.base).expect("serialisable")
+    );
+    format!("{:016x}", fnv1a(&text))
+}
+
+#[derive(Serialize, Deserialize)]
+struct RunsHead {
+    fingerprint: String,
+}
+
+#[derive(Serialize, Deserialize)]
+struct RunLine {
+    run: u64,
+    margins: Vec<String>,
+    flights: Vec<String>,
+}
+
+/// The finished runs of an earlier campaign in `path` (ids below `runs`, each once), after
+/// checking that it is this campaign's; the file is cut after its last complete line (a
+/// line cut by a kill is dropped, its run flown again).
+fn read_runs(path: &Path, spec: &MarginSpec) -> Result<Vec<CampaignRun>, SweepError> {
+    let origin = path.to_string_lossy();
+    let io = |source| SweepError::Io {
+        path: path.to_path_buf(),
+        source,
     };
-    if spec.file.runs > 0 {
-        let ids: Vec<u64> = (0..spec.file.runs).collect();
-        let runs = std::sync::Mutex::new(Vec::new());
-        pool(&|| *runs.lock().expect("not poisoned") = spec.campaign_runs(&ids, progress))?;
-        let runs = runs.into_inner().expect("not poisoned");
-        return write_campaign(spec, out, &runs, start.elapsed().as_secs_f64());
+    let text = fs::read_to_string(path).map_err(io)?;
+    let mut lines = text.split_inclusive('\n');
+    let head: Option<RunsHead> = lines
+        .next()
+        .filter(|l| l.ends_with('\n'))
+        .and_then(|l| serde_json::from_str(l).ok());
+    let want = campaign_fingerprint(spec);
+    match head {
+        Some(h) if h.fingerprint == want => {}
+        Some(h) => {
+            return Err(invalid(
+                &origin,
+                format!(
+                    "holds the runs of another campaign (fingerprint {}, this file's is {want}): run without --resume to replace it",
+                    h.fingerprint
+                ),
+            ))
+        }
+        None => {
+            return Err(invalid(
+                &origin,
+                "is not a campaign's record of runs (no fingerprint line): run without --resume to replace it",
+            ))
+        }
     }
-    let results = std::sync::Mutex::new(Vec::new());
-    pool(&|| {
-        let r: Vec<(ControllerMargin, Vec<Evaluation>)> = spec
-            .choices
+    let mut good = text.find('\n').map_or(0, |k| k + 1);
+    let mut runs: Vec<CampaignRun> = Vec::new();
+    let n = spec.choices.len();
+    for l in lines {
+        let parsed = l
+            .ends_with('\n')
+            .then(|| serde_json::from_str::<RunLine>(l).ok())
+            .flatten()
+            .filter(|r| r.margins.len() == n);
+        let Some(r) = parsed else { break };
+        good += l.len();
+        if r.run < spec.file.runs && !runs.iter().any(|d| d.run == r.run) {
+            runs.push(CampaignRun {
+                run: r.run,
+                margins: r.margins,
+                flights: r.flights,
+            });
+        }
+    }
+    if good < text.len() {
+        let f = fs::OpenOptions::new().write(true).open(path).map_err(io)?;
+        f.set_len(good as u64).map_err(io)?;
+    }
+    Ok(runs)
+}
+
+/// [`run_margin`] with options: a campaign records its finished runs in
+/// [`CAMPAIGN_RUNS_FILE`] as they finish (in chunks of four runs per thread), and with
+/// `resume` flies only the runs that file does not hold. The outputs are the same either way.
+pub fn run_margin_with(
+    spec: &MarginSpec,
+    out: &Path,
+    opts: &MarginOptions,
+    progress: &(dyn Fn() + Sync),
+) -> Result<MarginSummary, SweepError> {
+    let start = std::time::Instant::now();
+    let jobs = opts.jobs;
+    if opts.resume && spec.file.runs == 0 {
+        return Err(invalid(
+            &spec.name,
+            "resume needs a campaign (runs >= 1): a single search keeps no record of runs",
+        ));
+    }
+    let record = out.join(CAMPAIGN_RUNS_FILE);
+    // A record cut before its first line (a kill right after it was created) holds nothing.
+    let resumable = opts.resume && record.metadata().is_ok_and(|m| m.len() > 0);
+    let mut done = Vec::new();
+    if resumable {
+        done = read_runs(&record, spec)?;
+    }
+    clear_out(out)?;
+    if spec.file.runs > 0 {
+        let io = |source| SweepError::Io {
+            path: record.clone(),
+            source,
+        };
+        let fresh = !resumable;
+        let mut file = fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .truncate(false)
+            .open(&record)
+            .map_err(io)?;
+        if fresh {
+            file.set_len(0).map_err(io)?;
+            let head = RunsHead {
+                fingerprint: campaign_fingerprint(spec),
+            };
+            let line = serde_json::to_string(&head).expect("serialisable") + "\n";
+            file.write_all(line.as_bytes()).map_err(io)?;
+        }
+        let missing: Vec<u64> = (0..spec.file.runs)
+            .filter(|i| !done.iter().any(|d: &CampaignRun| d.run == *i))
+            .collect();
+        let threads = jobs.unwrap_or_else(rayon::current_num_threads).max(1);
+        let new_runs = in_pool(jobs, || -> std::io::Result<Vec<CampaignRun>> {
+            let mut all = Vec::new();
+            for ids in missing.chunks(4 * threads) {
+                let runs = spec.campaign_runs(ids, progress);
+                let mut text = String::new();
+                for r in &runs {
+                    let line = RunLine {
+                        run: r.run,
+                        margins: r.margins.clone(),
+                        flights: r.flights.clone(),
+                    };
+                    text.push_str(&serde_json::to_string(&line).expect("serialisable"));
+                    text.push('\n');
+                }
+                // Synced per chunk: a kill loses at most the chunk in flight.
+                file.write_all(text.as_bytes())?;
+                file.sync_data()?;
+                all.extend(runs);
+            }
+            Ok(all)
+        })?
+        .map_err(io)?;
+        done.extend(new_runs);
+        return write_campaign(spec, out, &done, start.elapsed().as_secs_f64());
+    }
+    // A search on the base leaves no campaign's record behind either.
+    match fs::remove_file(&record) {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+        Err(source) => {
+            return Err(SweepError::Io {
+                path: record,
+                source,
+            })
+        }
+    }
+    let results: Vec<(ControllerMargin, Vec<Evaluation>)> = in_pool(jobs, || {
+        spec.choices
             .par_iter()
             .map(|c| spec.search(c, None, progress))
-            .collect();
-        *results.lock().expect("not poisoned") = r;
+            .collect()
     })?;
-    let results = results.into_inner().expect("not poisoned");
     let mut csv = format!("{CSV_HEADER}\n");
     for (_, rows) in &results {
         for line in sorted_rows(rows) {

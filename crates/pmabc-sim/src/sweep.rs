@@ -956,7 +956,7 @@ pub struct SweepSummary {
 }
 
 /// 64-bit FNV-1a of a string (stream keys and fingerprints; not a security measure).
-fn fnv1a(text: &str) -> u64 {
+pub(crate) fn fnv1a(text: &str) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for b in text.bytes() {
         h ^= u64::from(b);

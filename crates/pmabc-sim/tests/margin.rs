@@ -10,6 +10,7 @@ use pmabc_sim::margin::{
 use pmabc_sim::runner::{run, Observer, StepView};
 use pmabc_sim::scenario::builtin;
 use pmabc_sim::sweep::{run_seed, SweepSpec};
+use std::path::Path;
 
 /// A predicate with a change at `t`, counting its calls per round.
 fn threshold(t: f64) -> impl FnMut(u32, &[f64]) -> Vec<bool> {
@@ -589,4 +590,85 @@ fn a_campaign_computed_in_chunks_is_written_as_the_local_one() {
         assert!(e.to_string().contains("once each"), "{e}");
         assert!(!c.path().join("margin.csv").exists());
     }
+}
+
+#[test]
+fn a_resumed_campaign_flies_only_the_runs_its_record_lacks() {
+    use pmabc_sim::margin::{run_margin_with, MarginOptions, CAMPAIGN_RUNS_FILE};
+    use std::sync::atomic::{AtomicU64, Ordering};
+    let spec = recoil_campaign();
+    let full = tempfile::tempdir().unwrap();
+    run_margin(&spec, full.path(), None, &|| {}).unwrap();
+    let read = |d: &Path, f: &str| std::fs::read(d.join(f)).unwrap();
+    let record = String::from_utf8(read(full.path(), CAMPAIGN_RUNS_FILE)).unwrap();
+    let lines: Vec<&str> = record.lines().collect();
+    assert_eq!(lines.len(), 4, "a fingerprint line and 3 runs");
+    let flights = |d: &Path| {
+        String::from_utf8(read(d, "margin.csv"))
+            .unwrap()
+            .lines()
+            .count() as u64
+            - 1
+    };
+    let resume = MarginOptions {
+        jobs: None,
+        resume: true,
+    };
+    // A record cut by a kill in the middle of run 2's line: runs 0 and 1 are kept, the cut
+    // line is dropped and run 2 flown again, with exactly its own flights.
+    let part = tempfile::tempdir().unwrap();
+    let cut = format!(
+        "{}\n{}\n{}\n{}",
+        lines[0],
+        lines[1],
+        lines[2],
+        &lines[3][..lines[3].len() / 2]
+    );
+    std::fs::write(part.path().join(CAMPAIGN_RUNS_FILE), cut).unwrap();
+    let n = AtomicU64::new(0);
+    run_margin_with(&spec, part.path(), &resume, &|| {
+        n.fetch_add(1, Ordering::Relaxed);
+    })
+    .unwrap();
+    for f in ["margin.csv", "margins.csv", CAMPAIGN_RUNS_FILE] {
+        assert_eq!(read(part.path(), f), read(full.path(), f), "{f}");
+    }
+    let run2 = String::from_utf8(read(full.path(), "margin.csv"))
+        .unwrap()
+        .lines()
+        .filter(|l| l.starts_with("2,"))
+        .count() as u64;
+    assert_eq!(n.load(Ordering::Relaxed), run2);
+    // A complete record resumed flies nothing and writes the same files.
+    let n = AtomicU64::new(0);
+    run_margin_with(&spec, part.path(), &resume, &|| {
+        n.fetch_add(1, Ordering::Relaxed);
+    })
+    .unwrap();
+    assert_eq!(n.load(Ordering::Relaxed), 0);
+    assert_eq!(flights(part.path()), flights(full.path()));
+    // Another campaign's record is refused, and nothing is touched.
+    let mut other = spec.file.clone();
+    other.seed += 1;
+    let other = MarginSpec::new(other, spec.base.clone(), "<test>").unwrap();
+    let before = read(part.path(), "margins.csv");
+    let e = run_margin_with(&other, part.path(), &resume, &|| {}).unwrap_err();
+    assert!(e.to_string().contains("another campaign"), "{e}");
+    assert_eq!(read(part.path(), "margins.csv"), before);
+    // Raising `runs` extends the campaign: only the new run is flown.
+    let mut more = spec.file.clone();
+    more.runs = 4;
+    let more = MarginSpec::new(more, spec.base.clone(), "<test>").unwrap();
+    let n = AtomicU64::new(0);
+    run_margin_with(&more, part.path(), &resume, &|| {
+        n.fetch_add(1, Ordering::Relaxed);
+    })
+    .unwrap();
+    let run3 = String::from_utf8(read(part.path(), "margin.csv"))
+        .unwrap()
+        .lines()
+        .filter(|l| l.starts_with("3,"))
+        .count() as u64;
+    assert!(run3 > 0);
+    assert_eq!(n.load(Ordering::Relaxed), run3);
 }
