@@ -122,3 +122,16 @@ def test_a_campaign_on_a_local_two_cpu_ray_equals_the_local_campaign(tmp_path: P
     assert len(dist["margins"]["run"]) == 6
     with pytest.raises(pmabc.ScenarioError, match=r"runs = 0 is one search"):
         pmabc.ray.margin(MARGIN, out=tmp_path / "none")
+
+
+def test_a_resumed_campaign_keeps_its_record_and_writes_the_same_files(tmp_path: Path) -> None:
+    campaign = {**MARGIN, "tol": 0.5, "runs": 2, "seed": 1}
+    first = pmabc.margin(campaign, out=tmp_path, jobs=1)
+    record = (tmp_path / "campaign.jsonl").read_text().splitlines()
+    assert len(record) == 3  # a fingerprint line and one line per run
+    # Drop run 1 from the record, as a kill before its chunk was synced would.
+    (tmp_path / "campaign.jsonl").write_text(record[0] + "\n" + record[1] + "\n")
+    again = pmabc.margin(campaign, out=tmp_path, jobs=2, resume=True)
+    assert (tmp_path / "campaign.jsonl").read_text().splitlines() == record
+    for key in ("survived", "failed"):
+        assert np.array_equal(again["margins"][key], first["margins"][key])
