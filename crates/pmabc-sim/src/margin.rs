@@ -691,7 +691,7 @@ pub fn campaign_stats(controller: &str, lo: f64, hi: f64, runs: &[&MarginRow]) -
 /// order, as [`MarginRow::to_csv`]) and its flights' `margin.csv` lines (by controller,
 /// round, value). Text, so that a run computed elsewhere (a Ray worker) is written exactly
 /// as a local one.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CampaignRun {
     /// Run id.
     pub run: u64,
@@ -1362,13 +1362,6 @@ struct RunsHead {
     fingerprint: String,
 }
 
-#[derive(Serialize, Deserialize)]
-struct RunLine {
-    run: u64,
-    margins: Vec<String>,
-    flights: Vec<String>,
-}
-
 /// The finished runs of an earlier campaign in `path` (ids below `runs`, each once), after
 /// checking that it is this campaign's; the file is cut after its last complete line (a
 /// line cut by a kill is dropped, its run flown again).
@@ -1409,17 +1402,13 @@ fn read_runs(path: &Path, spec: &MarginSpec) -> Result<Vec<CampaignRun>, SweepEr
     for l in lines {
         let parsed = l
             .ends_with('\n')
-            .then(|| serde_json::from_str::<RunLine>(l).ok())
+            .then(|| serde_json::from_str::<CampaignRun>(l).ok())
             .flatten()
             .filter(|r| r.margins.len() == n);
         let Some(r) = parsed else { break };
         good += l.len();
         if r.run < spec.file.runs && !runs.iter().any(|d| d.run == r.run) {
-            runs.push(CampaignRun {
-                run: r.run,
-                margins: r.margins,
-                flights: r.flights,
-            });
+            runs.push(r);
         }
     }
     if good < text.len() {
@@ -1484,12 +1473,7 @@ pub fn run_margin_with(
                 let runs = spec.campaign_runs(ids, progress);
                 let mut text = String::new();
                 for r in &runs {
-                    let line = RunLine {
-                        run: r.run,
-                        margins: r.margins.clone(),
-                        flights: r.flights.clone(),
-                    };
-                    text.push_str(&serde_json::to_string(&line).expect("serialisable"));
+                    text.push_str(&serde_json::to_string(r).expect("serialisable"));
                     text.push('\n');
                 }
                 // Synced per chunk: a kill loses at most the chunk in flight.
