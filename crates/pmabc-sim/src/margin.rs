@@ -57,9 +57,9 @@ use crate::claims::bounded;
 use crate::config::SimConfig;
 use crate::scenario::{Overrides, Scenario};
 use crate::sweep::{
-    apply_fixed, build_params, check_refine, csv_value, fly, fnv1a, get, invalid, load_base,
-    parse_path, run_seed, sample_params, set, set_run, write_out, FixedSpec, Mode, Param,
-    ParamSpec, Seg, SweepError,
+    apply_fixed, build_params, check_refine, csv_value, fingerprint_of, fly, get, invalid,
+    load_base, parse_path, run_seed, sample_params, set, set_run, write_out, FixedSpec, Mode,
+    Param, ParamSpec, Seg, SweepError,
 };
 use pmabc_core::control::Preset;
 use rayon::prelude::*;
@@ -1349,12 +1349,7 @@ pub const CAMPAIGN_RUNS_FILE: &str = "campaign.jsonl";
 pub fn campaign_fingerprint(spec: &MarginSpec) -> String {
     let mut file = spec.file.clone();
     file.runs = 0;
-    let text = format!(
-        "{}\n{}",
-        serde_json::to_string(&file).expect("serialisable"),
-        serde_json::to_string(&spec.base).expect("serialisable")
-    );
-    format!("{:016x}", fnv1a(&text))
+    fingerprint_of(&file, &spec.base)
 }
 
 #[derive(Serialize, Deserialize)]

@@ -956,7 +956,7 @@ pub struct SweepSummary {
 }
 
 /// 64-bit FNV-1a of a string (stream keys and fingerprints; not a security measure).
-pub(crate) fn fnv1a(text: &str) -> u64 {
+fn fnv1a(text: &str) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for b in text.bytes() {
         h ^= u64::from(b);
@@ -971,10 +971,16 @@ pub(crate) fn fnv1a(text: &str) -> u64 {
 pub fn fingerprint(spec: &SweepSpec) -> String {
     let mut file = spec.file.clone();
     file.runs = 0;
+    fingerprint_of(&file, &spec.base)
+}
+
+/// FNV-1a (64 bits, hex) of a file (its `runs` already cleared by the caller) and its base
+/// scenario, as JSON: what a sweep's or a margin campaign's results depend on.
+pub(crate) fn fingerprint_of(file: &impl Serialize, base: &Scenario) -> String {
     let text = format!(
         "{}\n{}",
-        serde_json::to_string(&file).expect("serialisable"),
-        serde_json::to_string(&spec.base).expect("serialisable")
+        serde_json::to_string(file).expect("serialisable"),
+        serde_json::to_string(base).expect("serialisable")
     );
     format!("{:016x}", fnv1a(&text))
 }
