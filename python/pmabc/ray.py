@@ -23,7 +23,7 @@ import json
 import os
 import tempfile
 import time
-from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 from ._sweep import SweepLike, SweepResult, finish, read_runs, sweep_source
 
@@ -57,6 +57,21 @@ class _Ray:
     def __exit__(self, *exc: Any) -> None:
         if self.shutdown or (self.shutdown is None and self.started):
             self.ray.shutdown()
+
+
+def _map_chunks(
+    ray: Any, fn: Any, n: int, chunk: int, args: Callable[[List[int]], Tuple[Any, ...]]
+) -> List[Any]:
+    """Run ``fn(*args(ids))`` as one Ray task per ``chunk`` of the ids 0..n and concatenate
+    the tasks' lists of results as they finish (in any order)."""
+    task = ray.remote(fn)
+    ids = list(range(n))
+    pending = [task.remote(*args(ids[i : i + chunk])) for i in range(0, n, chunk)]
+    out: List[Any] = []
+    while pending:
+        done, pending = ray.wait(pending, num_returns=1)
+        out.extend(ray.get(done[0]))
+    return out
 
 
 def _check_chunk(chunk: int) -> None:
@@ -110,16 +125,8 @@ def sweep(
         raise ValueError(f"runs = {n} is not allowed (must be >= 1)")
     t0 = time.perf_counter()
     with _Ray(address, num_cpus, shutdown) as ray:
-        task = ray.remote(_rows)
-        ids = list(range(n))
-        pending = [
-            task.remote(text, origin, base, ids[i : i + chunk]) for i in range(0, n, chunk)
-        ]
-        rows: Dict[int, str] = {}
-        while pending:
-            done, pending = ray.wait(pending, num_returns=1)
-            for i, row in ray.get(done[0]):
-                rows[int(i)] = row
+        done = _map_chunks(ray, _rows, n, chunk, lambda ids: (text, origin, base, ids))
+    rows: Dict[int, str] = {int(i): row for i, row in done}
     wall = time.perf_counter() - t0
     out_dir = os.fspath(out) if out is not None else tempfile.mkdtemp(prefix="pmabc-ray-sweep-")
     os.makedirs(out_dir, exist_ok=True)
@@ -204,15 +211,9 @@ def margin(
         )
     t0 = time.perf_counter()
     with _Ray(address, num_cpus, shutdown) as ray:
-        task = ray.remote(_margin_runs)
-        ids = list(range(n))
-        pending = [
-            task.remote(text, origin, base, ids[i : i + chunk], refine) for i in range(0, n, chunk)
-        ]
-        runs: List[Tuple[int, List[str], List[str]]] = []
-        while pending:
-            done, pending = ray.wait(pending, num_returns=1)
-            runs.extend(ray.get(done[0]))
+        runs = _map_chunks(
+            ray, _margin_runs, n, chunk, lambda ids: (text, origin, base, ids, refine)
+        )
     wall = time.perf_counter() - t0
     out_dir = os.fspath(out) if out is not None else tempfile.mkdtemp(prefix="pmabc-ray-margin-")
     _native.margin_campaign_write(text, origin, base, out_dir, runs, wall, refine)
