@@ -356,9 +356,7 @@ pub fn multisection(
 /// One flight of a search (a row of `margin.csv`).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Evaluation {
-    /// Campaign run (`None` for a search on the base scenario).
-    pub run: Option<u64>,
-    /// Controller label.
+    /// Controller label (a campaign's writer prefixes the run, [`CampaignRun`]).
     pub controller: String,
     /// Round (0: the two ends).
     pub round: u32,
@@ -1017,7 +1015,6 @@ impl MarginSpec {
 
     fn evaluate(&self, c: &Choice, run: Option<u64>, round: u32, x: f64) -> Evaluation {
         let mut e = Evaluation {
-            run,
             controller: c.label.clone(),
             round,
             value: x,
