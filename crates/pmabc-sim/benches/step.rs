@@ -1,6 +1,7 @@
 //! Speed of the pieces of a closed-loop step (issue 5; results in docs/performance.md):
 //! the controller's right-hand side, the plant derivative, one RK4 closed-loop step, a whole
-//! S1 flight, and a sweep of 1,000 short flights on every core.
+//! S1 flight (also with the law as 10 kHz and 1 kHz flight code), and a sweep of 1,000 short
+//! flights on every core.
 //!
 //! `cargo bench -p pmabc-sim --bench step` measures; `cargo bench -p pmabc-sim --bench step --
 //! --test` runs each benchmark once (what CI does, so the benchmarks cannot rot).
@@ -11,6 +12,7 @@ use pmabc_core::model::{plant, ExternalInputs, PlantOptions, VehicleParams};
 use pmabc_sim::closed_loop::{join, ClosedLoop, N_CL};
 use pmabc_sim::integrate::{rk4_step, rk4_step_with_k1_in_place, System};
 use pmabc_sim::runner::run_law;
+use pmabc_sim::sensors::{LawUpdate, SensorConfig};
 use pmabc_sim::sweep::{run_sweep, SweepOptions, SweepSpec};
 use std::hint::black_box;
 
@@ -96,6 +98,21 @@ fn benches(c: &mut Criterion) {
     g.bench_function("s1_corrected_10s", |b| {
         b.iter(|| black_box(run_law(&cfg, &pm, &mut [])))
     });
+    // The same flight with the law as flight code (`sensors.update = "discrete"`): evaluated
+    // once per control period, its state stepped by Euler, the plant alone integrated by RK4
+    // in between. At 10 kHz the law runs once per step instead of four times.
+    for (name, rate_hz) in [
+        ("s1_corrected_10s_flight_code_10khz", 1e4),
+        ("s1_corrected_10s_flight_code_1khz", 1e3),
+    ] {
+        let mut fc = cfg.clone();
+        fc.sensors = Some(SensorConfig {
+            rate_hz: Some(rate_hz),
+            update: LawUpdate::Discrete,
+            ..Default::default()
+        });
+        g.bench_function(name, |b| b.iter(|| black_box(run_law(&fc, &pm, &mut []))));
+    }
     g.finish();
 
     let sweep = SweepSpec::from_toml(

@@ -6,6 +6,7 @@
 //! printed on stdout (after subtracting a zero-duration run, which is the setup cost).
 //! A third argument `metrics` attaches the spec §5 metrics observer, as `pmabc run` and a
 //! sweep's runs do, so that the difference of the two counts is the observers' cost per step.
+//! `flight_code=HZ` flies the law as flight code at HZ (`sensors.update = "discrete"`).
 
 use pmabc_sim::runner::{run, step_count};
 
@@ -21,7 +22,21 @@ fn main() {
     if let Some(d) = duration {
         cfg.duration = d;
     }
-    let r = if args.next().as_deref() == Some("metrics") {
+    let mut metrics = false;
+    for a in args {
+        if a == "metrics" {
+            metrics = true;
+        } else if let Some(hz) = a.strip_prefix("flight_code=") {
+            cfg.sensors = Some(pmabc_sim::sensors::SensorConfig {
+                rate_hz: Some(hz.parse().expect("flight_code=HZ")),
+                update: pmabc_sim::sensors::LawUpdate::Discrete,
+                ..Default::default()
+            });
+        } else {
+            panic!("unknown argument {a} (metrics | flight_code=HZ)");
+        }
+    }
+    let r = if metrics {
         let mut m = pmabc_sim::metrics::Metrics::new(&cfg);
         let mut o: [&mut dyn pmabc_sim::runner::Observer; 1] = [&mut m];
         run(&cfg, &mut o).expect("valid controller")

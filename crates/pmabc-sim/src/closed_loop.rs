@@ -16,7 +16,7 @@
 use crate::config::SimConfig;
 use crate::integrate::System;
 use pmabc_core::control::{
-    Command, ControlLaw, CtrlState, Measurement, PlantResponse, Probe, Ref3, Reference,
+    Command, ControlLaw, CtrlState, Measurement, PlantResponse, Probe, Ref3, Reference, RhsReport,
     StatusFlags, Truth, NC,
 };
 use pmabc_core::model::{
@@ -313,6 +313,11 @@ pub struct Environment {
     /// A held command the plant gets at every stage instead of the controller's (zero-order
     /// hold of sample-and-hold mode); the controller's state still integrates at every stage.
     pub command: Option<Command>,
+    /// Flight-code mode between samples (`sensors.update = "discrete"`): the law's report of
+    /// its last sample. The stages then do not evaluate the law: the plant gets the report's
+    /// command (also in `command`), the controller state's derivative is zero (the runner
+    /// advanced the state at the sample) and the report stands for the evaluation's.
+    pub law: Option<RhsReport>,
     /// The held samples of the sensor groups on their own clocks (`sensors.<group>.sample_hz`),
     /// which replace their states in what the controller sees, over `measured` and `offset`.
     pub groups: Option<HeldGroups>,
@@ -527,8 +532,11 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             x: meas,
             omega: self.cfg.actuator.has_rotor_states().then_some(omega),
         };
-        // The law writes its state derivative straight into the controller slots of Ẋ.
-        let mut out = self.law.rhs_into(t, &meas, c, reference, &mut probe, dxc);
+        let mut out = match &self.env.law {
+            // The law writes its state derivative straight into the controller slots of Ẋ.
+            None => self.law.rhs_into(t, &meas, c, reference, &mut probe, dxc),
+            Some(held) => held_report(held, &mut probe, dxc),
+        };
         // Every law calls `respond` exactly once; if one did not, the plant still sees the
         // command (applied here) so the loop stays closed.
         if !probe.responded {
@@ -547,6 +555,22 @@ impl<'a, C: ControlLaw> ClosedLoop<'a, C> {
             c.flags = out.flags;
         }
     }
+}
+
+/// Flight code between its samples (`Environment::law`): the plant alone under the held
+/// command, the law's state still (its sample's Euler step moved it). Kept out of line so that
+/// the continuous-time path, which every RK stage of a default flight takes, compiles as if
+/// this branch were not there (inlined, it cost the default step 2 % more instructions).
+#[cold]
+#[inline(never)]
+fn held_report<C: ControlLaw>(
+    held: &RhsReport,
+    probe: &mut SimProbe<'_, '_, C>,
+    dxc: &mut CtrlState,
+) -> RhsReport {
+    *dxc = [0.0; NC];
+    probe.respond(&held.cmd);
+    *held
 }
 
 impl<C: ControlLaw> System<N_CL> for ClosedLoop<'_, C> {

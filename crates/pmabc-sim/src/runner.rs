@@ -12,10 +12,11 @@ use crate::closed_loop::{
 use crate::config::{ControllerConfig, IntegratorConfig, SimConfig};
 use crate::disturbance::{HoldSchedule, PayloadSchedule};
 use crate::integrate::{rk4_step_with_k1_in_place, Dopri5};
+use crate::sensors::LawUpdate;
 use pmabc_core::control::settings::SettingsError;
 use pmabc_core::control::{
-    Backstepping, Command, ControlLaw, CtrlState, Estimates, Measurement, Pid, Pmabc, Probe,
-    Reference, RhsOut, RhsReport, Se3, StatusFlags, Truth,
+    euler_update, Backstepping, Command, ControlLaw, CtrlState, Estimates, Measurement, Pid, Pmabc,
+    Probe, Reference, RhsOut, RhsReport, Se3, StatusFlags, Truth,
 };
 use pmabc_core::model::{idx, Mixer, PlantState, NX};
 
@@ -444,6 +445,20 @@ pub fn check_state(
     None
 }
 
+/// The controller slots of the closed-loop state and of its derivative.
+fn ctrl_parts<'a>(
+    x: &'a mut ClState,
+    dx: &'a mut ClState,
+) -> (&'a mut CtrlState, &'a mut CtrlState) {
+    let c = (&mut x[NX..ROTOR])
+        .try_into()
+        .expect("NC controller states");
+    let d = (&mut dx[NX..ROTOR])
+        .try_into()
+        .expect("NC controller states");
+    (c, d)
+}
+
 /// The command checks at a step start (time `t`): a non-finite command, U₁ ≤ 0 (when
 /// [`Limits::positive_thrust`]) and, with `mixer` given, a commanded rotor speed beyond
 /// [`Limits::rotor_speed`].
@@ -682,6 +697,12 @@ pub fn run_law_with<C: ControlLaw>(
         .sensors
         .as_ref()
         .map(|s| crate::sensors::Sensors::new(s, dt, cfg.seed));
+    // Flight code (`sensors.update = "discrete"`): the law's state takes one Euler step of the
+    // controller's period M·dt at each sample (M whole, as the sensors' clock counts it).
+    let discrete_period = cfg.sensors.as_ref().and_then(|s| {
+        (s.rate_hz.is_some() && s.update == LawUpdate::Discrete)
+            .then(|| s.steps_per_sample(dt) as f64 * dt)
+    });
     let mut flags = StatusFlags::NONE;
     let mut status = ExitStatus::Ok;
     let mut k = 0u64;
@@ -750,6 +771,10 @@ pub fn run_law_with<C: ControlLaw>(
             let xc = cl.initial_law_state_measured(&x);
             x[NX..ROTOR].copy_from_slice(&xc);
         }
+        if latch {
+            // A sample: the law is evaluated (flight code included) at the new measurement.
+            cl.env.law = None;
+        }
         cl.eval_capture_into(t, &x, &mut k1, &mut cap);
         if latch {
             cl.env.command = Some(cap.cmd);
@@ -777,6 +802,19 @@ pub fn run_law_with<C: ControlLaw>(
             break;
         }
         let t1 = (k + 1) as f64 * dt;
+        if let (true, Some(period)) = (latch, discrete_period) {
+            // Flight code's update at its sample, after the sample was observed at its own
+            // state: one Euler step of the law's state over the period, then the plant alone
+            // (k1's controller part is zero, and so is every stage's) under the held command.
+            let (c, dxc) = ctrl_parts(&mut x, &mut k1);
+            flags |= euler_update(law, c, dxc, period);
+            dxc.fill(0.0);
+            cl.env.law = Some(RhsReport {
+                cmd: cap.cmd,
+                flags: cap.flags,
+                att_ref: cap.att_ref,
+            });
+        }
         match dopri.as_mut() {
             // The new state overwrites x in place (no copy of it back at the end of the step).
             None => rk4_step_with_k1_in_place(&mut cl, t, &mut x, dt, &k1, &mut scratch),
@@ -788,11 +826,15 @@ pub fn run_law_with<C: ControlLaw>(
                 }
             },
         }
-        // The law's hook works on the controller slots in place; the rotor states are untouched.
-        let c: &mut CtrlState = (&mut x[NX..ROTOR])
-            .try_into()
-            .expect("NC controller states");
-        flags |= law.post_step(c);
+        if discrete_period.is_none() {
+            // The law's hook works on the controller slots in place; the rotor states are
+            // untouched. (Flight code's state did not move over the step: its hook ran at the
+            // sample, in `euler_update`.)
+            let c: &mut CtrlState = (&mut x[NX..ROTOR])
+                .try_into()
+                .expect("NC controller states");
+            flags |= law.post_step(c);
+        }
         k += 1;
         // The reference at t1 from the closed loop's time cache: the next step's first
         // evaluation is at t1 too, so it is evaluated once for both (its z and xy are those

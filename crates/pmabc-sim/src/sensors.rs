@@ -16,9 +16,18 @@
 //! steps (the period must be a whole multiple of dt, checked by the scenario validation); its
 //! command is held (zero-order hold) over the period while RK4 integrates the plant at dt. The
 //! controller's own state is integrated over the period in sub-steps of dt with the measurement
-//! held: the paper's gains are stiff (a gyro-adaptation mode near 7.7 krad/s), and an Euler
-//! step of the whole period would diverge. The runner does this by holding the command and the
-//! measurement inside the closed-loop ODE (`closed_loop::Environment`).
+//! held (the continuous-time law of the paper, sampled). The runner does this by holding the
+//! command and the measurement inside the closed-loop ODE (`closed_loop::Environment`).
+//!
+//! **Flight code** (`update = "discrete"` with `rate_hz`): what an autopilot runs instead. At
+//! each sample the law is evaluated once and its state takes one forward Euler step over the
+//! whole period, then re-projection ([`pmabc_core::control::euler_update`], the update of
+//! [`pmabc_core::control::Discrete`]); between samples RK4 integrates the plant alone under the
+//! held command (`closed_loop::Environment::law`). This is the mode to ask "at which rate may
+//! my flight code run this law?": the hold and Euler are stable only while the period is short
+//! against the law's fastest mode. Measured on S1 (docs/scenarios.md, "Flight code"):
+//! `corrected` and `practical` fly down to 400 Hz in either mode; `abc`, whose unbounded
+//! estimates make a far faster loop, fails at every rate below 100 kHz.
 //!
 //! Without `rate_hz` a new measurement is drawn once per sample and held over the RK stages:
 //! with no latency the noise and bias are an *offset* added to each stage's true state; with
@@ -50,6 +59,7 @@ use pmabc_core::model::{idx, PlantState, NX};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
 
 /// Stream tag of the sensors' random numbers ("sens" in ASCII), see [`stream_seed`].
 pub const SENSOR_STREAM: u64 = 0x7365_6e73;
@@ -98,6 +108,22 @@ impl Channel {
     }
 }
 
+/// How a sample-and-hold controller's state advances between its samples (`sensors.update`,
+/// with `sensors.rate_hz`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LawUpdate {
+    /// The law's state integrates with the plant at every RK stage from the held measurement;
+    /// only the command and the measurement are held (the default; see the module docs).
+    #[default]
+    Continuous,
+    /// Flight code: at each sample the law is evaluated once and its state takes one forward
+    /// Euler step over the whole period ([`pmabc_core::control::euler_update`], what
+    /// [`pmabc_core::control::Discrete::update`] does), then RK4 integrates the plant alone
+    /// under the held command until the next sample.
+    Discrete,
+}
+
 /// A resolved sensor model.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct SensorConfig {
@@ -106,6 +132,8 @@ pub struct SensorConfig {
     /// Controller rate \[Hz\] for sample-and-hold; `None`: the controller runs in continuous
     /// time (evaluated at every RK stage).
     pub rate_hz: Option<f64>,
+    /// How the controller's state advances between samples with `rate_hz` (ignored without).
+    pub update: LawUpdate,
     /// Latency N in controller samples (in sensor samples with `sample_hz`, in steps
     /// without either) of the groups without a clock of their own.
     pub latency: usize,

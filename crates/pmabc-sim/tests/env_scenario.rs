@@ -104,9 +104,16 @@ fn wind_and_sensors_print_round_trip_and_run_bit_identically() {
         fix,
     );
     assert!(own.contains(fix));
+    // And the law as flight code at that rate.
+    let code = EXTRA.replace(
+        "\nrate_hz = 2000.0\n",
+        "\nrate_hz = 2000.0\nupdate = \"discrete\"\n",
+    );
+    assert!(code.contains("update = \"discrete\""));
     for extra in [
         EXTRA,
         &EXTRA.replace("\nrate_hz = 2000.0\n", "\nsample_hz = 2000.0\n"),
+        &code,
         &own,
         &own.replace("\nrate_hz = 2000.0\n", "\nsample_hz = 2000.0\n"),
     ] {

@@ -134,6 +134,7 @@ fn a_flight_whose_sensors_count_steps_is_not_compared_at_another_step() {
         latency: 0,
         sample_hz: None,
         clocks: [None; 4],
+        ..Default::default()
     });
     let stop = rolled_stop();
     assert_not_flown(&c, &stop);
@@ -145,6 +146,7 @@ fn a_flight_whose_sensors_count_steps_is_not_compared_at_another_step() {
         latency: 2,
         sample_hz: None,
         clocks: [None; 4],
+        ..Default::default()
     });
     assert_not_flown(&lag, &stop);
     // At a fixed controller rate the samples fall at the same times at every step (one
@@ -156,8 +158,18 @@ fn a_flight_whose_sensors_count_steps_is_not_compared_at_another_step() {
         latency: 0,
         sample_hz: None,
         clocks: [None; 4],
+        ..Default::default()
     });
     let flown = check_step(&held, &stop).unwrap();
+    assert_ne!(flown.verdict, StepVerdict::NotComparable, "{flown:?}");
+    assert!(flown.status.is_some() && flown.horizon > 0.0, "{flown:?}");
+    // So does the law as flight code at that rate: its Euler period is the controller's, not
+    // the step, so the flights at dt/4 are the same system.
+    let mut code = held.clone();
+    if let Some(s) = code.sensors.as_mut() {
+        s.update = pmabc_sim::sensors::LawUpdate::Discrete;
+    }
+    let flown = check_step(&code, &stop).unwrap();
     assert_ne!(flown.verdict, StepVerdict::NotComparable, "{flown:?}");
     assert!(flown.status.is_some() && flown.horizon > 0.0, "{flown:?}");
     // So do the sensors on their own clock with the controller in continuous time: the
@@ -171,6 +183,7 @@ fn a_flight_whose_sensors_count_steps_is_not_compared_at_another_step() {
             latency,
             sample_hz: Some(1e4),
             clocks: [None; 4],
+            ..Default::default()
         });
         let flown = check_step(&clocked, &stop).unwrap();
         assert_ne!(flown.verdict, StepVerdict::NotComparable, "{flown:?}");
@@ -191,6 +204,7 @@ fn a_flight_whose_sensors_count_steps_is_not_compared_at_another_step() {
         latency: 0,
         sample_hz: None,
         clocks: own,
+        ..Default::default()
     });
     let flown = check_step(&group_clock, &stop).unwrap();
     assert_ne!(flown.verdict, StepVerdict::NotComparable, "{flown:?}");

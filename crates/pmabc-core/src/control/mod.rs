@@ -379,6 +379,47 @@ pub(crate) fn safe_report<P: Probe>(
     }
 }
 
+/// One control period of flight code: `xc ← xc + dt·ẋc` (forward Euler over the period
+/// `dt` \[s\], which must be finite and > 0), then the law's [`ControlLaw::post_step`] (the
+/// re-projection of spec §2.4). A non-finite new state is rejected: `xc` keeps its old value
+/// and `NONFINITE_OUTPUT` is returned, so no non-finite estimate is ever stored. Returns the
+/// flags raised. [`Discrete::update`] and the simulator's discrete mode (`sensors.update =
+/// "discrete"`) both advance the state with it, so the simulator flies the flight code's
+/// update itself.
+///
+/// ```
+/// use pmabc_core::control::{euler_update, Pmabc, PmabcSettings, Preset, StatusFlags, NC};
+/// use pmabc_core::model::VehicleParams;
+/// let law = Pmabc::new(PmabcSettings::preset(Preset::Corrected, VehicleParams::table1())).unwrap();
+/// let f = pmabc_core::control::state::ACC_FILT; // a filter state: no projection applies
+/// let mut xc = [0.0; NC];
+/// let mut dxc = [0.0; NC];
+/// dxc[f] = 2.0;
+/// assert_eq!(euler_update(&law, &mut xc, &dxc, 0.01), StatusFlags::NONE);
+/// assert!((xc[f] - 0.02).abs() < 1e-15);
+/// dxc[f] = f64::INFINITY;
+/// assert_eq!(euler_update(&law, &mut xc, &dxc, 0.01), StatusFlags::NONFINITE_OUTPUT);
+/// assert!((xc[f] - 0.02).abs() < 1e-15); // the old state is kept
+/// ```
+pub fn euler_update<C: ControlLaw>(
+    law: &C,
+    xc: &mut CtrlState,
+    dxc: &CtrlState,
+    dt: f64,
+) -> StatusFlags {
+    let mut next = *xc;
+    for i in 0..NC {
+        next[i] += dt * dxc[i];
+    }
+    if crate::math::all_finite(&next) {
+        let flags = law.post_step(&mut next);
+        *xc = next;
+        flags
+    } else {
+        StatusFlags::NONFINITE_OUTPUT
+    }
+}
+
 /// Discrete-time wrapper for flight code: owns the controller state, integrates it with
 /// forward Euler over each `update` period, and keeps the status.
 ///
@@ -467,16 +508,7 @@ impl<C: ControlLaw> Discrete<C> {
             .rhs(self.t, meas, &self.xc, reference, &mut self.probe);
         let mut flags = out.flags;
         if dt.is_finite() && dt > 0.0 {
-            let mut next = self.xc;
-            for i in 0..NC {
-                next[i] += dt * out.dxc[i];
-            }
-            if crate::math::all_finite(&next) {
-                flags |= self.law.post_step(&mut next);
-                self.xc = next;
-            } else {
-                flags |= StatusFlags::NONFINITE_OUTPUT;
-            }
+            flags |= euler_update(&self.law, &mut self.xc, &out.dxc, dt);
             self.t += dt;
         } else {
             flags |= StatusFlags::NONFINITE_INPUT;

@@ -24,6 +24,7 @@
 //!
 //! [sensors]
 //! rate_hz = 500.0         # optional: sample-and-hold controller rate [Hz]
+//! update = "continuous"   # with rate_hz: or "discrete" (flight code: one Euler step per sample)
 //! # sample_hz = 1000.0    # or (not both): the sensors' own clock, controller continuous [Hz]
 //! latency = 1             # [samples]
 //! attitude = { noise = 1e-3, bias_walk = 1e-4, bias = 0.0 }  # [rad], [rad/√s], [rad]
@@ -35,7 +36,7 @@ use super::error::ScenarioError;
 use super::schema::Scenario;
 use super::tagged::{opt_tagged, tagged};
 use crate::config::ControllerConfig;
-use crate::sensors::{Channel, GroupClock, SensorConfig, GROUP_NAMES};
+use crate::sensors::{Channel, GroupClock, LawUpdate, SensorConfig, GROUP_NAMES};
 use crate::wind::{Drag, Dryden, Gust, Wind, WindSine, DEFAULT_DRAG, FT};
 use pmabc_core::control::settings::{AccelSource, DiForm};
 use serde::{Deserialize, Serialize};
@@ -187,6 +188,12 @@ pub struct SensorSpec {
     /// the controller runs in continuous time.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rate_hz: Option<f64>,
+    /// With `rate_hz`, how the controller's state advances between samples: "continuous"
+    /// (default: integrated with the plant at every RK stage, the measurement held) or
+    /// "discrete" (flight code: one forward Euler step over the period at each sample, the
+    /// plant alone integrated in between). "discrete" needs `rate_hz`.
+    #[serde(skip_serializing_if = "is_continuous")]
+    pub update: LawUpdate,
     /// The sensors' sample clock \[Hz\] with a continuous-time controller; 1/(sample_hz·dt)
     /// must be a whole number, and it excludes `rate_hz` (which sets the samples itself).
     /// Noise, bias walk and latency are then counted in its samples and do not depend on dt.
@@ -196,6 +203,10 @@ pub struct SensorSpec {
     /// Latency N [controller samples; sensor samples with sample_hz; steps without either]
     /// of the groups without a clock of their own (default 0).
     pub latency: u64,
+}
+
+fn is_continuous(u: &LawUpdate) -> bool {
+    *u == LawUpdate::Continuous
 }
 
 /// One sensor group's noise model.
@@ -473,6 +484,12 @@ impl Scenario {
         }
         if let Some(r) = s.rate_hz {
             whole_rate(errs, "sensors.rate_hz", r, self.dt);
+        } else if s.update == LawUpdate::Discrete {
+            errs.push(ScenarioError::value(
+                "sensors.update",
+                "\"discrete\"",
+                "\"continuous\" unless sensors.rate_hz is set: flight code updates at the controller's rate",
+            ));
         }
         if let Some(r) = s.sample_hz {
             whole_rate(errs, "sensors.sample_hz", r, self.dt);
@@ -494,6 +511,7 @@ impl Scenario {
         let cfg = SensorConfig {
             groups,
             rate_hz: s.rate_hz,
+            update: s.update,
             latency: s.latency.min(LATENCY_MAX) as usize,
             sample_hz: s.sample_hz,
             clocks,
@@ -655,6 +673,14 @@ impl Scenario {
                 "rate_hz",
                 &fmt(s.rate_hz.unwrap_or(500.0)),
                 "[Hz] sample-and-hold controller rate (1/(rate_hz·dt) whole). Absent: continuous time.",
+            );
+            o.kv(
+                "update",
+                match s.update {
+                    LawUpdate::Continuous => "\"continuous\"",
+                    LawUpdate::Discrete => "\"discrete\"",
+                },
+                "\"continuous\" (the law's state integrates at every RK stage, measurement held) or \"discrete\" (flight code: one Euler step per sample, the plant alone in between).",
             )
         });
         o.sub(s.sample_hz.is_some(), |o| {
