@@ -94,6 +94,26 @@ def test_a_sensor_group_on_its_own_clock_from_a_dict() -> None:
         pmabc.simulate(d, duration=1.0)
 
 
+def test_the_law_as_flight_code_from_a_dict() -> None:
+    # GIVEN S1 with its law run as 500 Hz flight code (one evaluation and one Euler step of
+    # its state per 2 ms period, docs/scenarios.md "Flight code"), logged every 1 ms
+    d = pmabc.scenario("S1")
+    d["sensors"] = {"rate_hz": 500.0, "update": "discrete"}
+    out = pmabc.simulate(d, duration=1.0)
+    sampled = pmabc.simulate({**d, "sensors": {"rate_hz": 500.0}}, duration=1.0)
+    # THEN it flies, the command changes only at the 2 ms samples (every other log row)
+    assert out["summary"]["status"]["ok"], out["summary"]["status"]
+    u = np.stack([out[f"u{i}"] for i in range(1, 5)], axis=1)
+    moved = np.any(u[1:] != u[:-1], axis=1)
+    assert not moved[0::2].any() and moved[1::2].sum() > 450
+    # and it is another system than the sampled continuous-time law (Euler on its state)
+    assert not np.array_equal(out["x"], sampled["x"])
+    # and flight code without a loop rate is refused, naming the key
+    d["sensors"] = {"update": "discrete"}
+    with pytest.raises(pmabc.ScenarioError, match=r"sensors\.update"):
+        pmabc.simulate(d, duration=1.0)
+
+
 def test_rejections_name_the_key_path() -> None:
     d = pmabc.scenario("S0")
     d["vehicle"]["m_o"] = -1.0
