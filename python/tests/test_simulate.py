@@ -114,6 +114,58 @@ def test_the_law_as_flight_code_from_a_dict() -> None:
         pmabc.simulate(d, duration=1.0)
 
 
+def test_the_python_controller_in_a_numpy_loop_flies_as_the_simulators_flight_code() -> None:
+    # GIVEN S0 (no disturbances or events) under `practical` as 1 kHz flight code in the
+    # simulator, and the same flight written here in numpy from the package's parts:
+    # pmabc.Controller (the core's Discrete<Pmabc>; max_step = the period, so one Euler step
+    # of its state per update) and pmabc.Plant.derivative under an RK4 at dt written here,
+    # with S0's references (a quintic climb, three sines) computed here too
+    d = pmabc.scenario("S0")
+    d["controller"]["preset"] = "practical"
+    d["sensors"] = {"rate_hz": 1000.0, "update": "discrete"}
+    d["log_every"] = 1
+    out = pmabc.simulate(d, duration=0.3)
+    assert out["summary"]["status"]["ok"], out["summary"]["status"]
+    dt, m = 1e-4, 10
+    ctl = pmabc.Controller("practical", max_step=m * dt)
+    plant = pmabc.Plant()
+
+    def sine(t: float, a: float, w: float) -> tuple:
+        return (a * np.sin(w * t), a * w * np.cos(w * t), -a * w * w * np.sin(w * t))
+
+    def reference(t: float) -> dict:
+        tau, big_t = t / 1.5, 1.5  # z: 0 → 2 m over 1.5 s, s(τ) = 10τ³ − 15τ⁴ + 6τ⁵
+        z = 2.0 * (10 * tau**3 - 15 * tau**4 + 6 * tau**5)
+        vz = 2.0 * (30 * tau**2 - 60 * tau**3 + 30 * tau**4) / big_t
+        az = 2.0 * (60 * tau - 180 * tau**2 + 120 * tau**3) / big_t**2
+        return {
+            "z": (z, vz, az),
+            "phi": sine(t, 0.2, np.pi),
+            "theta": sine(t, 0.2, 0.8 * np.pi),
+            "psi": sine(t, 0.3, 2.0 * np.pi / 3.0),
+        }
+
+    names = ["x", "vx", "y", "vy", "z", "vz", "phi", "dphi", "theta", "dtheta", "psi", "dpsi"]
+    sim = np.stack([out[n] for n in names], axis=1)
+    x = sim[0].copy()
+    mine = [x.copy()]
+    for j in range(300):
+        u = ctl.update(j * m * dt, x, reference(j * m * dt))
+        for _ in range(m):
+            f = lambda y: plant.derivative(0.0, y, u)  # noqa: E731
+            k1 = f(x)
+            k2 = f(x + dt / 2 * k1)
+            k3 = f(x + dt / 2 * k2)
+            k4 = f(x + dt * k3)
+            x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            mine.append(x.copy())
+    # THEN the two flights are one, to rounding (1e-15 measured)
+    gap = np.max(np.abs(np.array(mine) - sim))
+    assert gap < 1e-12, gap
+    # and the flight is not trivial: the attitude follows the 0.2 rad sines
+    assert np.max(np.abs(sim[:, 6])) > 0.1
+
+
 def test_rejections_name_the_key_path() -> None:
     d = pmabc.scenario("S0")
     d["vehicle"]["m_o"] = -1.0
