@@ -90,7 +90,7 @@ fn the_simulated_flight_code_is_the_cores_discrete_update_in_a_hand_written_loop
     // links) can fly it outside the simulator. Without disturbances or events both loops fly
     // the same ODE: a 1 kHz update of the law, the plant held between updates and stepped by
     // RK4 at dt. The hand loop is written from the core alone; the simulator's flight must be
-    // its trajectory (to rounding: the simulator's RK4 adds its terms in another order).
+    // its trajectory, to rounding.
     let mut cfg = s1(Preset::Practical, 1.0);
     cfg.disturbances = Disturbances::default();
     flight_code(&mut cfg, 1000.0);
@@ -107,7 +107,7 @@ fn the_simulated_flight_code_is_the_cores_discrete_update_in_a_hand_written_loop
     for j in 0..100 {
         let k = j * m;
         let r = cfg.references.eval(k as f64 * cfg.dt);
-        // The law at the sample sees the state the simulator observed there.
+        // The law at the sample sees the loop's own state (kept the simulator's, as checked).
         let cmd = ctl.update(period, &Measurement::from_state(x), &r);
         for i in 0..m {
             let s = &sim.x[k + i];
