@@ -19,8 +19,14 @@ fi
 rotorpy_json="$("$venv/bin/python" "$here/rotorpy_run.py" "$repeats" 2>/dev/null | tail -n 1)"
 pm_walls=()
 pm100_walls=()
+pmfc_walls=()
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
+# The same flight with the law as 1 kHz flight code (docs/scenarios.md, "Flight code"): a
+# discrete controller and the plant integrated between its ticks, the architecture of
+# RotorPy's own loop. S1's printed file has its [sensors] table commented out.
+"${CARGO_TARGET_DIR:-$root/target}/release/pmabc" scenario print S1 > "$tmp/s1fc.toml"
+printf '\n[sensors]\nrate_hz = 1000.0\nupdate = "discrete"\n' >> "$tmp/s1fc.toml"
 wall() { python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["wall_time_s"])' "$1"; }
 for _ in $(seq "$repeats"); do
     # pmabc's default: a log row every 10 steps (1 kHz).
@@ -29,12 +35,15 @@ for _ in $(seq "$repeats"); do
     # The same flight logged at RotorPy's 100 Hz (a row every 100 steps), for reference.
     "${CARGO_TARGET_DIR:-$root/target}/release/pmabc" run S1 --log-every 100 --out "$tmp/s1b" > /dev/null
     pm100_walls+=("$(wall "$tmp/s1b/summary.json")")
+    "${CARGO_TARGET_DIR:-$root/target}/release/pmabc" run "$tmp/s1fc.toml" --out "$tmp/s1fc" > /dev/null
+    pmfc_walls+=("$(wall "$tmp/s1fc/summary.json")")
 done
-python3 - "$rotorpy_json" "${pm_walls[*]}" "${pm100_walls[*]}" <<'PY'
+python3 - "$rotorpy_json" "${pm_walls[*]}" "${pm100_walls[*]}" "${pmfc_walls[*]}" <<'PY'
 import json, statistics, sys
 r = json.loads(sys.argv[1])
 pm = [float(w) for w in sys.argv[2].split()]
 pm100 = [float(w) for w in sys.argv[3].split()]
+pmfc = [float(w) for w in sys.argv[4].split()]
 rp_med = statistics.median(r["wall_s"])
 pm_med = statistics.median(pm)
 pm100_med = statistics.median(pm100)
@@ -46,4 +55,7 @@ print(f"pmabc    (PMABC corrected, RK4 1e-4):   median {pm_med:.3f} s wall for 1
 print(f"pmabc    (same, log at RotorPy's 100 Hz): median {pm100_med:.3f} s wall for 10 s -> {pm100_rate:8.1f} sim-s/wall-s")
 print(f"ratio: pmabc is {pm_rate / rp_rate:.1f}x faster in simulated time per wall second, with 100x finer steps (both at their defaults)")
 print(f"ratio with pmabc logging at 100 Hz: {pm100_rate / rp_rate:.1f}x")
+pmfc_rate = 10.0 / statistics.median(pmfc)
+print(f"pmabc    (PMABC as 1 kHz flight code, RK4 1e-4 between ticks): median {statistics.median(pmfc):.3f} s wall for 10 s -> {pmfc_rate:8.1f} sim-s/wall-s")
+print(f"ratio with pmabc as flight code (RotorPy's architecture, not pmabc's default): {pmfc_rate / rp_rate:.1f}x")
 PY
