@@ -57,7 +57,7 @@ use crate::claims::bounded;
 use crate::config::SimConfig;
 use crate::scenario::{Overrides, Scenario};
 use crate::sweep::{
-    apply_fixed, build_params, check_refine, csv_value, fingerprint_of, fly, get, invalid,
+    apply_fixed, build_params, check_refine, csv_value, fingerprint_of, fly, get, in_pool, invalid,
     load_base, parse_path, run_seed, sample_params, set, set_run, write_out, FixedSpec, Mode,
     Param, ParamSpec, Seg, SweepError,
 };
@@ -1310,18 +1310,6 @@ pub fn run_margin(
         },
         progress,
     )
-}
-
-/// `f` on a pool of `jobs` threads (default: the global pool, every core).
-fn in_pool<R: Send>(jobs: Option<usize>, f: impl FnOnce() -> R + Send) -> Result<R, SweepError> {
-    Ok(match jobs {
-        Some(j) => rayon::ThreadPoolBuilder::new()
-            .num_threads(j.max(1))
-            .build()
-            .map_err(|e| invalid("--jobs", e.to_string()))?
-            .install(f),
-        None => f(),
-    })
 }
 
 /// How [`run_margin_with`] runs.

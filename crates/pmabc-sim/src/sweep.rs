@@ -974,6 +974,22 @@ pub fn fingerprint(spec: &SweepSpec) -> String {
     fingerprint_of(&file, &spec.base)
 }
 
+/// `f` on a pool of `jobs` threads (default: the global pool, every core); a pool that cannot
+/// be built is an invalid `--jobs`.
+pub(crate) fn in_pool<R: Send>(
+    jobs: Option<usize>,
+    f: impl FnOnce() -> R + Send,
+) -> Result<R, SweepError> {
+    Ok(match jobs {
+        Some(j) => rayon::ThreadPoolBuilder::new()
+            .num_threads(j.max(1))
+            .build()
+            .map_err(|e| invalid("--jobs", e.to_string()))?
+            .install(f),
+        None => f(),
+    })
+}
+
 /// FNV-1a (64 bits, hex) of a file (its `runs` already cleared by the caller) and its base
 /// scenario, as JSON: what a sweep's or a margin campaign's results depend on.
 pub(crate) fn fingerprint_of(file: &impl Serialize, base: &Scenario) -> String {
@@ -1145,14 +1161,7 @@ pub fn run_sweep(
             Ok::<(), SweepError>(())
         })
     };
-    match opts.jobs {
-        Some(j) => rayon::ThreadPoolBuilder::new()
-            .num_threads(j.max(1))
-            .build()
-            .map_err(|e| invalid("--jobs", e.to_string()))?
-            .install(work)?,
-        None => work()?,
-    }
+    in_pool(opts.jobs, work)??;
     writer
         .lock()
         .expect("writer")

@@ -116,7 +116,7 @@ fn the_simulated_flight_code_is_the_cores_discrete_update_in_a_hand_written_loop
         }
         // The controller state the simulator holds over the next period is the one Discrete
         // holds after its update (and it does not move inside the period).
-        for i in 0..m {
+        for i in 1..m {
             assert_eq!(
                 sim.xc[k + i + 1],
                 sim.xc[k + 1],
